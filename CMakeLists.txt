@@ -1,0 +1,79 @@
+cmake_minimum_required(VERSION 3.25)
+project(batchirl VERSION 0.1.0 LANGUAGES C CXX)
+
+# Release with -O3 by default: the hot paths (network training, env steps) need it.
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+# Eigen needs vector ISA flags to be fast (about 2.4x over plain -O2 here). x86-64-v3 = AVX2 + FMA.
+set(BATCHIRL_MARCH "x86-64-v3" CACHE STRING "Value for -march (empty to leave the compiler default)")
+option(BATCHIRL_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(BATCHIRL_BUILD_BENCH "Build the Google Benchmark programs" ON)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(HDF5 REQUIRED COMPONENTS C CXX)
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(spdlog REQUIRED)
+find_package(fmt REQUIRED)
+find_package(tomlplusplus REQUIRED)
+find_package(Threads REQUIRED)
+
+add_compile_options(-Wall -Wextra)
+# No floating-point contraction anywhere: environments and numpy-compatible draws must round
+# exactly as Gymnasium does. Eigen's kernels use explicit FMA intrinsics, so they keep their speed.
+add_compile_options(-ffp-contract=off)
+if(BATCHIRL_MARCH)
+  add_compile_options(-march=${BATCHIRL_MARCH})
+endif()
+
+# Library: every .cc under src/batchirl except tests and the CLI entry point.
+file(GLOB_RECURSE BATCHIRL_SOURCES CONFIGURE_DEPENDS src/batchirl/*.cc)
+list(FILTER BATCHIRL_SOURCES EXCLUDE REGEX "_test\\.cc$")
+list(FILTER BATCHIRL_SOURCES EXCLUDE REGEX "src/batchirl/cli/main\\.cc$")
+add_library(batchirl STATIC ${BATCHIRL_SOURCES})
+target_include_directories(batchirl PUBLIC src ${HDF5_INCLUDE_DIRS})
+target_compile_definitions(batchirl PUBLIC ${HDF5_DEFINITIONS})
+target_link_libraries(batchirl PUBLIC Eigen3::Eigen ${HDF5_CXX_LIBRARIES} ${HDF5_LIBRARIES}
+                      nlohmann_json::nlohmann_json spdlog::spdlog fmt::fmt tomlplusplus::tomlplusplus
+                      CLI11::CLI11 Threads::Threads)
+
+# Environment code must be bit-exact with Gymnasium: besides no contraction (above), no SLP
+# vectorisation (GCC 12 drops the float rounding of adjacent (double)(float)x stores under it).
+file(GLOB BATCHIRL_ENV_SOURCES CONFIGURE_DEPENDS src/batchirl/env/*.cc)
+set_source_files_properties(${BATCHIRL_ENV_SOURCES} PROPERTIES
+  COMPILE_OPTIONS "-fno-tree-slp-vectorize")
+
+add_executable(batchirl_cli src/batchirl/cli/main.cc)
+set_target_properties(batchirl_cli PROPERTIES OUTPUT_NAME batchirl)
+target_link_libraries(batchirl_cli PRIVATE batchirl)
+
+if(BATCHIRL_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+  file(GLOB_RECURSE BATCHIRL_TESTS CONFIGURE_DEPENDS src/batchirl/*_test.cc)
+  add_executable(batchirl_tests ${BATCHIRL_TESTS})
+  target_link_libraries(batchirl_tests PRIVATE batchirl GTest::gtest GTest::gtest_main)
+  target_compile_definitions(batchirl_tests PRIVATE
+    BATCHIRL_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/tests/data"
+    BATCHIRL_CLI="$<TARGET_FILE:batchirl_cli>")
+  add_dependencies(batchirl_tests batchirl_cli)
+  gtest_discover_tests(batchirl_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+endif()
+
+if(BATCHIRL_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+  file(GLOB BATCHIRL_BENCHES CONFIGURE_DEPENDS bench/*_bench.cc)
+  foreach(src ${BATCHIRL_BENCHES})
+    get_filename_component(name ${src} NAME_WE)
+    add_executable(${name} ${src})
+    target_link_libraries(${name} PRIVATE batchirl benchmark::benchmark benchmark::benchmark_main)
+  endforeach()
+endif()

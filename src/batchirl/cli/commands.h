@@ -1,0 +1,13 @@
+// Each subcommand family registers itself on the root app; each lives in its own file and is a
+// thin layer over the library.
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+namespace batchirl::cli {
+
+void add_env_commands(CLI::App& app);   // env verify | env rollout | env list
+void add_data_commands(CLI::App& app);  // data info | data convert
+void add_demo_command(CLI::App& app);   // demo (the README's main job)
+
+}  // namespace batchirl::cli

@@ -1,0 +1,37 @@
+// batchirl command line: parses, dispatches, and turns every batchirl::Error into a one-line
+// message and exit code 2.
+#include <cstdio>
+#include <exception>
+
+#include <CLI/CLI.hpp>
+
+#include "batchirl/cli/commands.h"
+#include "batchirl/core/error.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{"batchirl: batch inverse reinforcement learning and imitation learning"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", "batchirl 0.1.0");
+  batchirl::cli::add_env_commands(app);
+  batchirl::cli::add_data_commands(app);
+  batchirl::cli::add_demo_command(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    app.exit(e);
+    return 2;
+  } catch (const batchirl::Error& e) {
+    std::fprintf(stderr, "batchirl: error: %s\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "batchirl: internal error: %s\n", e.what());
+    return 3;
+  }
+  return 0;
+}

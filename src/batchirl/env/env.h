@@ -1,0 +1,58 @@
+// The environment interface: Gymnasium's reset/step semantics with terminated and truncated kept
+// apart (bootstrapping depends on it). Observations are float32, as Gymnasium returns them; the
+// internal state stays float64 and is never rebuilt from the observation.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <span>
+#include <string>
+#include <vector>
+
+namespace batchirl {
+
+struct EnvSpec {
+  std::string id;                 // Gymnasium id, e.g. "CartPole-v0"
+  int obs_dim = 0;                // length of the float32 observation
+  int state_dim = 0;              // length of the internal float64 state
+  int num_actions = 0;            // Discrete(n)
+  int max_episode_steps = 0;      // TimeLimit; 0 = none
+  double reward_threshold = 0.0;  // Gymnasium's "solved" mean return
+  std::vector<float> obs_low, obs_high;  // observation Box
+};
+
+struct StepResult {
+  double reward = 0.0;
+  bool terminated = false;  // the MDP reached a terminal state (no bootstrap)
+  bool truncated = false;   // the time limit ended the episode (bootstrap)
+};
+
+class Env {
+ public:
+  virtual ~Env() = default;
+  virtual const EnvSpec& spec() const = 0;
+
+  // reset(seed=seed): new generator from SeedSequence(seed), then the start state, as Gymnasium.
+  virtual void reset(uint64_t seed) = 0;
+  // reset() without a seed: continues the existing generator (seeded with 0 if none yet).
+  virtual void reset() = 0;
+  // One step of the dynamics plus the time limit. action must be in [0, num_actions).
+  virtual StepResult step(int action) = 0;
+
+  // The current observation (float32, obs_dim values).
+  virtual std::span<const float> observation() const = 0;
+  // The internal float64 state (state_dim values), and setting it (resets the step counter's
+  // meaning to "elapsed_steps" as given), for replaying reference rows.
+  virtual std::span<const double> state() const = 0;
+  virtual void set_state(std::span<const double> state, int elapsed_steps = 0) = 0;
+  virtual int elapsed_steps() const = 0;
+};
+
+// Creates an environment by Gymnasium id; throws Error listing the known ids if unknown.
+std::unique_ptr<Env> make_env(const std::string& id);
+// The registered ids, in a stable order.
+std::vector<std::string> env_ids();
+// The spec of an id without creating the environment.
+EnvSpec env_spec(const std::string& id);
+
+}  // namespace batchirl
