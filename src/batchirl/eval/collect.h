@@ -1,0 +1,15 @@
+// Recording demonstrations: roll a policy out in a simulator and keep every transition with
+// Gymnasium's terminated/truncated flags. Episode k starts from reset(seed = S + k).
+#pragma once
+
+#include "batchirl/data/dataset.h"
+#include "batchirl/env/env.h"
+#include "batchirl/eval/rollout.h"
+#include "batchirl/rl/policy.h"
+
+namespace batchirl {
+
+// settings.episodes episodes; greedy unless settings.stochastic.
+Dataset collect_episodes(Env& env, const Policy& policy, const RolloutSettings& settings);
+
+}  // namespace batchirl

@@ -1,0 +1,41 @@
+// Rolling a policy out in a simulator: evaluation returns, and demonstration collection. The
+// simulator is used only here (and in expert training): every learning stage is batch-only.
+// Episode k of a run with seed S starts from reset(seed = S + k), so a Python run with
+// env.reset(seed=S+k) sees the same start states.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "batchirl/env/env.h"
+#include "batchirl/rl/policy.h"
+
+namespace batchirl {
+
+struct RolloutSettings {
+  int episodes = 100;
+  uint64_t seed = 0;
+  // false: act greedily (argmax of π(·|s), ties to the lowest index); true: sample from π(·|s)
+  // with a Pcg64 seeded from `seed`. Greedy is the default for evaluation and demonstrations.
+  bool stochastic = false;
+  // A MixturePolicy picks one component per episode with probability λ_j (Abbeel & Ng), drawn
+  // from a Pcg64 seeded from `seed` + 1e9 so the start states do not depend on it.
+  bool mixture_per_episode = true;
+};
+
+struct ReturnStats {
+  std::vector<double> returns;
+  std::vector<int> lengths;
+  double mean = 0.0;
+  double std = 0.0;  // population standard deviation over episodes (numpy's default ddof=0)
+};
+
+ReturnStats rollout_returns(Env& env, const Policy& policy, const RolloutSettings& settings);
+
+// Summary of a vector of returns.
+ReturnStats summarize_returns(std::vector<double> returns, std::vector<int> lengths);
+
+// (R - R_random) / (R_expert - R_random); throws Error if the expert is not better than random.
+double normalized_return(double value, double random_value, double expert_value);
+
+}  // namespace batchirl
