@@ -1,7 +1,60 @@
+// `batchirl env ...`: verify a reference CSV against the Gymnasium-exact envs, list the envs.
+// (`env rollout` needs the dataset layer and is added there.)
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <memory>
+#include <string>
+
+#include <fmt/format.h>
+
 #include "batchirl/cli/commands.h"
+#include "batchirl/env/env.h"
+#include "batchirl/env/reference_replay.h"
 
 namespace batchirl::cli {
+namespace {
 
-void add_env_commands(CLI::App& app) { app.add_subcommand("env", "Environments (Gymnasium-exact)"); }
+struct VerifyOptions {
+  std::string env_id;
+  std::string file;
+};
+
+// Exit 0 when every row matches, 1 on mismatches; a malformed file throws Error (exit 2).
+void run_verify(const VerifyOptions& opt) {
+  const ReplayReport report = replay_reference_csv(opt.env_id, opt.file);
+  fmt::print("{}: {} rows checked, {} mismatches ({})\n", opt.file, report.rows_checked,
+             report.mismatches, opt.env_id);
+  for (const auto& m : report.first_mismatches) fmt::print("  {}\n", m);
+  std::fflush(stdout);
+  if (report.mismatches > 0) std::exit(1);
+}
+
+void run_list() {
+  fmt::print("{:<16} {:>7} {:>7} {:>9} {:>9}\n", "id", "obs_dim", "actions", "max_steps",
+             "threshold");
+  for (const auto& id : env_ids()) {
+    const EnvSpec s = env_spec(id);
+    fmt::print("{:<16} {:>7} {:>7} {:>9} {:>9}\n", s.id, s.obs_dim, s.num_actions,
+               s.max_episode_steps, s.reward_threshold);
+  }
+}
+
+}  // namespace
+
+void add_env_commands(CLI::App& app) {
+  CLI::App* env = app.add_subcommand("env", "Environments (Gymnasium-exact)");
+  env->require_subcommand(1);
+
+  auto verify_opt = std::make_shared<VerifyOptions>();
+  CLI::App* verify =
+      env->add_subcommand("verify", "Replay a Gymnasium reference CSV one step per row");
+  verify->add_option("--env", verify_opt->env_id, "Gymnasium id, e.g. CartPole-v1")->required();
+  verify->add_option("file", verify_opt->file, "reference CSV")->required();
+  verify->callback([verify_opt] { run_verify(*verify_opt); });
+
+  CLI::App* list = env->add_subcommand("list", "List the environments");
+  list->callback([] { run_list(); });
+}
 
 }  // namespace batchirl::cli

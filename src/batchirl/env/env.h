@@ -9,6 +9,8 @@
 #include <string>
 #include <vector>
 
+#include "batchirl/core/rng.h"
+
 namespace batchirl {
 
 struct EnvSpec {
@@ -34,9 +36,12 @@ class Env {
 
   // reset(seed=seed): new generator from SeedSequence(seed), then the start state, as Gymnasium.
   virtual void reset(uint64_t seed) = 0;
+  // The same for any SeedSequence, e.g. SeedSequence::from_decimal for seeds beyond 64 bits.
+  virtual void reset(const SeedSequence& seed) = 0;
   // reset() without a seed: continues the existing generator (seeded with 0 if none yet).
   virtual void reset() = 0;
-  // One step of the dynamics plus the time limit. action must be in [0, num_actions).
+  // One step of the dynamics plus the time limit. action must be in [0, num_actions), else
+  // Error. Stepping on after termination or truncation is allowed (the dynamics just continue).
   virtual StepResult step(int action) = 0;
 
   // The current observation (float32, obs_dim values).

@@ -1,0 +1,79 @@
+// The registered Gymnasium ids (gymnasium/envs/__init__.py at 3f0476a8): entry point, TimeLimit
+// and reward threshold, plus each env's observation Box.
+#include <cmath>
+#include <functional>
+#include <limits>
+
+#include <fmt/ranges.h>
+
+#include "batchirl/core/error.h"
+#include "batchirl/env/acrobot.h"
+#include "batchirl/env/cartpole.h"
+#include "batchirl/env/env.h"
+#include "batchirl/env/mountain_car.h"
+
+namespace batchirl {
+namespace {
+
+struct Registration {
+  EnvSpec spec;
+  std::function<std::unique_ptr<Env>(EnvSpec)> make;
+};
+
+const std::vector<Registration>& registry() {
+  static const std::vector<Registration> entries = [] {
+    const float inf = std::numeric_limits<float>::infinity();
+    auto cartpole = [&](std::string id, int steps, double threshold) {
+      const float x = static_cast<float>(CartPole::kXThreshold * 2);
+      const float th = static_cast<float>(CartPole::kThetaThreshold * 2);
+      EnvSpec s{std::move(id), 4, 4, 2, steps, threshold, {-x, -inf, -th, -inf}, {x, inf, th, inf}};
+      return Registration{s, [](EnvSpec sp) { return std::make_unique<CartPole>(std::move(sp)); }};
+    };
+    std::vector<Registration> r;
+    r.push_back(cartpole("CartPole-v0", 200, 195.0));
+    r.push_back(cartpole("CartPole-v1", 500, 475.0));
+    r.push_back(Registration{
+        EnvSpec{"MountainCar-v0",
+                2,
+                2,
+                3,
+                200,
+                -110.0,
+                {static_cast<float>(MountainCar::kMinPosition),
+                 static_cast<float>(-MountainCar::kMaxSpeed)},
+                {static_cast<float>(MountainCar::kMaxPosition),
+                 static_cast<float>(MountainCar::kMaxSpeed)}},
+        [](EnvSpec sp) { return std::make_unique<MountainCar>(std::move(sp)); }});
+    const float v1 = static_cast<float>(Acrobot::kMaxVel1);
+    const float v2 = static_cast<float>(Acrobot::kMaxVel2);
+    r.push_back(Registration{
+        EnvSpec{"Acrobot-v1", 6, 4, 3, 500, -100.0, {-1, -1, -1, -1, -v1, -v2}, {1, 1, 1, 1, v1, v2}},
+        [](EnvSpec sp) { return std::make_unique<Acrobot>(std::move(sp)); }});
+    return r;
+  }();
+  return entries;
+}
+
+const Registration& lookup(const std::string& id) {
+  for (const auto& r : registry()) {
+    if (r.spec.id == id) return r;
+  }
+  fail("unknown environment id '{}' (known: {})", id, fmt::join(env_ids(), ", "));
+}
+
+}  // namespace
+
+std::unique_ptr<Env> make_env(const std::string& id) {
+  const Registration& r = lookup(id);
+  return r.make(r.spec);
+}
+
+std::vector<std::string> env_ids() {
+  std::vector<std::string> ids;
+  for (const auto& r : registry()) ids.push_back(r.spec.id);
+  return ids;
+}
+
+EnvSpec env_spec(const std::string& id) { return lookup(id).spec; }
+
+}  // namespace batchirl
