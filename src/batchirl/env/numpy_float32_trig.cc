@@ -39,9 +39,8 @@ float sincos(float x, int offset) {
   if (!(std::fabs(x) <= (offset ? kCosLimit : kSinLimit))) {
     return offset ? std::cos(x) : std::sin(x);  // numpy falls back to libm here
   }
-  float q = x * kTwoOverPi;
-  q = q + kRoundMagic;
-  q = q - kRoundMagic;
+  // numpy writes x*(2/pi), +magic, -magic; GCC (fp-contract=fast) fuses the first two.
+  const float q = std::fma(x, kTwoOverPi, kRoundMagic) - kRoundMagic;
   float r = std::fma(q, kMinusHalfPiHigh, x);
   r = std::fma(q, kMinusHalfPiMid, r);
   r = std::fma(q, kMinusHalfPiLow, r);
