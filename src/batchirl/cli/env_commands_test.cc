@@ -1,0 +1,77 @@
+// `batchirl env verify|list` through the real binary: exit codes and messages.
+#include <sys/wait.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "batchirl/core/atomic_file.h"
+
+namespace batchirl {
+namespace {
+
+class EnvCliTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = std::filesystem::temp_directory_path() / ("batchirl_env_cli_" + std::to_string(::getpid()));
+    std::filesystem::create_directories(dir_);
+  }
+  void TearDown() override { std::filesystem::remove_all(dir_); }
+
+  // Runs the CLI with args; returns the exit code and leaves stdout+stderr in output_.
+  int run(const std::string& args) {
+    const std::string out = (dir_ / "out.txt").string();
+    const int status = std::system((std::string(BATCHIRL_CLI) + " " + args + " > " + out + " 2>&1").c_str());
+    output_ = read_text_file(out);
+    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  }
+
+  std::filesystem::path dir_;
+  std::string output_;
+};
+
+const std::string kData = std::string(BATCHIRL_TEST_DATA) + "/gymnasium/";
+
+TEST_F(EnvCliTest, VerifyGoodFileExitsZero) {
+  EXPECT_EQ(run("env verify --env CartPole-v1 " + kData + "CartPole-v1.csv"), 0) << output_;
+  EXPECT_NE(output_.find("339 rows checked, 0 mismatches"), std::string::npos) << output_;
+  EXPECT_EQ(run("env verify --env Acrobot-v1 " + kData + "Acrobot_edge.csv"), 0) << output_;
+}
+
+TEST_F(EnvCliTest, VerifyTamperedFileExitsOne) {
+  std::string text = read_text_file(kData + "CartPole-v1.csv");
+  // Change one next_state value of the first row (x' = 0.007826481104349402) in its last digit.
+  const std::string from = ",0.007826481104349402,";
+  const auto pos = text.find(from);
+  ASSERT_NE(pos, std::string::npos);
+  text.replace(pos, from.size(), ",0.007826481104349403,");
+  const std::string path = (dir_ / "tampered.csv").string();
+  write_text_atomically(path, text);
+  EXPECT_EQ(run("env verify --env CartPole-v1 " + path), 1) << output_;
+  EXPECT_NE(output_.find("339 rows checked, 1 mismatches"), std::string::npos) << output_;
+  EXPECT_NE(output_.find("line 2 (t=0, action 0): next_state_0"), std::string::npos) << output_;
+}
+
+TEST_F(EnvCliTest, VerifyMalformedFileExitsTwo) {
+  const std::string path = (dir_ / "bad.csv").string();
+  write_text_atomically(path, "t,state_0,state_1,action,reward,terminated,next_state_0,next_state_1,truncated\n"
+                              "0,-0.5,oops,1,-1.0,0,-0.5,0.0,0\n");
+  EXPECT_EQ(run("env verify --env MountainCar-v0 " + path), 2) << output_;
+  EXPECT_NE(output_.find("batchirl: error: " + path + ": line 2: column 'state_1'"),
+            std::string::npos)
+      << output_;
+  EXPECT_EQ(run("env verify --env Nope-v0 " + path), 2);
+  EXPECT_NE(output_.find("unknown environment id 'Nope-v0'"), std::string::npos) << output_;
+}
+
+TEST_F(EnvCliTest, ListPrintsEveryEnv) {
+  EXPECT_EQ(run("env list"), 0) << output_;
+  EXPECT_NE(output_.find("CartPole-v0"), std::string::npos);
+  EXPECT_NE(output_.find("Acrobot-v1"), std::string::npos);
+  EXPECT_NE(output_.find("-110"), std::string::npos) << output_;
+}
+
+}  // namespace
+}  // namespace batchirl
