@@ -1,12 +1,12 @@
 // `batchirl env ...`: verify a reference CSV against the Gymnasium-exact envs, list the envs.
 // (`env rollout` needs the dataset layer and is added there.)
+#include <fmt/format.h>
+
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <memory>
 #include <string>
-
-#include <fmt/format.h>
 
 #include "batchirl/cli/commands.h"
 #include "batchirl/env/env.h"

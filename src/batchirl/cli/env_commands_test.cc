@@ -1,11 +1,10 @@
 // `batchirl env verify|list` through the real binary: exit codes and messages.
+#include <gtest/gtest.h>
 #include <sys/wait.h>
 
 #include <cstdlib>
 #include <filesystem>
 #include <string>
-
-#include <gtest/gtest.h>
 
 #include "batchirl/core/atomic_file.h"
 
@@ -15,7 +14,8 @@ namespace {
 class EnvCliTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = std::filesystem::temp_directory_path() / ("batchirl_env_cli_" + std::to_string(::getpid()));
+    dir_ =
+        std::filesystem::temp_directory_path() / ("batchirl_env_cli_" + std::to_string(::getpid()));
     std::filesystem::create_directories(dir_);
   }
   void TearDown() override { std::filesystem::remove_all(dir_); }
@@ -23,7 +23,8 @@ class EnvCliTest : public ::testing::Test {
   // Runs the CLI with args; returns the exit code and leaves stdout+stderr in output_.
   int run(const std::string& args) {
     const std::string out = (dir_ / "out.txt").string();
-    const int status = std::system((std::string(BATCHIRL_CLI) + " " + args + " > " + out + " 2>&1").c_str());
+    const int status =
+        std::system((std::string(BATCHIRL_CLI) + " " + args + " > " + out + " 2>&1").c_str());
     output_ = read_text_file(out);
     return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   }
@@ -56,8 +57,10 @@ TEST_F(EnvCliTest, VerifyTamperedFileExitsOne) {
 
 TEST_F(EnvCliTest, VerifyMalformedFileExitsTwo) {
   const std::string path = (dir_ / "bad.csv").string();
-  write_text_atomically(path, "t,state_0,state_1,action,reward,terminated,next_state_0,next_state_1,truncated\n"
-                              "0,-0.5,oops,1,-1.0,0,-0.5,0.0,0\n");
+  write_text_atomically(
+      path,
+      "t,state_0,state_1,action,reward,terminated,next_state_0,next_state_1,truncated\n"
+      "0,-0.5,oops,1,-1.0,0,-0.5,0.0,0\n");
   EXPECT_EQ(run("env verify --env MountainCar-v0 " + path), 2) << output_;
   EXPECT_NE(output_.find("batchirl: error: " + path + ": line 2: column 'state_1'"),
             std::string::npos)

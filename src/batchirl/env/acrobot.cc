@@ -65,8 +65,12 @@ void Acrobot::observe_float64() {
 }
 
 void Acrobot::observe_float32(const std::array<float, 4>& s) {
-  obs_ = {numpy_cos_f32(s[0]), numpy_sin_f32(s[0]), numpy_cos_f32(s[1]), numpy_sin_f32(s[1]),
-          s[2],              s[3]};
+  obs_ = {numpy_cos_f32(s[0]),
+          numpy_sin_f32(s[0]),
+          numpy_cos_f32(s[1]),
+          numpy_sin_f32(s[1]),
+          s[2],
+          s[3]};
 }
 
 Acrobot::Augmented Acrobot::dsdt(const Augmented& s_augmented) {
@@ -77,17 +81,20 @@ Acrobot::Augmented Acrobot::dsdt(const Augmented& s_augmented) {
   const double theta1 = s_augmented[0], theta2 = s_augmented[1];
   const double dtheta1 = s_augmented[2], dtheta2 = s_augmented[3];
 
-  const double d1 =
-      m1 * pow2(lc1) + m2 * (pow2(l1) + pow2(lc2) + 2 * l1 * lc2 * std::cos(theta2)) + I1 + I2;
-  const double d2 = m2 * (pow2(lc2) + l1 * lc2 * std::cos(theta2)) + I2;
+  // Squares of the constants (0.25, 1.0) are exact, so pow and * agree there; only the squares of
+  // state-dependent values need pow's rounding.
+  const double lc1_sq = lc1 * lc1, lc2_sq = lc2 * lc2, l1_sq = l1 * l1;
+  // Each repeated call once (same value; libm calls are not merged by the compiler under errno).
+  const double cos_theta2 = std::cos(theta2), sin_theta2 = std::sin(theta2);
+  const double d1 = m1 * lc1_sq + m2 * (l1_sq + lc2_sq + 2 * l1 * lc2 * cos_theta2) + I1 + I2;
+  const double d2 = m2 * (lc2_sq + l1 * lc2 * cos_theta2) + I2;
   const double phi2 = m2 * lc2 * g * std::cos(theta1 + theta2 - pi / 2.0);
-  const double phi1 = -m2 * l1 * lc2 * pow2(dtheta2) * std::sin(theta2) -
-                      2 * m2 * l1 * lc2 * dtheta2 * dtheta1 * std::sin(theta2) +
+  const double phi1 = -m2 * l1 * lc2 * pow2(dtheta2) * sin_theta2 -
+                      2 * m2 * l1 * lc2 * dtheta2 * dtheta1 * sin_theta2 +
                       (m1 * lc1 + m2 * l1) * g * std::cos(theta1 - pi / 2) + phi2;
   // "book" variant (Gymnasium's default).
-  const double ddtheta2 =
-      (a + d2 / d1 * phi1 - m2 * l1 * lc2 * pow2(dtheta1) * std::sin(theta2) - phi2) /
-      (m2 * pow2(lc2) + I2 - pow2(d2) / d1);
+  const double ddtheta2 = (a + d2 / d1 * phi1 - m2 * l1 * lc2 * pow2(dtheta1) * sin_theta2 - phi2) /
+                          (m2 * lc2_sq + I2 - pow2(d2) / d1);
   const double ddtheta1 = -(d2 * ddtheta2 + phi1) / d1;
   return {dtheta1, dtheta2, ddtheta1, ddtheta2, 0.0};
 }

@@ -33,8 +33,9 @@ class Acrobot final : public ClassicControlEnv {
   // Internal (theta1, theta2, dtheta1, dtheta2).
   std::span<const double> state() const override { return state_; }
 
-  // Sets a float32 state the way reset() stores it (Gymnasium keeps reset's state as a float32
-  // array, so its observation's cos/sin are computed in float32 until the first step).
+  // Sets a float32 state the way reset() stores it. Gymnasium keeps reset's state as a float32
+  // array, so that observation's cos/sin are numpy's float32 ones (numpy_float32_trig.h, not
+  // glibc cosf/sinf) until the first step promotes the state to float64.
   void set_state_float32(std::span<const float> state, int elapsed_steps = 0);
 
  private:

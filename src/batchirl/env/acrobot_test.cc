@@ -1,8 +1,8 @@
 #include "batchirl/env/acrobot.h"
 
-#include <cmath>
-
 #include <gtest/gtest.h>
+
+#include <cmath>
 
 #include "batchirl/core/error.h"
 #include "batchirl/env/numpy_float32_trig.h"

@@ -1,8 +1,8 @@
 #include "batchirl/env/cartpole.h"
 
-#include <string>
-
 #include <gtest/gtest.h>
+
+#include <string>
 
 #include "batchirl/core/error.h"
 
@@ -33,7 +33,7 @@ TEST(CartPoleTest, TimeLimitTruncatesAtMaxEpisodeSteps) {
 TEST(CartPoleTest, CountsStepsFromReset) {
   CartPole env(env_spec("CartPole-v0"));
   env.reset(11);
-  // Keep the pole up by pushing towards the side it leans to; fall back to set_state if not.
+  // Keep the pole up by pushing towards the side it is falling to.
   int steps = 0;
   StepResult r;
   while (!r.truncated) {

@@ -14,12 +14,12 @@
 namespace batchirl {
 
 struct EnvSpec {
-  std::string id;                 // Gymnasium id, e.g. "CartPole-v0"
-  int obs_dim = 0;                // length of the float32 observation
-  int state_dim = 0;              // length of the internal float64 state
-  int num_actions = 0;            // Discrete(n)
-  int max_episode_steps = 0;      // TimeLimit; 0 = none
-  double reward_threshold = 0.0;  // Gymnasium's "solved" mean return
+  std::string id;                        // Gymnasium id, e.g. "CartPole-v0"
+  int obs_dim = 0;                       // length of the float32 observation
+  int state_dim = 0;                     // length of the internal float64 state
+  int num_actions = 0;                   // Discrete(n)
+  int max_episode_steps = 0;             // TimeLimit; 0 = none
+  double reward_threshold = 0.0;         // Gymnasium's "solved" mean return
   std::vector<float> obs_low, obs_high;  // observation Box
 };
 

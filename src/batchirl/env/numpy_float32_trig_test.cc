@@ -1,5 +1,7 @@
 #include "batchirl/env/numpy_float32_trig.h"
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
@@ -8,8 +10,6 @@
 #include <fstream>
 #include <string>
 #include <vector>
-
-#include <gtest/gtest.h>
 
 namespace batchirl {
 namespace {
@@ -21,9 +21,9 @@ TEST(NumpyFloat32TrigTest, KnownValues) {
     float x, cos, sin;
   };
   const Case cases[] = {
-      {1.0f, 0x1.14a28p-1f, 0x1.aed54ap-1f},         {-2.0f, -0x1.aa2264p-2f, -0x1.d18f6ep-1f},
-      {0.05f, 0x1.ff5c32p-1f, 0x1.996deap-5f},       {-0.1f, 0x1.fd713p-1f, -0x1.98eaeep-4f},
-      {3.0f, -0x1.fae04cp-1f, 0x1.210386p-3f},       {1e4f, -0x1.e780e8p-1f, -0x1.38f2fap-2f},
+      {1.0f, 0x1.14a28p-1f, 0x1.aed54ap-1f},   {-2.0f, -0x1.aa2264p-2f, -0x1.d18f6ep-1f},
+      {0.05f, 0x1.ff5c32p-1f, 0x1.996deap-5f}, {-0.1f, 0x1.fd713p-1f, -0x1.98eaeep-4f},
+      {3.0f, -0x1.fae04cp-1f, 0x1.210386p-3f}, {1e4f, -0x1.e780e8p-1f, -0x1.38f2fap-2f},
   };
   for (const auto& c : cases) {
     EXPECT_EQ(numpy_cos_f32(c.x), c.cos) << c.x;
@@ -38,8 +38,8 @@ TEST(NumpyFloat32TrigTest, KnownValues) {
 // Cross-check on 300k float32 values against the installed numpy, where it has the same SIMD
 // path (x86 with AVX2+FMA3); skipped without /usr/bin/python3 + numpy.
 TEST(NumpyFloat32TrigTest, MatchesInstalledNumpy) {
-  const auto dir = std::filesystem::temp_directory_path() /
-                   ("batchirl_trig_test_" + std::to_string(::getpid()));
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("batchirl_trig_test_" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
   const std::string bin = (dir / "trig.bin").string();
   const std::string script =
@@ -49,9 +49,11 @@ TEST(NumpyFloat32TrigTest, MatchesInstalledNumpy) {
       "r = np.random.default_rng(7)\n"
       "x = np.concatenate([r.uniform(-0.1, 0.1, 100000), r.uniform(-4, 4, 100000),\n"
       "                    r.uniform(-1e5, 1e5, 100000)]).astype(np.float32)\n"
-      "np.stack([x, np.cos(x), np.sin(x)], 1).astype(np.float32).tofile('" + bin + "')\n";
+      "np.stack([x, np.cos(x), np.sin(x)], 1).astype(np.float32).tofile('" +
+      bin + "')\n";
   std::ofstream(dir / "gen.py") << script;
-  const int rc = std::system(("/usr/bin/python3 " + (dir / "gen.py").string() + " 2>/dev/null").c_str());
+  const int rc =
+      std::system(("/usr/bin/python3 " + (dir / "gen.py").string() + " 2>/dev/null").c_str());
   if (rc != 0) {
     std::filesystem::remove_all(dir);
     GTEST_SKIP() << "no /usr/bin/python3 with numpy on an AVX2+FMA3 CPU";

@@ -1,13 +1,13 @@
 #include "batchirl/env/reference_replay.h"
 
+#include <fmt/ranges.h>
+
 #include <bit>
 #include <charconv>
 #include <map>
 #include <optional>
 #include <string_view>
 #include <utility>
-
-#include <fmt/ranges.h>
 
 #include "batchirl/core/atomic_file.h"
 #include "batchirl/core/error.h"
@@ -48,8 +48,8 @@ std::vector<int> vector_columns(const std::map<std::string, int, std::less<>>& i
   std::vector<int> cols;
   for (int i = 0; i < width; ++i) {
     auto it = index.find(prefix + std::to_string(i));
-    require(it != index.end(), "{}: missing column '{}{}' ({} has {} {}* values)", where, prefix,
-            i, env_id, width, prefix);
+    require(it != index.end(), "{}: missing column '{}{}' ({} has {} {}* values)", where, prefix, i,
+            env_id, width, prefix);
     cols.push_back(it->second);
   }
   require(present == width, "{}: {} '{}*' columns, but {} has width {}", where, present, prefix,
@@ -123,7 +123,9 @@ class Row {
   std::string where_;
 };
 
-bool same_bits(double a, double b) { return std::bit_cast<uint64_t>(a) == std::bit_cast<uint64_t>(b); }
+bool same_bits(double a, double b) {
+  return std::bit_cast<uint64_t>(a) == std::bit_cast<uint64_t>(b);
+}
 
 // The values as float32 if every one is exactly a float32, else nullopt.
 std::optional<std::vector<float>> as_float32(const std::vector<double>& values) {
@@ -156,8 +158,8 @@ ReplayReport replay_reference_csv(Env& env, const std::string& path, std::size_t
   for (std::size_t li = 1; li < lines.size(); ++li) {
     const std::string where = fmt::format("{}: line {}", path, li + 1);
     std::vector<std::string_view> fields = split(lines[li], ',');
-    require(fields.size() == names.size(), "{}: {} fields, the header has {}", where,
-            fields.size(), names.size());
+    require(fields.size() == names.size(), "{}: {} fields, the header has {}", where, fields.size(),
+            names.size());
     const Row row(std::move(fields), names, where);
 
     const int t = row.integer(cols.t);
@@ -176,7 +178,8 @@ ReplayReport replay_reference_csv(Env& env, const std::string& path, std::size_t
 
     std::vector<std::string> diffs;
     auto compare = [&](const std::string& name, double got, double want) {
-      if (!same_bits(got, want)) diffs.push_back(fmt::format("{} = {} (expected {})", name, got, want));
+      if (!same_bits(got, want))
+        diffs.push_back(fmt::format("{} = {} (expected {})", name, got, want));
     };
     auto compare_obs = [&](const char* prefix, const std::vector<double>& want) {
       const auto got = env.observation();
@@ -211,8 +214,8 @@ ReplayReport replay_reference_csv(Env& env, const std::string& path, std::size_t
     if (!diffs.empty()) {
       ++report.mismatches;
       if (report.first_mismatches.size() < max_reported) {
-        report.first_mismatches.push_back(
-            fmt::format("line {} (t={}, action {}): {}", li + 1, t, action, fmt::join(diffs, ", ")));
+        report.first_mismatches.push_back(fmt::format("line {} (t={}, action {}): {}", li + 1, t,
+                                                      action, fmt::join(diffs, ", ")));
       }
     }
   }

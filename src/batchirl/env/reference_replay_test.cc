@@ -1,10 +1,10 @@
 #include "batchirl/env/reference_replay.h"
 
+#include <gtest/gtest.h>
+
 #include <filesystem>
 #include <fstream>
 #include <string>
-
-#include <gtest/gtest.h>
 
 #include "batchirl/core/atomic_file.h"
 #include "batchirl/core/error.h"
@@ -24,9 +24,12 @@ struct RefFile {
 // edge files counted from the files themselves).
 TEST(ReferenceReplayTest, EveryRowOfEveryReferenceFileMatches) {
   const RefFile files[] = {
-      {"CartPole-v0", "CartPole-v0.csv", 380},   {"CartPole-v1", "CartPole-v1.csv", 339},
-      {"CartPole-v1", "CartPole_edge.csv", 42},  {"MountainCar-v0", "MountainCar-v0.csv", 8447},
-      {"MountainCar-v0", "MountainCar_edge.csv", 242}, {"Acrobot-v1", "Acrobot-v1.csv", 9954},
+      {"CartPole-v0", "CartPole-v0.csv", 380},
+      {"CartPole-v1", "CartPole-v1.csv", 339},
+      {"CartPole-v1", "CartPole_edge.csv", 42},
+      {"MountainCar-v0", "MountainCar-v0.csv", 8447},
+      {"MountainCar-v0", "MountainCar_edge.csv", 242},
+      {"Acrobot-v1", "Acrobot-v1.csv", 9954},
       {"Acrobot-v1", "Acrobot_edge.csv", 35},
   };
   for (const auto& f : files) {
@@ -75,7 +78,8 @@ TEST_F(ReplayBadFileTest, TamperedValueIsAMismatchNotAnError) {
   // One real MountainCar row with next_state_1 changed in its last digit.
   const std::string path = write(
       "tampered.csv",
-      kMcHeader + "0,0,-0.5126969126159912,0.0,2,-1.0,0,-0.5117786620125903,0.0009182506034009008,0\n");
+      kMcHeader +
+          "0,0,-0.5126969126159912,0.0,2,-1.0,0,-0.5117786620125903,0.0009182506034009008,0\n");
   const ReplayReport r = replay_reference_csv("MountainCar-v0", path);
   EXPECT_EQ(r.rows_checked, 1);
   EXPECT_EQ(r.mismatches, 1);
@@ -94,18 +98,17 @@ TEST_F(ReplayBadFileTest, HeaderOnly) {
 }
 
 TEST_F(ReplayBadFileTest, MissingColumn) {
-  const std::string msg = error_of(
-      "MountainCar-v0",
-      "episode,t,state_0,state_1,action,terminated,next_state_0,next_state_1,truncated\n"
-      "0,0,-0.5,0.0,2,0,-0.49,0.001,0\n");
+  const std::string msg =
+      error_of("MountainCar-v0",
+               "episode,t,state_0,state_1,action,terminated,next_state_0,next_state_1,truncated\n"
+               "0,0,-0.5,0.0,2,0,-0.49,0.001,0\n");
   EXPECT_NE(msg.find("line 1"), std::string::npos) << msg;
   EXPECT_NE(msg.find("missing column 'reward'"), std::string::npos) << msg;
 }
 
 TEST_F(ReplayBadFileTest, WrongStateWidthForEnv) {
   // A CartPole file (4 state values) replayed as MountainCar (2).
-  const std::string msg =
-      error_of("MountainCar-v0", read_text_file(kDir + "CartPole-v0.csv"));
+  const std::string msg = error_of("MountainCar-v0", read_text_file(kDir + "CartPole-v0.csv"));
   EXPECT_NE(msg.find("line 1"), std::string::npos) << msg;
   EXPECT_NE(msg.find("'state_*'"), std::string::npos) << msg;
   // A MountainCar file replayed as CartPole lacks state_2.
@@ -114,9 +117,10 @@ TEST_F(ReplayBadFileTest, WrongStateWidthForEnv) {
 }
 
 TEST_F(ReplayBadFileTest, WrongObsWidth) {
-  const std::string msg = error_of(
-      "MountainCar-v0", "t,state_0,state_1,action,reward,terminated,next_state_0,next_state_1,"
-                        "truncated,obs_0\n0,-0.5,0.0,2,-1.0,0,-0.49,0.001,0,-0.5\n");
+  const std::string msg =
+      error_of("MountainCar-v0",
+               "t,state_0,state_1,action,reward,terminated,next_state_0,next_state_1,"
+               "truncated,obs_0\n0,-0.5,0.0,2,-1.0,0,-0.49,0.001,0,-0.5\n");
   EXPECT_NE(msg.find("missing column 'obs_1'"), std::string::npos) << msg;
 }
 
@@ -134,14 +138,17 @@ TEST_F(ReplayBadFileTest, NonNumber) {
   const std::string msg2 =
       error_of("MountainCar-v0", kMcHeader + "0,0,-0.5,0.0,2,-1.0,0,-0.49x,0.001,0\n");
   EXPECT_NE(msg2.find("line 2: column 'next_state_0'"), std::string::npos) << msg2;
-  const std::string msg3 = error_of("MountainCar-v0", kMcHeader + "0,0,-0.5,,2,-1.0,0,-0.49,0.001,0\n");
+  const std::string msg3 =
+      error_of("MountainCar-v0", kMcHeader + "0,0,-0.5,,2,-1.0,0,-0.49,0.001,0\n");
   EXPECT_NE(msg3.find("line 2: column 'state_1'"), std::string::npos) << msg3;
 }
 
 TEST_F(ReplayBadFileTest, BadBooleanAndAction) {
-  const std::string msg = error_of("MountainCar-v0", kMcHeader + "0,0,-0.5,0.0,2,-1.0,2,-0.49,0.001,0\n");
+  const std::string msg =
+      error_of("MountainCar-v0", kMcHeader + "0,0,-0.5,0.0,2,-1.0,2,-0.49,0.001,0\n");
   EXPECT_NE(msg.find("line 2: column 'terminated': '2' is not 0 or 1"), std::string::npos) << msg;
-  const std::string msg2 = error_of("MountainCar-v0", kMcHeader + "0,0,-0.5,0.0,3,-1.0,0,-0.49,0.001,0\n");
+  const std::string msg2 =
+      error_of("MountainCar-v0", kMcHeader + "0,0,-0.5,0.0,3,-1.0,0,-0.49,0.001,0\n");
   EXPECT_NE(msg2.find("line 2: column 'action': 3 is out of range [0, 3) for MountainCar-v0"),
             std::string::npos)
       << msg2;

@@ -1,10 +1,10 @@
 // The registered Gymnasium ids (gymnasium/envs/__init__.py at 3f0476a8): entry point, TimeLimit
 // and reward threshold, plus each env's observation Box.
+#include <fmt/ranges.h>
+
 #include <cmath>
 #include <functional>
 #include <limits>
-
-#include <fmt/ranges.h>
 
 #include "batchirl/core/error.h"
 #include "batchirl/env/acrobot.h"
@@ -32,22 +32,23 @@ const std::vector<Registration>& registry() {
     std::vector<Registration> r;
     r.push_back(cartpole("CartPole-v0", 200, 195.0));
     r.push_back(cartpole("CartPole-v1", 500, 475.0));
-    r.push_back(Registration{
-        EnvSpec{"MountainCar-v0",
-                2,
-                2,
-                3,
-                200,
-                -110.0,
-                {static_cast<float>(MountainCar::kMinPosition),
-                 static_cast<float>(-MountainCar::kMaxSpeed)},
-                {static_cast<float>(MountainCar::kMaxPosition),
-                 static_cast<float>(MountainCar::kMaxSpeed)}},
-        [](EnvSpec sp) { return std::make_unique<MountainCar>(std::move(sp)); }});
+    r.push_back(
+        Registration{EnvSpec{"MountainCar-v0",
+                             2,
+                             2,
+                             3,
+                             200,
+                             -110.0,
+                             {static_cast<float>(MountainCar::kMinPosition),
+                              static_cast<float>(-MountainCar::kMaxSpeed)},
+                             {static_cast<float>(MountainCar::kMaxPosition),
+                              static_cast<float>(MountainCar::kMaxSpeed)}},
+                     [](EnvSpec sp) { return std::make_unique<MountainCar>(std::move(sp)); }});
     const float v1 = static_cast<float>(Acrobot::kMaxVel1);
     const float v2 = static_cast<float>(Acrobot::kMaxVel2);
     r.push_back(Registration{
-        EnvSpec{"Acrobot-v1", 6, 4, 3, 500, -100.0, {-1, -1, -1, -1, -v1, -v2}, {1, 1, 1, 1, v1, v2}},
+        EnvSpec{
+            "Acrobot-v1", 6, 4, 3, 500, -100.0, {-1, -1, -1, -1, -v1, -v2}, {1, 1, 1, 1, v1, v2}},
         [](EnvSpec sp) { return std::make_unique<Acrobot>(std::move(sp)); }});
     return r;
   }();

@@ -1,3 +1,5 @@
+#include <gtest/gtest.h>
+
 #include <algorithm>
 #include <bit>
 #include <charconv>
@@ -7,8 +9,6 @@
 #include <string>
 #include <vector>
 
-#include <gtest/gtest.h>
-
 #include "batchirl/core/error.h"
 #include "batchirl/core/rng.h"
 #include "batchirl/env/env.h"
@@ -17,16 +17,16 @@ namespace batchirl {
 namespace {
 
 TEST(EnvRegistryTest, IdsAndSpecs) {
-  EXPECT_EQ(env_ids(),
-            (std::vector<std::string>{"CartPole-v0", "CartPole-v1", "MountainCar-v0", "Acrobot-v1"}));
+  EXPECT_EQ(env_ids(), (std::vector<std::string>{"CartPole-v0", "CartPole-v1", "MountainCar-v0",
+                                                 "Acrobot-v1"}));
   struct Want {
     const char* id;
     int obs, state, actions, steps;
     double threshold;
   };
-  for (const Want& w : {Want{"CartPole-v0", 4, 4, 2, 200, 195.0}, Want{"CartPole-v1", 4, 4, 2, 500, 475.0},
-                        Want{"MountainCar-v0", 2, 2, 3, 200, -110.0},
-                        Want{"Acrobot-v1", 6, 4, 3, 500, -100.0}}) {
+  for (const Want& w :
+       {Want{"CartPole-v0", 4, 4, 2, 200, 195.0}, Want{"CartPole-v1", 4, 4, 2, 500, 475.0},
+        Want{"MountainCar-v0", 2, 2, 3, 200, -110.0}, Want{"Acrobot-v1", 6, 4, 3, 500, -100.0}}) {
     const EnvSpec s = env_spec(w.id);
     EXPECT_EQ(s.id, w.id);
     EXPECT_EQ(s.obs_dim, w.obs);
@@ -73,7 +73,9 @@ double parse(const std::string& s) {
   return v;
 }
 
-bool same_bits(double a, double b) { return std::bit_cast<uint64_t>(a) == std::bit_cast<uint64_t>(b); }
+bool same_bits(double a, double b) {
+  return std::bit_cast<uint64_t>(a) == std::bit_cast<uint64_t>(b);
+}
 
 // resets.csv: reset(seed=N) and then a seedless reset(), 55 seeds up to 10^20, per env; the
 // state bit for bit and the float32 observation (for Acrobot: numpy's float32 cos/sin).
@@ -82,7 +84,9 @@ TEST(EnvRegistryTest, ResetsMatchGymnasiumForEverySeed) {
   ASSERT_TRUE(in);
   std::string line;
   std::getline(in, line);
-  ASSERT_EQ(line, "env,seed,second_reset,state_0,state_1,state_2,state_3,obs_0,obs_1,obs_2,obs_3,obs_4,obs_5");
+  ASSERT_EQ(
+      line,
+      "env,seed,second_reset,state_0,state_1,state_2,state_3,obs_0,obs_1,obs_2,obs_3,obs_4,obs_5");
   const std::map<std::string, std::string> ids = {
       {"CartPole", "CartPole-v1"}, {"MountainCar", "MountainCar-v0"}, {"Acrobot", "Acrobot-v1"}};
   std::map<std::string, std::unique_ptr<Env>> by_decimal, by_u64;
@@ -97,7 +101,8 @@ TEST(EnvRegistryTest, ResetsMatchGymnasiumForEverySeed) {
     if (!env64) env64 = make_env(id);
     const bool second = f[2] == "1";
     uint64_t seed64 = 0;
-    const bool fits = std::from_chars(f[1].data(), f[1].data() + f[1].size(), seed64).ec == std::errc();
+    const bool fits =
+        std::from_chars(f[1].data(), f[1].data() + f[1].size(), seed64).ec == std::errc();
     if (!second) {
       env->reset(SeedSequence::from_decimal(f[1]));
       if (fits) {
