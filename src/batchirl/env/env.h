@@ -9,15 +9,17 @@
 #include <string>
 #include <vector>
 
+#include "batchirl/core/rng.h"
+
 namespace batchirl {
 
 struct EnvSpec {
-  std::string id;                 // Gymnasium id, e.g. "CartPole-v0"
-  int obs_dim = 0;                // length of the float32 observation
-  int state_dim = 0;              // length of the internal float64 state
-  int num_actions = 0;            // Discrete(n)
-  int max_episode_steps = 0;      // TimeLimit; 0 = none
-  double reward_threshold = 0.0;  // Gymnasium's "solved" mean return
+  std::string id;                        // Gymnasium id, e.g. "CartPole-v0"
+  int obs_dim = 0;                       // length of the float32 observation
+  int state_dim = 0;                     // length of the internal float64 state
+  int num_actions = 0;                   // Discrete(n)
+  int max_episode_steps = 0;             // TimeLimit; 0 = none
+  double reward_threshold = 0.0;         // Gymnasium's "solved" mean return
   std::vector<float> obs_low, obs_high;  // observation Box
 };
 
@@ -34,9 +36,12 @@ class Env {
 
   // reset(seed=seed): new generator from SeedSequence(seed), then the start state, as Gymnasium.
   virtual void reset(uint64_t seed) = 0;
+  // The same for any SeedSequence, e.g. SeedSequence::from_decimal for seeds beyond 64 bits.
+  virtual void reset(const SeedSequence& seed) = 0;
   // reset() without a seed: continues the existing generator (seeded with 0 if none yet).
   virtual void reset() = 0;
-  // One step of the dynamics plus the time limit. action must be in [0, num_actions).
+  // One step of the dynamics plus the time limit. action must be in [0, num_actions), else
+  // Error. Stepping on after termination or truncation is allowed (the dynamics just continue).
   virtual StepResult step(int action) = 0;
 
   // The current observation (float32, obs_dim values).
