@@ -16,15 +16,14 @@ SumTree::SumTree(std::size_t capacity) : capacity_(capacity) {
   require(capacity >= 1, "sum tree: capacity must be at least 1 (got 0)");
   require(capacity <= (std::size_t{1} << 40), "sum tree: capacity {} is too large", capacity);
   leaves_ = std::bit_ceil(capacity);
-  sum_.assign(2 * leaves_, 0.0);
-  min_.assign(2 * leaves_, kEmpty);
+  nodes_.assign(2 * leaves_, Node{0.0, kEmpty});
 }
 
 void SumTree::refresh_up(std::size_t node) {
   // Recompute each parent from its children (rather than adding a delta) so rounding cannot drift.
   for (node >>= 1; node >= 1; node >>= 1) {
-    sum_[node] = sum_[2 * node] + sum_[2 * node + 1];
-    min_[node] = std::min(min_[2 * node], min_[2 * node + 1]);
+    nodes_[node].sum = nodes_[2 * node].sum + nodes_[2 * node + 1].sum;
+    nodes_[node].min = std::min(nodes_[2 * node].min, nodes_[2 * node + 1].min);
   }
 }
 
@@ -33,16 +32,14 @@ void SumTree::set(std::size_t i, double priority) {
   require(std::isfinite(priority) && priority >= 0.0,
           "sum tree: priority at index {} must be finite and >= 0 (got {})", i, priority);
   std::size_t node = leaves_ + i;
-  sum_[node] = priority;
-  min_[node] = priority;
+  nodes_[node] = Node{priority, priority};
   refresh_up(node);
 }
 
 void SumTree::clear(std::size_t i) {
   require(i < capacity_, "sum tree: index {} out of range [0, {})", i, capacity_);
   std::size_t node = leaves_ + i;
-  sum_[node] = 0.0;
-  min_[node] = kEmpty;
+  nodes_[node] = Node{0.0, kEmpty};
   refresh_up(node);
 }
 
@@ -54,24 +51,24 @@ void SumTree::assign(std::span<const double> priorities) {
     require(std::isfinite(p) && p >= 0.0,
             "sum tree: priority at index {} must be finite and >= 0 (got {})", i, p);
   }
-  std::fill(sum_.begin(), sum_.end(), 0.0);
-  std::fill(min_.begin(), min_.end(), kEmpty);
-  std::copy(priorities.begin(), priorities.end(), sum_.begin() + leaves_);
-  std::copy(priorities.begin(), priorities.end(), min_.begin() + leaves_);
+  std::fill(nodes_.begin(), nodes_.end(), Node{0.0, kEmpty});
+  for (std::size_t i = 0; i < priorities.size(); ++i) {
+    nodes_[leaves_ + i] = Node{priorities[i], priorities[i]};
+  }
   for (std::size_t node = leaves_ - 1; node >= 1; --node) {
-    sum_[node] = sum_[2 * node] + sum_[2 * node + 1];
-    min_[node] = std::min(min_[2 * node], min_[2 * node + 1]);
+    nodes_[node].sum = nodes_[2 * node].sum + nodes_[2 * node + 1].sum;
+    nodes_[node].min = std::min(nodes_[2 * node].min, nodes_[2 * node + 1].min);
   }
 }
 
 double SumTree::get(std::size_t i) const {
   require(i < capacity_, "sum tree: index {} out of range [0, {})", i, capacity_);
-  return sum_[leaves_ + i];
+  return nodes_[leaves_ + i].sum;
 }
 
 bool SumTree::occupied(std::size_t i) const {
   require(i < capacity_, "sum tree: index {} out of range [0, {})", i, capacity_);
-  return min_[leaves_ + i] != kEmpty;
+  return nodes_[leaves_ + i].min != kEmpty;
 }
 
 std::size_t SumTree::find(double mass) const {
@@ -79,8 +76,8 @@ std::size_t SumTree::find(double mass) const {
   require(!std::isnan(mass), "sum tree: search mass is NaN");
   std::size_t node = 1;
   while (node < leaves_) {
-    double left = sum_[2 * node];
-    double right = sum_[2 * node + 1];
+    double left = nodes_[2 * node].sum;
+    double right = nodes_[2 * node + 1].sum;
     // Go left when the mass falls there, or when rounding pushed it past a right side of zero;
     // never descend into a subtree of zero mass, so the leaf found always has positive priority.
     if (left > 0.0 && (mass < left || right <= 0.0)) {

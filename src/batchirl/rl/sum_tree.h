@@ -25,9 +25,9 @@ class SumTree {
 
   double get(std::size_t i) const;
   bool occupied(std::size_t i) const;
-  double total() const { return sum_[1]; }
+  double total() const { return nodes_[1].sum; }
   // Smallest priority over occupied leaves; +infinity when none is occupied.
-  double min() const { return min_[1]; }
+  double min() const { return nodes_[1].min; }
 
   // The leaf i whose cumulative interval [prefix(i), prefix(i) + p_i) holds mass, skipping
   // zero-priority leaves. mass outside [0, total()) (rounding) maps to the nearest positive leaf.
@@ -39,10 +39,13 @@ class SumTree {
 
   std::size_t capacity_;
   std::size_t leaves_;  // capacity_ rounded up to a power of two
-  // Heap layout: node 1 is the root, node k has children 2k and 2k+1, leaves at [leaves_, 2
-  // leaves_).
-  std::vector<double> sum_;
-  std::vector<double> min_;
+  // Heap layout: node 1 is the root, node k has children 2k and 2k+1, leaves from leaves_ on.
+  // Sum and min side by side: an update touches one cache line per level, not two.
+  struct Node {
+    double sum;
+    double min;
+  };
+  std::vector<Node> nodes_;
 };
 
 }  // namespace batchirl::rl
