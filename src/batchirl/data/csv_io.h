@@ -1,0 +1,26 @@
+// batchirl's plain CSV layout for demonstrations: one transition per line, easy to write from any
+// tool and to read by eye. Format (documented in the README):
+//   # key=value lines (optional): env_id, action_kind (discrete|continuous), num_actions
+//   episode,t,obs_0..obs_{d-1},action,reward,terminated,truncated,next_obs_0..next_obs_{d-1}
+// Continuous datasets use action_0..action_{k-1} in place of action.
+#pragma once
+
+#include <filesystem>
+#include <string>
+
+#include "batchirl/data/dataset.h"
+
+namespace batchirl {
+
+// Columns may come in any order; unknown columns are ignored. Rows of one episode must be
+// contiguous with t increasing by 1; terminated/truncated may be set only on an episode's last
+// row (an episode with neither is stored as truncated). Without num_actions, it is max + 1.
+// Errors name the file, line and column.
+Dataset read_csv(const std::filesystem::path& path);
+
+// The CSV text of a dataset (floats in shortest round-trip form, so reading it back is exact).
+std::string to_csv(const Dataset& dataset);
+// Writes to_csv(dataset) atomically.
+void write_csv(const std::filesystem::path& path, const Dataset& dataset);
+
+}  // namespace batchirl

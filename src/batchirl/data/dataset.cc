@@ -1,0 +1,174 @@
+#include "batchirl/data/dataset.h"
+
+#include <algorithm>
+#include <numeric>
+
+#include "batchirl/core/error.h"
+
+namespace batchirl {
+
+const char* action_kind_name(ActionKind kind) {
+  return kind == ActionKind::kDiscrete ? "discrete" : "continuous";
+}
+
+ActionKind parse_action_kind(const std::string& name) {
+  if (name == "discrete") return ActionKind::kDiscrete;
+  if (name == "continuous") return ActionKind::kContinuous;
+  fail("unknown action kind '{}' (expected 'discrete' or 'continuous')", name);
+}
+
+int Dataset::act_dim() const {
+  return action_kind == ActionKind::kDiscrete ? 1 : static_cast<int>(continuous_actions.cols());
+}
+
+std::vector<int64_t> Dataset::episode_lengths() const {
+  std::vector<int64_t> lengths(num_episodes());
+  for (int e = 0; e < num_episodes(); ++e) lengths[e] = episode_length(e);
+  return lengths;
+}
+
+double Dataset::episode_return(int e) const {
+  return std::accumulate(rewards.begin() + episode_begin(e), rewards.begin() + episode_end(e), 0.0);
+}
+
+std::vector<double> Dataset::episode_returns() const {
+  std::vector<double> returns(num_episodes());
+  for (int e = 0; e < num_episodes(); ++e) returns[e] = episode_return(e);
+  return returns;
+}
+
+namespace {
+
+// Appends the rows of src below those of dst (both row-major, same width or dst empty).
+void append_rows(RowMatrixF& dst, const RowMatrixF& src) {
+  const Eigen::Index old_rows = dst.rows();
+  if (old_rows == 0) {
+    dst = src;
+    return;
+  }
+  dst.conservativeResize(old_rows + src.rows(), Eigen::NoChange);
+  dst.bottomRows(src.rows()) = src;
+}
+
+}  // namespace
+
+void Dataset::append_episode(const Episode& ep) {
+  const Eigen::Index t = ep.observations.rows();
+  require(t > 0, "append_episode: empty episode");
+  require(ep.next_observations.rows() == t && ep.next_observations.cols() == ep.observations.cols(),
+          "append_episode: next_observations is {}x{}, observations {}x{}",
+          ep.next_observations.rows(), ep.next_observations.cols(), t, ep.observations.cols());
+  require(static_cast<Eigen::Index>(ep.rewards.size()) == t,
+          "append_episode: {} rewards for {} observations", ep.rewards.size(), t);
+  if (num_transitions() > 0 || observations.cols() > 0) {
+    require(ep.observations.cols() == observations.cols(),
+            "append_episode: obs_dim {} differs from the dataset's {}", ep.observations.cols(),
+            observations.cols());
+  }
+  if (action_kind == ActionKind::kDiscrete) {
+    require(static_cast<Eigen::Index>(ep.actions.size()) == t && ep.continuous_actions.size() == 0,
+            "append_episode: a discrete dataset needs {} discrete actions (got {}, and {} "
+            "continuous values)",
+            t, ep.actions.size(), ep.continuous_actions.size());
+  } else {
+    require(ep.continuous_actions.rows() == t && ep.actions.empty(),
+            "append_episode: a continuous dataset needs {} action rows (got {}, and {} discrete)",
+            t, ep.continuous_actions.rows(), ep.actions.size());
+    if (num_transitions() > 0) {
+      require(ep.continuous_actions.cols() == continuous_actions.cols(),
+              "append_episode: act_dim {} differs from the dataset's {}",
+              ep.continuous_actions.cols(), continuous_actions.cols());
+    }
+  }
+  if (observations.rows() == 0) observations.resize(0, ep.observations.cols());
+  if (next_observations.rows() == 0) next_observations.resize(0, ep.observations.cols());
+  append_rows(observations, ep.observations);
+  append_rows(next_observations, ep.next_observations);
+  if (action_kind == ActionKind::kDiscrete) {
+    actions.insert(actions.end(), ep.actions.begin(), ep.actions.end());
+  } else {
+    append_rows(continuous_actions, ep.continuous_actions);
+  }
+  rewards.insert(rewards.end(), ep.rewards.begin(), ep.rewards.end());
+  terminated.insert(terminated.end(), t, 0);
+  truncated.insert(truncated.end(), t, 0);
+  terminated.back() = ep.terminated ? 1 : 0;
+  // Neither flag: the episode was cut off, which is a truncation for bootstrapping purposes.
+  truncated.back() = (ep.truncated || !ep.terminated) ? 1 : 0;
+  if (episode_starts.empty()) episode_starts.push_back(0);
+  episode_starts.push_back(num_transitions());
+}
+
+Episode Dataset::episode(int e) const {
+  require(e >= 0 && e < num_episodes(), "episode {} out of range [0, {})", e, num_episodes());
+  const int64_t b = episode_begin(e), t = episode_length(e);
+  Episode ep;
+  ep.observations = observations.middleRows(b, t);
+  ep.next_observations = next_observations.middleRows(b, t);
+  if (action_kind == ActionKind::kDiscrete) {
+    ep.actions.assign(actions.begin() + b, actions.begin() + b + t);
+  } else {
+    ep.continuous_actions = continuous_actions.middleRows(b, t);
+  }
+  ep.rewards.assign(rewards.begin() + b, rewards.begin() + b + t);
+  ep.terminated = terminated[b + t - 1] != 0;
+  ep.truncated = truncated[b + t - 1] != 0;
+  return ep;
+}
+
+Dataset Dataset::empty_like() const {
+  Dataset out;
+  out.env_id = env_id;
+  out.action_kind = action_kind;
+  out.num_actions = num_actions;
+  out.observations.resize(0, observations.cols());
+  out.next_observations.resize(0, observations.cols());
+  if (action_kind == ActionKind::kContinuous) out.continuous_actions.resize(0, act_dim());
+  return out;
+}
+
+Dataset Dataset::subset(std::span<const int> episode_ids) const {
+  Dataset out = empty_like();
+  int64_t total = 0;
+  for (int e : episode_ids) {
+    require(e >= 0 && e < num_episodes(), "subset: episode {} out of range [0, {})", e,
+            num_episodes());
+    total += episode_length(e);
+  }
+  // Copy row blocks straight into preallocated storage: subsets are taken once per split/fold
+  // and can be large.
+  const int d = obs_dim();
+  out.observations.resize(total, d);
+  out.next_observations.resize(total, d);
+  if (action_kind == ActionKind::kContinuous) out.continuous_actions.resize(total, act_dim());
+  out.actions.reserve(action_kind == ActionKind::kDiscrete ? total : 0);
+  out.rewards.reserve(total);
+  out.terminated.reserve(total);
+  out.truncated.reserve(total);
+  out.episode_starts.reserve(episode_ids.size() + 1);
+  int64_t row = 0;
+  for (int e : episode_ids) {
+    const int64_t b = episode_begin(e), t = episode_length(e);
+    out.observations.middleRows(row, t) = observations.middleRows(b, t);
+    out.next_observations.middleRows(row, t) = next_observations.middleRows(b, t);
+    if (action_kind == ActionKind::kDiscrete) {
+      out.actions.insert(out.actions.end(), actions.begin() + b, actions.begin() + b + t);
+    } else {
+      out.continuous_actions.middleRows(row, t) = continuous_actions.middleRows(b, t);
+    }
+    out.rewards.insert(out.rewards.end(), rewards.begin() + b, rewards.begin() + b + t);
+    out.terminated.insert(out.terminated.end(), terminated.begin() + b, terminated.begin() + b + t);
+    out.truncated.insert(out.truncated.end(), truncated.begin() + b, truncated.begin() + b + t);
+    row += t;
+    out.episode_starts.push_back(row);
+  }
+  return out;
+}
+
+Dataset Dataset::first_n_episodes(int n) const {
+  std::vector<int> ids(std::max(0, std::min(n, num_episodes())));
+  std::iota(ids.begin(), ids.end(), 0);
+  return subset(ids);
+}
+
+}  // namespace batchirl

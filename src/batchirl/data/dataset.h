@@ -1,0 +1,81 @@
+// The in-memory demonstration set: episodes stored flat and contiguous (transition i is
+// (s_i, a_i, r_i, s'_i) with Gymnasium's terminated/truncated kept apart), the form every
+// learner reads. Readers and writers for D4RL, Minari and CSV live beside it.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <span>
+#include <string>
+#include <vector>
+
+namespace batchirl {
+
+enum class ActionKind { kDiscrete, kContinuous };
+
+using RowMatrixF = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+
+// "discrete" / "continuous", and back (throws Error on anything else).
+const char* action_kind_name(ActionKind kind);
+ActionKind parse_action_kind(const std::string& name);
+
+// One episode as a value, for building datasets and for reading one back.
+struct Episode {
+  RowMatrixF observations;        // T x obs_dim
+  RowMatrixF next_observations;   // T x obs_dim
+  std::vector<int32_t> actions;   // discrete: T entries
+  RowMatrixF continuous_actions;  // continuous: T x act_dim
+  std::vector<double> rewards;    // T
+  bool terminated = false;        // the last transition reached a terminal state
+  bool truncated = false;         // the last transition was cut off (time limit, file end)
+};
+
+// Invariants (checked by validate()):
+// * every episode has >= 1 transition; episode_starts = {0, ..., N}, strictly increasing;
+// * terminated/truncated are 0 except on an episode's last transition, and that transition has
+//   at least one of them set. An episode that simply stops (a fragment at the end of a file)
+//   is stored as truncated: the MDP did not end there, so learners must bootstrap. Both flags may
+//   be set (Gymnasium reports both when the terminal step is also the time-limit step); then
+//   terminated wins for bootstrapping.
+struct Dataset {
+  std::string env_id;  // Gymnasium id if known, else ""
+  ActionKind action_kind = ActionKind::kDiscrete;
+  int num_actions = 0;                     // discrete: |A|; continuous: 0
+  RowMatrixF observations;                 // N x obs_dim   (s)
+  RowMatrixF next_observations;            // N x obs_dim   (s')
+  std::vector<int32_t> actions;            // discrete: N entries in [0, num_actions)
+  RowMatrixF continuous_actions;           // continuous: N x act_dim (0 x 0 when discrete)
+  std::vector<double> rewards;             // N
+  std::vector<uint8_t> terminated;         // N, 0/1
+  std::vector<uint8_t> truncated;          // N, 0/1
+  std::vector<int64_t> episode_starts{0};  // E+1 offsets; episode e = [starts[e], starts[e+1])
+
+  int obs_dim() const { return static_cast<int>(observations.cols()); }
+  // Discrete: 1; continuous: columns of continuous_actions.
+  int act_dim() const;
+  int64_t num_transitions() const { return static_cast<int64_t>(rewards.size()); }
+  int num_episodes() const { return static_cast<int>(episode_starts.size()) - 1; }
+  int64_t episode_begin(int e) const { return episode_starts[e]; }
+  int64_t episode_end(int e) const { return episode_starts[e + 1]; }
+  int64_t episode_length(int e) const { return episode_end(e) - episode_begin(e); }
+  std::vector<int64_t> episode_lengths() const;
+  // Undiscounted sum of rewards of episode e, and of every episode.
+  double episode_return(int e) const;
+  std::vector<double> episode_returns() const;
+
+  // Appends one episode; its flags go on its last transition. An episode with neither flag set
+  // is stored as truncated (see above). Throws Error if shapes disagree with each other or with
+  // the dataset (obs_dim, action kind, act_dim) or if the episode is empty.
+  void append_episode(const Episode& episode);
+  // Episode e as a value (copies).
+  Episode episode(int e) const;
+  // The episodes with the given ids, in the order given (ids may repeat). Throws Error if an id
+  // is out of range.
+  Dataset subset(std::span<const int> episode_ids) const;
+  // The first min(n, E) episodes.
+  Dataset first_n_episodes(int n) const;
+  // An empty dataset with the same env_id, action kind, num_actions and dimensions.
+  Dataset empty_like() const;
+};
+
+}  // namespace batchirl

@@ -1,0 +1,23 @@
+// Checks a Dataset against its invariants (dataset.h) before anything learns from it: shapes,
+// finite values, action ranges, flags only at episode ends. Every reader calls validate(); the
+// error names the source (a file) and the field and row at fault.
+#pragma once
+
+#include <span>
+#include <string_view>
+#include <vector>
+
+#include "batchirl/data/dataset.h"
+
+namespace batchirl {
+
+// Throws Error("<source>: <field> row <i>: ...") on the first problem found.
+void validate(const Dataset& dataset, std::string_view source);
+
+// Converts discrete actions held as floating point (D4RL stores them as float32) to int32.
+// Throws Error naming source, field and row for a non-integer, non-finite or negative value, or
+// one >= num_actions when num_actions > 0.
+std::vector<int32_t> discrete_actions_from_floats(std::span<const double> values, int num_actions,
+                                                  std::string_view source, std::string_view field);
+
+}  // namespace batchirl
