@@ -1,0 +1,189 @@
+#include "batchirl/data/dataset.h"
+
+#include <gtest/gtest.h>
+
+#include "batchirl/core/error.h"
+#include "batchirl/data/summary.h"
+#include "batchirl/data/test_util.h"
+#include "batchirl/data/validation.h"
+
+namespace batchirl {
+namespace {
+
+using testing::toy_dataset;
+
+TEST(DataDataset, AppendEpisodeLaysOutFlatEpisodesAndFlags) {
+  const Dataset ds = toy_dataset(ActionKind::kDiscrete, 4);
+  // Lengths 2 + (3e mod 5): 2, 5, 3, 6.
+  EXPECT_EQ(ds.episode_lengths(), (std::vector<int64_t>{2, 5, 3, 6}));
+  EXPECT_EQ(ds.episode_starts, (std::vector<int64_t>{0, 2, 7, 10, 16}));
+  EXPECT_EQ(ds.num_transitions(), 16);
+  EXPECT_EQ(ds.num_episodes(), 4);
+  EXPECT_EQ(ds.obs_dim(), 3);
+  EXPECT_EQ(ds.act_dim(), 1);
+  // Episode 0 terminated, 1 truncated, 2 neither (stored as truncated), 3 both.
+  EXPECT_EQ(ds.terminated, (std::vector<uint8_t>{0, 1, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 1}));
+  EXPECT_EQ(ds.truncated, (std::vector<uint8_t>{0, 0, 0, 0, 0, 0, 1, 0, 0, 1, 0, 0, 0, 0, 0, 1}));
+  EXPECT_NO_THROW(validate(ds, "toy"));
+  // Row 7 is episode 2's first row: s = 0.25 * 2 - 0 + 1.5 j.
+  EXPECT_FLOAT_EQ(ds.observations(7, 1), 0.5f + 1.5f);
+  EXPECT_DOUBLE_EQ(ds.episode_return(1), 0.1 + 0.2 + 0.3 + 0.4 + 0.5 - 5 * 0.05);
+}
+
+TEST(DataDataset, EpisodeSubsetAndFirstN) {
+  const Dataset ds = toy_dataset(ActionKind::kContinuous, 4);
+  const std::vector<int> ids{3, 1, 3};
+  const Dataset sub = ds.subset(ids);
+  EXPECT_EQ(sub.episode_lengths(), (std::vector<int64_t>{6, 5, 6}));
+  EXPECT_NO_THROW(validate(sub, "subset"));
+  for (int k = 0; k < 3; ++k) {
+    const Episode a = sub.episode(k), b = ds.episode(ids[k]);
+    EXPECT_TRUE(a.observations == b.observations);
+    EXPECT_TRUE(a.next_observations == b.next_observations);
+    EXPECT_TRUE(a.continuous_actions == b.continuous_actions);
+    EXPECT_EQ(a.rewards, b.rewards);
+    EXPECT_EQ(a.terminated, b.terminated);
+    EXPECT_EQ(a.truncated, b.truncated);
+    EXPECT_DOUBLE_EQ(sub.episode_return(k), ds.episode_return(ids[k]));
+  }
+  const Dataset first = ds.first_n_episodes(2);
+  EXPECT_EQ(first.num_episodes(), 2);
+  EXPECT_EQ(first.num_transitions(), 7);
+  EXPECT_EQ(ds.first_n_episodes(99).num_episodes(), 4);
+  // Rebuilding from episode() values gives the same dataset.
+  Dataset rebuilt = ds.empty_like();
+  for (int e = 0; e < ds.num_episodes(); ++e) rebuilt.append_episode(ds.episode(e));
+  testing::expect_same_dataset(rebuilt, ds);
+  const std::vector<int> bad{4};
+  EXPECT_THROW(ds.subset(bad), Error);
+}
+
+TEST(DataDataset, AppendEpisodeRejectsMismatchedShapes) {
+  Dataset ds = toy_dataset(ActionKind::kDiscrete, 1);
+  Episode ep = ds.episode(0);
+  ep.rewards.pop_back();
+  EXPECT_THROW(ds.append_episode(ep), Error);
+  ep = ds.episode(0);
+  ep.observations.conservativeResize(Eigen::NoChange, 2);
+  ep.next_observations.conservativeResize(Eigen::NoChange, 2);
+  EXPECT_THROW(ds.append_episode(ep), Error);
+  ep = ds.episode(0);
+  ep.continuous_actions.resize(ep.observations.rows(), 1);
+  ep.actions.clear();
+  EXPECT_THROW(ds.append_episode(ep), Error);
+  EXPECT_THROW(ds.append_episode(Episode{}), Error);
+}
+
+TEST(DataSummary, CountsAndReturnStatistics) {
+  const Dataset ds = toy_dataset(ActionKind::kDiscrete, 4);
+  const DatasetSummary s = summarize(ds);
+  EXPECT_EQ(s.episodes, 4);
+  EXPECT_EQ(s.transitions, 16);
+  EXPECT_EQ(s.num_actions, 3);
+  EXPECT_EQ(s.terminated, 2);
+  EXPECT_EQ(s.truncated, 3);
+  EXPECT_EQ(s.length_min, 2);
+  EXPECT_EQ(s.length_max, 6);
+  const std::vector<double> r = ds.episode_returns();
+  const double mean = (r[0] + r[1] + r[2] + r[3]) / 4;
+  double var = 0;
+  for (double x : r) var += (x - mean) * (x - mean) / 4;
+  EXPECT_NEAR(s.return_mean, mean, 1e-12);
+  EXPECT_NEAR(s.return_std, std::sqrt(var), 1e-12);
+  const auto j = to_json(s);
+  EXPECT_EQ(j["action_kind"], "discrete");
+  EXPECT_EQ(j["transitions"], 16);
+  EXPECT_NE(to_text(s).find("discrete, 3 actions"), std::string::npos);
+}
+
+// validate(): one bad field at a time, message names the source and the field/row.
+class DataValidation : public ::testing::Test {
+ protected:
+  void expect_error(const Dataset& ds, const std::string& needle) {
+    try {
+      validate(ds, "src.hdf5");
+      ADD_FAILURE() << "no error, expected one containing: " << needle;
+    } catch (const Error& e) {
+      const std::string msg = e.what();
+      EXPECT_NE(msg.find("src.hdf5"), std::string::npos) << msg;
+      EXPECT_NE(msg.find(needle), std::string::npos) << msg;
+    }
+  }
+  Dataset ds = toy_dataset(ActionKind::kDiscrete, 4);
+};
+
+TEST_F(DataValidation, AcceptsGoodDatasets) {
+  EXPECT_NO_THROW(validate(ds, "x"));
+  EXPECT_NO_THROW(validate(toy_dataset(ActionKind::kContinuous, 3), "x"));
+}
+
+TEST_F(DataValidation, NonFiniteValues) {
+  Dataset bad = ds;
+  bad.observations(5, 2) = std::numeric_limits<float>::quiet_NaN();
+  expect_error(bad, "observations row 5 column 2");
+  bad = ds;
+  bad.next_observations(3, 0) = std::numeric_limits<float>::infinity();
+  expect_error(bad, "next_observations row 3 column 0");
+  bad = ds;
+  bad.rewards[9] = std::numeric_limits<double>::quiet_NaN();
+  expect_error(bad, "rewards row 9");
+  Dataset cont = toy_dataset(ActionKind::kContinuous, 2);
+  cont.continuous_actions(1, 1) = -std::numeric_limits<float>::infinity();
+  expect_error(cont, "actions row 1 column 1");
+}
+
+TEST_F(DataValidation, ActionsAndShapes) {
+  Dataset bad = ds;
+  bad.actions[4] = 3;
+  expect_error(bad, "actions row 4: action 3 outside [0, 3)");
+  bad = ds;
+  bad.actions[0] = -1;
+  expect_error(bad, "actions row 0");
+  bad = ds;
+  bad.rewards.pop_back();
+  expect_error(bad, "rows");
+  bad = ds;
+  bad.next_observations.conservativeResize(15, Eigen::NoChange);
+  expect_error(bad, "next_observations is 15x3");
+  bad = ds;
+  bad.num_actions = 0;
+  expect_error(bad, "num_actions");
+  expect_error(Dataset{}, "empty");
+}
+
+TEST_F(DataValidation, FlagsAndEpisodeStarts) {
+  Dataset bad = ds;
+  bad.terminated[3] = 1;  // inside episode 1 (rows 2..6)
+  expect_error(bad, "terminated row 3: set inside episode 1");
+  bad = ds;
+  bad.truncated[6] = 0;  // episode 1's end no longer marked
+  expect_error(bad, "row 6: last transition of episode 1");
+  bad = ds;
+  bad.episode_starts = {0, 2, 2, 16};
+  expect_error(bad, "not strictly increasing at episode 1");
+  bad = ds;
+  bad.episode_starts = {0, 2, 7, 10, 15};
+  expect_error(bad, "episode_starts ends at 15");
+  bad = ds;
+  bad.truncated[1] = 2;
+  expect_error(bad, "truncated row 1: value 2");
+}
+
+TEST(DataValidationFloats, DiscreteActionsFromFloats) {
+  const std::vector<double> ok{0, 1, 2, 1};
+  EXPECT_EQ(discrete_actions_from_floats(ok, 3, "f", "actions"), (std::vector<int32_t>{0, 1, 2, 1}));
+  const std::vector<double> frac{0, 1.5};
+  EXPECT_THROW(discrete_actions_from_floats(frac, 3, "f", "actions"), Error);
+  try {
+    discrete_actions_from_floats(frac, 3, "f.hdf5", "actions");
+  } catch (const Error& e) {
+    EXPECT_STREQ(e.what(), "f.hdf5: actions row 1: discrete action 1.5 is not an integer");
+  }
+  const std::vector<double> big{0, 3};
+  EXPECT_THROW(discrete_actions_from_floats(big, 3, "f", "actions"), Error);
+  const std::vector<double> neg{-1};
+  EXPECT_THROW(discrete_actions_from_floats(neg, 0, "f", "actions"), Error);
+}
+
+}  // namespace
+}  // namespace batchirl
