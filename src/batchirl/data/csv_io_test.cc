@@ -49,12 +49,13 @@ TEST(DataCsv, WritesTheDocumentedLayout) {
 TEST(DataCsv, ReadsHandWrittenFiles) {
   TempDir tmp;
   // Columns reordered, an extra column, no comments, the last episode just stops.
-  testing::write_file(tmp / "h.csv",
-                      "t,episode,note,obs_1,obs_0,next_obs_0,next_obs_1,action,reward,truncated,terminated\n"
-                      "0,7,x,0.5,1,2,0.25,1,1.5,0,0\n"
-                      "1,7,y,0.25,2,3,0.125,0,-1,0,1\n"
-                      "\n"
-                      "3,2,z,1e-3,+4,5,6,4.0,2,0,0\r\n");
+  testing::write_file(
+      tmp / "h.csv",
+      "t,episode,note,obs_1,obs_0,next_obs_0,next_obs_1,action,reward,truncated,terminated\n"
+      "0,7,x,0.5,1,2,0.25,1,1.5,0,0\n"
+      "1,7,y,0.25,2,3,0.125,0,-1,0,1\n"
+      "\n"
+      "3,2,z,1e-3,+4,5,6,4.0,2,0,0\r\n");
   const Dataset ds = read_csv(tmp / "h.csv");
   EXPECT_EQ(ds.episode_lengths(), (std::vector<int64_t>{2, 1}));
   EXPECT_EQ(ds.num_actions, 5);
@@ -71,23 +72,30 @@ TEST(DataCsv, ReadsHandWrittenFiles) {
 
 TEST(DataCsv, BadLinesNameFileLineAndColumn) {
   TempDir tmp;
-  const std::string head = "# num_actions=2\nepisode,t,obs_0,action,reward,terminated,truncated,next_obs_0\n";
+  const std::string head =
+      "# num_actions=2\nepisode,t,obs_0,action,reward,terminated,truncated,next_obs_0\n";
   struct Case {
     const char* name;
     std::string body;
     std::string needle;
   };
   const std::vector<Case> cases = {
-      {"number", "0,0,abc,1,1,0,0,1\n", "line 3 column 3 (obs_0): cannot parse as a float32 number: 'abc'"},
+      {"number", "0,0,abc,1,1,0,0,1\n",
+       "line 3 column 3 (obs_0): cannot parse as a float32 number: 'abc'"},
       {"nan", "0,0,1,1,nan,0,0,1\n", "line 3 column 5 (reward): value is not finite: 'nan'"},
       {"fields", "0,0,1,1,1,0,0,1\n0,1,1,1,1,0\n", "line 4: 6 fields, header has 8"},
-      {"range", "0,0,1,2,1,0,0,1\n", "line 3 column 4 (action): discrete action must be an integer in [0, 2), got '2'"},
+      {"range", "0,0,1,2,1,0,0,1\n",
+       "line 3 column 4 (action): discrete action must be an integer in [0, 2), got '2'"},
       {"fraction", "0,0,1,0.5,1,0,0,1\n", "line 3 column 4 (action)"},
       {"flag", "0,0,1,1,1,0,7,1\n", "line 3 column 7 (truncated): expected 0 or 1, got '7'"},
-      {"t_gap", "0,0,1,1,1,0,0,1\n0,2,1,1,1,0,0,1\n", "line 4 column 2 (t): t must follow 0 in episode 0, got '2'"},
-      {"mid_episode", "0,0,1,1,1,1,0,1\n0,1,1,1,1,0,0,1\n", "line 4: episode 0 continues after a row with terminated/truncated set (line 3)"},
-      {"reappears", "0,0,1,1,1,1,0,1\n1,0,1,1,1,1,0,1\n0,0,1,1,1,1,0,1\n", "line 5 column 1 (episode): episode seen before"},
-      {"episode_int", "x,0,1,1,1,0,0,1\n", "line 3 column 1 (episode): cannot parse as an integer: 'x'"},
+      {"t_gap", "0,0,1,1,1,0,0,1\n0,2,1,1,1,0,0,1\n",
+       "line 4 column 2 (t): t must follow 0 in episode 0, got '2'"},
+      {"mid_episode", "0,0,1,1,1,1,0,1\n0,1,1,1,1,0,0,1\n",
+       "line 4: episode 0 continues after a row with terminated/truncated set (line 3)"},
+      {"reappears", "0,0,1,1,1,1,0,1\n1,0,1,1,1,1,0,1\n0,0,1,1,1,1,0,1\n",
+       "line 5 column 1 (episode): episode seen before"},
+      {"episode_int", "x,0,1,1,1,0,0,1\n",
+       "line 3 column 1 (episode): cannot parse as an integer: 'x'"},
       {"no_rows", "", "no data rows after the header"},
   };
   for (const Case& c : cases) {
@@ -99,8 +107,10 @@ TEST(DataCsv, BadLinesNameFileLineAndColumn) {
   }
   testing::write_file(tmp / "empty.csv", "");
   EXPECT_NE(error_of(tmp / "empty.csv").find("empty file"), std::string::npos);
-  testing::write_file(tmp / "nohdr.csv", "episode,t,obs_0,action,reward,terminated,next_obs_0\n0,0,1,1,1,1,1\n");
-  EXPECT_NE(error_of(tmp / "nohdr.csv").find("line 1: header has no column 'truncated'"), std::string::npos);
+  testing::write_file(tmp / "nohdr.csv",
+                      "episode,t,obs_0,action,reward,terminated,next_obs_0\n0,0,1,1,1,1,1\n");
+  EXPECT_NE(error_of(tmp / "nohdr.csv").find("line 1: header has no column 'truncated'"),
+            std::string::npos);
   testing::write_file(tmp / "dup.csv", "episode,t,t\n");
   EXPECT_NE(error_of(tmp / "dup.csv").find("duplicate column 't'"), std::string::npos);
   testing::write_file(tmp / "garbage.csv", std::string("\x01\xff\xfe,\x00zz\n\x7f", 10));

@@ -56,12 +56,15 @@ struct RawD4rl {
       h5::write_bools(f, name, v, {});
     } else if (bool_type == "int8") {
       std::vector<int8_t> raw(v.begin(), v.end());
-      f.createDataSet(name, H5::PredType::STD_I8LE, space).write(raw.data(), H5::PredType::NATIVE_INT8);
+      f.createDataSet(name, H5::PredType::STD_I8LE, space)
+          .write(raw.data(), H5::PredType::NATIVE_INT8);
     } else if (bool_type == "uint8") {
-      f.createDataSet(name, H5::PredType::STD_U8LE, space).write(v.data(), H5::PredType::NATIVE_UINT8);
+      f.createDataSet(name, H5::PredType::STD_U8LE, space)
+          .write(v.data(), H5::PredType::NATIVE_UINT8);
     } else {
       std::vector<float> raw(v.begin(), v.end());
-      f.createDataSet(name, H5::PredType::IEEE_F32LE, space).write(raw.data(), H5::PredType::NATIVE_FLOAT);
+      f.createDataSet(name, H5::PredType::IEEE_F32LE, space)
+          .write(raw.data(), H5::PredType::NATIVE_FLOAT);
     }
   }
 
@@ -96,7 +99,8 @@ std::string error_of(const std::filesystem::path& path) {
 }
 
 TEST(DataD4rl, SampleMatchesTheReferenceRows) {
-  const Dataset ds = read_d4rl(std::string(BATCHIRL_TEST_DATA) + "/datasets/d4rl_cartpole_v1_sample.hdf5");
+  const Dataset ds =
+      read_d4rl(std::string(BATCHIRL_TEST_DATA) + "/datasets/d4rl_cartpole_v1_sample.hdf5");
   const std::vector<testing::RefRow> ref = testing::cartpole_v1_reference();
   ASSERT_EQ(ref.size(), 339u);
   ASSERT_EQ(ds.num_transitions(), 339);
@@ -260,11 +264,14 @@ TEST(DataD4rl, BadFilesNameTheFileAndField) {
   const float nan = std::numeric_limits<float>::quiet_NaN();
   const std::vector<Case> cases = {
       {"nan_obs", [&](RawD4rl& r) { r.obs[5 * 3 + 1] = nan; }, "observations row 5 column 1"},
-      {"inf_next", [&](RawD4rl& r) { r.next_obs[2 * 3] = INFINITY; }, "next_observations row 2 column 0"},
+      {"inf_next", [&](RawD4rl& r) { r.next_obs[2 * 3] = INFINITY; },
+       "next_observations row 2 column 0"},
       {"nan_reward", [&](RawD4rl& r) { r.rewards[4] = nan; }, "rewards row 4"},
       {"short_rewards", [](RawD4rl& r) { r.rewards.pop_back(); }, "rewards must have shape (16,)"},
-      {"obs_rank1", [](RawD4rl& r) { r.obs_rank1 = true; }, "observations must have shape (N, obs_dim)"},
-      {"short_obs", [](RawD4rl& r) { r.obs.resize(r.obs.size() - 3); }, "actions must have shape (15,)"},
+      {"obs_rank1", [](RawD4rl& r) { r.obs_rank1 = true; },
+       "observations must have shape (N, obs_dim)"},
+      {"short_obs", [](RawD4rl& r) { r.obs.resize(r.obs.size() - 3); },
+       "actions must have shape (15,)"},
       {"action_out_of_range",
        [](RawD4rl& r) {
          r.action_kind = "discrete";
@@ -279,14 +286,16 @@ TEST(DataD4rl, BadFilesNameTheFileAndField) {
        },
        "actions row 6: discrete action 1.25 is not an integer"},
       {"bad_kind", [](RawD4rl& r) { r.action_kind = "fuzzy"; }, "metadata/action_kind"},
-      {"missing_terminals", [](RawD4rl& r) { r.with_terminals = false; }, "missing dataset 'terminals'"},
+      {"missing_terminals", [](RawD4rl& r) { r.with_terminals = false; },
+       "missing dataset 'terminals'"},
       {"bool_not_01",
        [](RawD4rl& r) {
          r.bool_type = "int8";
          r.terminals[3] = 2;
        },
        "terminals row 3: value 2 is not a bool"},
-      {"short_timeouts", [](RawD4rl& r) { r.timeouts.pop_back(); }, "timeouts has 15 rows, expected 16"},
+      {"short_timeouts", [](RawD4rl& r) { r.timeouts.pop_back(); },
+       "timeouts has 15 rows, expected 16"},
   };
   for (const Case& c : cases) {
     RawD4rl raw = good;
@@ -307,7 +316,8 @@ TEST(DataD4rl, BrokenFilesAreErrorsNotCrashes) {
   EXPECT_EQ(error_of(tmp / "garbage.hdf5"), (tmp / "garbage.hdf5").string() + ": not an HDF5 file");
   EXPECT_EQ(error_of(tmp / "missing.hdf5"), (tmp / "missing.hdf5").string() + ": no such file");
   { H5::H5File f((tmp / "nodata.hdf5").string(), H5F_ACC_TRUNC); }
-  EXPECT_NE(error_of(tmp / "nodata.hdf5").find("missing dataset 'observations'"), std::string::npos);
+  EXPECT_NE(error_of(tmp / "nodata.hdf5").find("missing dataset 'observations'"),
+            std::string::npos);
   {
     H5::H5File f((tmp / "strobs.hdf5").string(), H5F_ACC_TRUNC);
     h5::write_string(f, "observations", "not numbers");

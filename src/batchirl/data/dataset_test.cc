@@ -171,7 +171,8 @@ TEST_F(DataValidation, FlagsAndEpisodeStarts) {
 
 TEST(DataValidationFloats, DiscreteActionsFromFloats) {
   const std::vector<double> ok{0, 1, 2, 1};
-  EXPECT_EQ(discrete_actions_from_floats(ok, 3, "f", "actions"), (std::vector<int32_t>{0, 1, 2, 1}));
+  EXPECT_EQ(discrete_actions_from_floats(ok, 3, "f", "actions"),
+            (std::vector<int32_t>{0, 1, 2, 1}));
   const std::vector<double> frac{0, 1.5};
   EXPECT_THROW(discrete_actions_from_floats(frac, 3, "f", "actions"), Error);
   try {

@@ -53,7 +53,8 @@ TEST(DataIo, SaveAndLoadEveryFormat) {
     load_dataset(kData + "/gymnasium/CartPole-v1.csv");
     ADD_FAILURE();
   } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("line 1: header has no obs_0 column"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("line 1: header has no obs_0 column"), std::string::npos)
+        << e.what();
   }
 }
 
@@ -77,8 +78,8 @@ TEST(DataCli, ConvertChainsBackToTheSameData) {
   TempDir tmp;
   const Dataset original = load_dataset(kD4rl);
   const fs::path csv = tmp / "a.csv", minari = tmp / "cartpole-v1", d4rl = tmp / "b.hdf5";
-  for (const auto& [in, out] : std::vector<std::pair<fs::path, fs::path>>{
-           {kD4rl, csv}, {csv, minari}, {minari, d4rl}}) {
+  for (const auto& [in, out] :
+       std::vector<std::pair<fs::path, fs::path>>{{kD4rl, csv}, {csv, minari}, {minari, d4rl}}) {
     const auto r = run_command(cli() + " data convert " + q(in) + " " + q(out));
     ASSERT_EQ(r.exit_code, 0) << r.output;
   }
@@ -92,15 +93,18 @@ TEST(DataCli, BadInputExitsWithCode2AndWritesNothing) {
                       "0,0,1,1,1,0,0,1\n0,1,oops,1,1,0,0,1\n");
   const auto info = run_command(cli() + " data info " + q(tmp / "bad.csv"));
   EXPECT_EQ(info.exit_code, 2);
-  EXPECT_EQ(info.output, "batchirl: error: " + (tmp / "bad.csv").string() +
-                             ": line 3 column 3 (obs_0): cannot parse as a float32 number: 'oops'\n");
-  const auto r = run_command(cli() + " data convert " + q(tmp / "bad.csv") + " " + q(tmp / "out.hdf5"));
+  EXPECT_EQ(info.output,
+            "batchirl: error: " + (tmp / "bad.csv").string() +
+                ": line 3 column 3 (obs_0): cannot parse as a float32 number: 'oops'\n");
+  const auto r =
+      run_command(cli() + " data convert " + q(tmp / "bad.csv") + " " + q(tmp / "out.hdf5"));
   EXPECT_EQ(r.exit_code, 2) << r.output;
   EXPECT_FALSE(fs::exists(tmp / "out.hdf5"));
   // An existing output stays as it was.
   testing::write_file(tmp / "keep.csv", "previous contents");
   testing::write_file(tmp / "garbage.hdf5", "not hdf5 at all");
-  const auto g = run_command(cli() + " data convert " + q(tmp / "garbage.hdf5") + " " + q(tmp / "keep.csv"));
+  const auto g =
+      run_command(cli() + " data convert " + q(tmp / "garbage.hdf5") + " " + q(tmp / "keep.csv"));
   EXPECT_EQ(g.exit_code, 2) << g.output;
   EXPECT_NE(g.output.find("garbage.hdf5: not an HDF5 file"), std::string::npos) << g.output;
   EXPECT_EQ(testing::read_file(tmp / "keep.csv"), "previous contents");
@@ -108,7 +112,8 @@ TEST(DataCli, BadInputExitsWithCode2AndWritesNothing) {
   Dataset odd = testing::toy_dataset(ActionKind::kDiscrete, 2);
   odd.next_observations(0, 1) = 42.0f;
   save_dataset(tmp / "odd.hdf5", odd);
-  const auto m = run_command(cli() + " data convert " + q(tmp / "odd.hdf5") + " " + q(tmp / "odd-v0"));
+  const auto m =
+      run_command(cli() + " data convert " + q(tmp / "odd.hdf5") + " " + q(tmp / "odd-v0"));
   EXPECT_EQ(m.exit_code, 2) << m.output;
   EXPECT_FALSE(fs::exists(tmp / "odd-v0"));
   const auto missing = run_command(cli() + " data info " + q(tmp / "none.hdf5"));
@@ -160,8 +165,8 @@ assert json.loads(meta['env_spec'])['id'] == 'Toy-v0'
 print('ok')
 )PY";
   testing::write_file(tmp / "check.py", script);
-  const auto r = run_command("/usr/bin/python3 " + q(tmp / "check.py") + " " + q(tmp / "d.hdf5") + " " +
-                             q(tmp / "c.hdf5") + " " + q(tmp / "m-v0"));
+  const auto r = run_command("/usr/bin/python3 " + q(tmp / "check.py") + " " + q(tmp / "d.hdf5") +
+                             " " + q(tmp / "c.hdf5") + " " + q(tmp / "m-v0"));
   EXPECT_EQ(r.exit_code, 0) << r.output;
   EXPECT_EQ(r.output, "ok\n");
 }

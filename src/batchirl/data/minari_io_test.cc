@@ -76,14 +76,16 @@ TEST(DataMinari, RoundTripIsExactAndMetadataIsComplete) {
     EXPECT_EQ(meta["total_episodes"], 5);
     EXPECT_EQ(meta["total_steps"], ds.num_transitions());
     EXPECT_EQ(meta["data_format"], "hdf5");
-    const nlohmann::json obs_space = parse_json_allowing_infinity(meta["observation_space"].get<std::string>());
+    const nlohmann::json obs_space =
+        parse_json_allowing_infinity(meta["observation_space"].get<std::string>());
     EXPECT_EQ(obs_space["shape"], nlohmann::json::array({3}));
     EXPECT_TRUE(std::isinf(json_number(obs_space["high"][0])));
     EXPECT_EQ(nlohmann::json::parse(meta["env_spec"].get<std::string>())["id"], "Toy-v0");
   }
   // Leftover temp/old directories are gone.
   std::vector<std::string> names;
-  for (const auto& entry : fs::directory_iterator(tmp / "toy")) names.push_back(entry.path().filename());
+  for (const auto& entry : fs::directory_iterator(tmp / "toy"))
+    names.push_back(entry.path().filename());
   EXPECT_EQ(names, std::vector<std::string>{"set"});
 }
 
@@ -101,7 +103,8 @@ TEST(DataMinari, WriterReplacesOnlyMinariDirectories) {
     write_minari(tmp / "odd-v1", odd);
     ADD_FAILURE() << "expected an error";
   } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("episode 0 row 0: next_observations differs"), std::string::npos)
+    EXPECT_NE(std::string(e.what()).find("episode 0 row 0: next_observations differs"),
+              std::string::npos)
         << e.what();
   }
   EXPECT_FALSE(fs::exists(tmp / "odd-v1"));
@@ -110,8 +113,9 @@ TEST(DataMinari, WriterReplacesOnlyMinariDirectories) {
   const Dataset bigger = testing::toy_dataset(ActionKind::kDiscrete, 4);
   write_minari(tmp / "set-v2", bigger);
   testing::expect_same_dataset(read_minari(tmp / "set-v2"), bigger);
-  EXPECT_EQ(parse_json_allowing_infinity(read_text_file(tmp / "set-v2/data/metadata.json"))["dataset_id"],
-            "set-v2");
+  EXPECT_EQ(
+      parse_json_allowing_infinity(read_text_file(tmp / "set-v2/data/metadata.json"))["dataset_id"],
+      "set-v2");
 }
 
 TEST(DataMinari, JsonWithPythonInfinity) {
@@ -131,8 +135,7 @@ fs::path broken(const TempDir& tmp, const std::string& name,
                 const std::function<void(H5::H5File&, nlohmann::json&)>& f) {
   const fs::path dir = tmp / name;
   write_minari(dir, testing::toy_dataset(ActionKind::kDiscrete, 3));  // lengths 2, 5, 3
-  nlohmann::json meta = nlohmann::json::parse(
-      testing::read_file(dir / "data" / "metadata.json"));
+  nlohmann::json meta = nlohmann::json::parse(testing::read_file(dir / "data" / "metadata.json"));
   {
     H5::H5File file((dir / "data" / "main_data.hdf5").string(), H5F_ACC_RDWR);
     f(file, meta);
@@ -156,7 +159,9 @@ TEST(DataMinari, BadFilesNameTheFileAndField) {
   };
   const std::vector<Case> cases = {
       {"short_actions",
-       [&](H5::H5File& f, nlohmann::json&) { replace_floats(f, "episode_1/actions", {0, 1, 0}, {3}); },
+       [&](H5::H5File& f, nlohmann::json&) {
+         replace_floats(f, "episode_1/actions", {0, 1, 0}, {3});
+       },
        "main_data.hdf5: episode_1/actions must have 5 rows"},
       {"nan_obs",
        [&](H5::H5File& f, nlohmann::json&) {
@@ -166,7 +171,9 @@ TEST(DataMinari, BadFilesNameTheFileAndField) {
        },
        "observations row 4 column 1"},  // row 2 of episode 1 = flat row 2 + 2
       {"action_out_of_range",
-       [&](H5::H5File& f, nlohmann::json&) { replace_floats(f, "episode_2/actions", {0, 5, 1}, {3}); },
+       [&](H5::H5File& f, nlohmann::json&) {
+         replace_floats(f, "episode_2/actions", {0, 5, 1}, {3});
+       },
        "episode_2/actions row 1: action 5 outside [0, 3)"},
       {"flag_mid_episode",
        [&](H5::H5File& f, nlohmann::json&) {
@@ -176,7 +183,9 @@ TEST(DataMinari, BadFilesNameTheFileAndField) {
        },
        "episode_1/terminations row 1: set before the episode's last step"},
       {"missing_rewards",
-       [&](H5::H5File& f, nlohmann::json&) { H5Ldelete(f.getId(), "episode_0/rewards", H5P_DEFAULT); },
+       [&](H5::H5File& f, nlohmann::json&) {
+         H5Ldelete(f.getId(), "episode_0/rewards", H5P_DEFAULT);
+       },
        "missing dataset 'episode_0/rewards'"},
       {"total_steps_attr",
        [&](H5::H5File& f, nlohmann::json&) {
@@ -197,11 +206,15 @@ TEST(DataMinari, BadFilesNameTheFileAndField) {
        "metadata.json: total_episodes = 4 but"},
       {"meta_arrow", [](H5::H5File&, nlohmann::json& m) { m["data_format"] = "arrow"; },
        "metadata.json: data_format is 'arrow'"},
-      {"meta_space", [](H5::H5File&, nlohmann::json& m) { m["action_space"] = R"({"type": "MultiBinary", "n": 3})"; },
+      {"meta_space",
+       [](H5::H5File&, nlohmann::json& m) {
+         m["action_space"] = R"({"type": "MultiBinary", "n": 3})";
+       },
        "action_space type 'MultiBinary' is not supported"},
       {"no_episodes",
        [](H5::H5File& f, nlohmann::json&) {
-         for (const char* g : {"episode_0", "episode_1", "episode_2"}) H5Ldelete(f.getId(), g, H5P_DEFAULT);
+         for (const char* g : {"episode_0", "episode_1", "episode_2"})
+           H5Ldelete(f.getId(), g, H5P_DEFAULT);
        },
        "no episode_{id} groups"},
   };
@@ -239,7 +252,8 @@ TEST(DataMinari, DiscreteStartIsSubtractedAndMetadataIsOptional) {
   EXPECT_EQ(ds.env_id, "Toy-v0");
   // Without metadata.json: integer actions -> discrete, num_actions = max + 1, no env id.
   fs::remove(dir / "data" / "metadata.json");
-  EXPECT_NE(error_of(dir).find("episode_0/actions row 0: action -1 is negative"), std::string::npos);
+  EXPECT_NE(error_of(dir).find("episode_0/actions row 0: action -1 is negative"),
+            std::string::npos);
   const fs::path plain = broken(tmp, "plain", [](H5::H5File&, nlohmann::json&) {});
   fs::remove(plain / "data" / "metadata.json");
   const Dataset bare = read_minari(plain);

@@ -24,9 +24,9 @@ class TempDir {
   TempDir() {
     static std::atomic<int> counter{0};
     const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    path_ = fs::temp_directory_path() /
-            ("batchirl_" + std::string(info ? info->name() : "t") + "_" +
-             std::to_string(::getpid()) + "_" + std::to_string(counter++));
+    path_ =
+        fs::temp_directory_path() / ("batchirl_" + std::string(info ? info->name() : "t") + "_" +
+                                     std::to_string(::getpid()) + "_" + std::to_string(counter++));
     fs::remove_all(path_);
     fs::create_directories(path_);
   }
@@ -64,7 +64,8 @@ inline Dataset toy_dataset(ActionKind kind, int episodes = 4, int obs_dim = 3, i
     const int t = 2 + (e * 3) % 5;
     RowMatrixF states(t + 1, obs_dim);
     for (int i = 0; i <= t; ++i) {
-      for (int j = 0; j < obs_dim; ++j) states(i, j) = 0.25f * e - 0.125f * i + 1.5f * j + 1e-3f * i * j;
+      for (int j = 0; j < obs_dim; ++j)
+        states(i, j) = 0.25f * e - 0.125f * i + 1.5f * j + 1e-3f * i * j;
     }
     Episode ep;
     ep.observations = states.topRows(t);
@@ -78,7 +79,8 @@ inline Dataset toy_dataset(ActionKind kind, int episodes = 4, int obs_dim = 3, i
     if (kind == ActionKind::kContinuous) {
       ep.continuous_actions.resize(t, act_dim);
       for (int i = 0; i < t; ++i) {
-        for (int j = 0; j < act_dim; ++j) ep.continuous_actions(i, j) = -0.5f + 0.3f * i - 0.7f * j + 0.01f * e;
+        for (int j = 0; j < act_dim; ++j)
+          ep.continuous_actions(i, j) = -0.5f + 0.3f * i - 0.7f * j + 0.01f * e;
       }
     }
     ep.terminated = (e % 3 == 0) || (e % 4 == 3);
@@ -120,7 +122,8 @@ struct RefRow {
 inline std::vector<RefRow> cartpole_v1_reference() {
   std::ifstream in(std::string(BATCHIRL_TEST_DATA) + "/gymnasium/CartPole-v1.csv");
   std::string line;
-  std::getline(in, line);  // episode,t,state_0..3,action,reward,terminated,next_state_0..3,truncated
+  std::getline(in,
+               line);  // episode,t,state_0..3,action,reward,terminated,next_state_0..3,truncated
   std::vector<RefRow> rows;
   while (std::getline(in, line)) {
     if (line.empty()) continue;
