@@ -4,6 +4,8 @@
 #pragma once
 
 #include <Eigen/Core>
+
+#include "batchirl/core/types.h"
 #include <cstdint>
 #include <span>
 #include <string>
@@ -13,7 +15,6 @@ namespace batchirl {
 
 enum class ActionKind { kDiscrete, kContinuous };
 
-using RowMatrixF = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 
 // "discrete" / "continuous", and back (throws Error on anything else).
 const char* action_kind_name(ActionKind kind);
