@@ -1,0 +1,255 @@
+#include "batchirl/nn/network.h"
+
+#include <cmath>
+
+#include "batchirl/core/error.h"
+
+namespace batchirl::nn {
+
+template <typename T>
+Network<T>::Network(const Architecture& arch) : arch_(arch) {
+  arch_.validate();
+  layout();
+}
+
+template <typename T>
+Network<T>::Network(const Architecture& arch, uint64_t seed) {
+  Pcg64 rng(seed);
+  *this = Network(arch, rng);
+}
+
+template <typename T>
+Network<T>::Network(const Architecture& arch, Pcg64& rng) : Network(arch) {
+  Eigen::MatrixXd w;
+  for (int p = 0; p < num_parts(); ++p) {
+    for (int l = 0; l < num_layers(p); ++l) {
+      const LayerSpec& spec = arch_.parts[p].layers[l];
+      const Layer& layer = parts_[p].layers[l];
+      w.resize(layer.in, layer.out);
+      if (spec.init == Init::kNormc) {
+        for (int i = 0; i < layer.in; ++i)
+          for (int o = 0; o < layer.out; ++o) w(i, o) = rng.normal();
+        for (int o = 0; o < layer.out; ++o) w.col(o) *= spec.gain / w.col(o).norm();
+      } else {
+        const double limit = spec.gain * std::sqrt(6.0 / (layer.in + layer.out));
+        for (int i = 0; i < layer.in; ++i)
+          for (int o = 0; o < layer.out; ++o) w(i, o) = rng.uniform(-limit, limit);
+      }
+      weight(p, l) = w.cast<T>();
+    }
+  }
+}
+
+template <typename T>
+void Network<T>::layout() {
+  parts_.clear();
+  vectors_.clear();
+  Eigen::Index off = 0;
+  for (int p = 0; p < static_cast<int>(arch_.parts.size()); ++p) {
+    const PartSpec& spec = arch_.parts[p];
+    Part part;
+    part.source = spec.source.empty() ? -1 : arch_.part_index(spec.source);
+    part.extra_dim = spec.extra_dim;
+    part.in_dim = arch_.part_input_dim(p) - spec.extra_dim;
+    int in = arch_.part_input_dim(p);
+    for (const LayerSpec& ls : spec.layers) {
+      Layer layer;
+      layer.in = in;
+      layer.out = ls.out;
+      layer.act = ls.activation;
+      layer.w_off = off;
+      off += static_cast<Eigen::Index>(in) * ls.out;
+      layer.b_off = off;
+      off += ls.out;
+      part.layers.push_back(std::move(layer));
+      in = ls.out;
+    }
+    parts_.push_back(std::move(part));
+  }
+  for (const VectorSpec& v : arch_.vectors) {
+    vectors_.push_back({off, v.size});
+    off += v.size;
+  }
+  params_.setZero(off);
+  grads_.setZero(off);
+  for (std::size_t v = 0; v < vectors_.size(); ++v)
+    params_.segment(vectors_[v].off, vectors_[v].size)
+        .setConstant(static_cast<T>(arch_.vectors[v].init));
+}
+
+template <typename T>
+int Network<T>::part(std::string_view name) const {
+  int index = arch_.part_index(name);
+  require(index >= 0, "network: no part named \"{}\"", name);
+  return index;
+}
+
+template <typename T>
+const typename Network<T>::Mat& Network<T>::forward(int part, const MatRef& input) {
+  Part& p = parts_.at(part);
+  require(p.extra_dim == 0, "network: part \"{}\" needs an extra input of {} columns",
+          arch_.parts[part].name, p.extra_dim);
+  require(input.cols() == p.in_dim, "network: part \"{}\" expects {} input columns, got {}",
+          arch_.parts[part].name, p.in_dim, input.cols());
+  p.x = input;  // resize is a no-op once the batch size is warm
+  return run(p);
+}
+
+template <typename T>
+const typename Network<T>::Mat& Network<T>::forward(int part, const MatRef& input,
+                                                    const MatRef& extra) {
+  Part& p = parts_.at(part);
+  require(input.cols() == p.in_dim && extra.cols() == p.extra_dim && input.rows() == extra.rows(),
+          "network: part \"{}\" expects [{} | {}] input columns, got [{} | {}] ({} vs {} rows)",
+          arch_.parts[part].name, p.in_dim, p.extra_dim, input.cols(), extra.cols(), input.rows(),
+          extra.rows());
+  p.x.resize(input.rows(), p.in_dim + p.extra_dim);
+  p.x.leftCols(p.in_dim) = input;
+  p.x.rightCols(p.extra_dim) = extra;
+  return run(p);
+}
+
+template <typename T>
+const typename Network<T>::Mat& Network<T>::forward_from_input(int part, const MatRef& x) {
+  int source = parts_.at(part).source;
+  if (source < 0) return forward(part, x);
+  forward_from_input(source, x);
+  return forward(part, output(source));
+}
+
+template <typename T>
+const typename Network<T>::Mat& Network<T>::run(Part& p) {
+  const Eigen::Index batch = p.x.rows();
+  for (std::size_t l = 0; l < p.layers.size(); ++l) {
+    Layer& layer = p.layers[l];
+    const Mat& x = l == 0 ? p.x : p.layers[l - 1].a;
+    Eigen::Map<const Mat> w(params_.data() + layer.w_off, layer.in, layer.out);
+    Eigen::Map<const Vec> b(params_.data() + layer.b_off, layer.out);
+    layer.a.resize(batch, layer.out);
+    layer.a.noalias() = x * w;
+    layer.a.rowwise() += b.transpose();
+    switch (layer.act) {
+      case Activation::kIdentity:
+        break;
+      case Activation::kTanh:
+        layer.a = layer.a.array().tanh();
+        break;
+      case Activation::kRelu:
+        layer.a = layer.a.cwiseMax(T(0));
+        break;
+    }
+  }
+  return p.layers.back().a;
+}
+
+template <typename T>
+const typename Network<T>::Mat& Network<T>::backward(int part, const MatRef& d_output) {
+  Part& p = parts_.at(part);
+  const Layer& last = p.layers.back();
+  require(d_output.rows() == last.a.rows() && d_output.cols() == last.out,
+          "network: backward of part \"{}\" got a {}x{} gradient for a {}x{} output",
+          arch_.parts[part].name, d_output.rows(), d_output.cols(), last.a.rows(), last.out);
+  for (int l = static_cast<int>(p.layers.size()) - 1; l >= 0; --l) {
+    Layer& layer = p.layers[l];
+    const Mat& x = l == 0 ? p.x : p.layers[l - 1].a;
+    // dL/da of this layer: the caller's gradient for the last layer, else the next layer's dx.
+    auto set_dz = [&](const auto& da) {
+      switch (layer.act) {
+        case Activation::kIdentity:
+          layer.dz = da;
+          break;
+        case Activation::kTanh:  // tanh' = 1 - tanh²
+          layer.dz = da.array() * (T(1) - layer.a.array().square());
+          break;
+        case Activation::kRelu:  // derivative 0 at 0
+          layer.dz = (layer.a.array() > T(0)).select(da.array(), T(0));
+          break;
+      }
+    };
+    if (l + 1 == static_cast<int>(p.layers.size()))
+      set_dz(d_output);
+    else
+      set_dz(p.layers[l + 1].dx);
+    Eigen::Map<const Mat> w(params_.data() + layer.w_off, layer.in, layer.out);
+    Eigen::Map<Mat> gw(grads_.data() + layer.w_off, layer.in, layer.out);
+    Eigen::Map<Vec> gb(grads_.data() + layer.b_off, layer.out);
+    gw.noalias() += x.transpose() * layer.dz;
+    gb += layer.dz.colwise().sum().transpose();
+    layer.dx.resize(layer.dz.rows(), layer.in);
+    layer.dx.noalias() = layer.dz * w.transpose();
+  }
+  return p.layers.front().dx;
+}
+
+template <typename T>
+Eigen::Map<typename Network<T>::Mat> Network<T>::weight(int part, int layer) {
+  const Layer& l = parts_.at(part).layers.at(layer);
+  return Eigen::Map<Mat>(params_.data() + l.w_off, l.in, l.out);
+}
+
+template <typename T>
+Eigen::Map<const typename Network<T>::Mat> Network<T>::weight(int part, int layer) const {
+  const Layer& l = parts_.at(part).layers.at(layer);
+  return Eigen::Map<const Mat>(params_.data() + l.w_off, l.in, l.out);
+}
+
+template <typename T>
+Eigen::Map<typename Network<T>::Vec> Network<T>::bias(int part, int layer) {
+  const Layer& l = parts_.at(part).layers.at(layer);
+  return Eigen::Map<Vec>(params_.data() + l.b_off, l.out);
+}
+
+template <typename T>
+Eigen::Map<const typename Network<T>::Vec> Network<T>::bias(int part, int layer) const {
+  const Layer& l = parts_.at(part).layers.at(layer);
+  return Eigen::Map<const Vec>(params_.data() + l.b_off, l.out);
+}
+
+template <typename T>
+Eigen::Map<typename Network<T>::Mat> Network<T>::weight_grad(int part, int layer) {
+  const Layer& l = parts_.at(part).layers.at(layer);
+  return Eigen::Map<Mat>(grads_.data() + l.w_off, l.in, l.out);
+}
+
+template <typename T>
+Eigen::Map<typename Network<T>::Vec> Network<T>::bias_grad(int part, int layer) {
+  const Layer& l = parts_.at(part).layers.at(layer);
+  return Eigen::Map<Vec>(grads_.data() + l.b_off, l.out);
+}
+
+template <typename T>
+Eigen::Index Network<T>::vector_offset(std::string_view name, Eigen::Index* size) const {
+  for (std::size_t v = 0; v < vectors_.size(); ++v) {
+    if (arch_.vectors[v].name == name) {
+      *size = vectors_[v].size;
+      return vectors_[v].off;
+    }
+  }
+  fail("network: no vector named \"{}\"", name);
+}
+
+template <typename T>
+Eigen::Map<typename Network<T>::Vec> Network<T>::vector(std::string_view name) {
+  Eigen::Index size;
+  Eigen::Index off = vector_offset(name, &size);
+  return Eigen::Map<Vec>(params_.data() + off, size);
+}
+
+template <typename T>
+Eigen::Map<const typename Network<T>::Vec> Network<T>::vector(std::string_view name) const {
+  Eigen::Index size;
+  Eigen::Index off = vector_offset(name, &size);
+  return Eigen::Map<const Vec>(params_.data() + off, size);
+}
+
+template <typename T>
+Eigen::Map<typename Network<T>::Vec> Network<T>::vector_grad(std::string_view name) {
+  Eigen::Index size;
+  Eigen::Index off = vector_offset(name, &size);
+  return Eigen::Map<Vec>(grads_.data() + off, size);
+}
+
+template class Network<float>;
+template class Network<double>;
+
+}  // namespace batchirl::nn
