@@ -21,6 +21,7 @@ struct LayerSpec {
   Activation activation = Activation::kTanh;
   Init init = Init::kNormc;
   double gain = 1.0;  // heads typically use 0.01 (authors' normc(0.01))
+  bool operator==(const LayerSpec&) const = default;
 };
 
 struct PartSpec {
@@ -28,12 +29,14 @@ struct PartSpec {
   std::string source;  // "" = the network input, else the name of an earlier part
   int extra_dim = 0;   // columns appended after the source (input = [source | extra])
   std::vector<LayerSpec> layers;
+  bool operator==(const PartSpec&) const = default;
 };
 
 struct VectorSpec {
   std::string name;  // [A-Za-z0-9_]+, unique among vectors
   int size = 0;
   double init = 0.0;  // every entry starts at this value
+  bool operator==(const VectorSpec&) const = default;
 };
 
 struct Architecture {
