@@ -1,0 +1,121 @@
+// Throughput of the Eigen network core at the thesis's sizes (Table 4.5.3: 2×128 tanh, batch 64,
+// Adam) — one train step (forward + MSE + backward + Adam) and single-sample inference — and, when
+// built with BATCHIRL_BENCH_TORCH (LibTorch found by CMake), the same network in LibTorch in the
+// same binary. Both run single-threaded in float32.
+#include <benchmark/benchmark.h>
+
+#include "batchirl/core/rng.h"
+#include "batchirl/nn/adam.h"
+#include "batchirl/nn/losses.h"
+#include "batchirl/nn/network.h"
+
+#ifdef BATCHIRL_BENCH_TORCH
+#include <torch/torch.h>
+#endif
+
+namespace {
+
+using batchirl::nn::RowMatrix;
+
+constexpr int kInput = 4, kHidden = 128, kOutput = 3, kBatch = 64;
+
+RowMatrix<float> random_rows(int rows, int cols, uint64_t seed) {
+  batchirl::Pcg64 rng(seed);
+  RowMatrix<float> m(rows, cols);
+  for (int r = 0; r < rows; ++r)
+    for (int c = 0; c < cols; ++c) m(r, c) = static_cast<float>(rng.normal());
+  return m;
+}
+
+batchirl::nn::Architecture mlp() {
+  batchirl::nn::Architecture arch;
+  arch.input_dim = kInput;
+  arch.parts.push_back(batchirl::nn::mlp_part("q", {kHidden, kHidden}, kOutput));
+  return arch;
+}
+
+void BM_EigenTrainStep(benchmark::State& state) {
+  const int batch = static_cast<int>(state.range(0));
+  batchirl::nn::Network<float> net(mlp(), 1);
+  batchirl::nn::Adam<float> adam(batchirl::nn::AdamSettings{}, net.num_params());
+  const RowMatrix<float> x = random_rows(batch, kInput, 2), y = random_rows(batch, kOutput, 3);
+  RowMatrix<float> d;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(batchirl::nn::mse<float>(net.forward(0, x), y, d));
+    net.zero_grad();
+    net.backward(0, d);
+    adam.step(net.params(), net.grads());
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_EigenTrainStep)->Arg(32)->Arg(kBatch);
+
+void BM_EigenInferOne(benchmark::State& state) {
+  batchirl::nn::Network<float> net(mlp(), 1);
+  const RowMatrix<float> x = random_rows(1, kInput, 2);
+  for (auto _ : state) benchmark::DoNotOptimize(net.forward(0, x).data());
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_EigenInferOne);
+
+void BM_EigenInferBatch(benchmark::State& state) {
+  batchirl::nn::Network<float> net(mlp(), 1);
+  const RowMatrix<float> x = random_rows(kBatch, kInput, 2);
+  for (auto _ : state) benchmark::DoNotOptimize(net.forward(0, x).data());
+  state.SetItemsProcessed(state.iterations() * kBatch);
+}
+BENCHMARK(BM_EigenInferBatch);
+
+#ifdef BATCHIRL_BENCH_TORCH
+torch::nn::Sequential torch_mlp() {
+  torch::manual_seed(1);
+  return torch::nn::Sequential(torch::nn::Linear(kInput, kHidden), torch::nn::Tanh(),
+                               torch::nn::Linear(kHidden, kHidden), torch::nn::Tanh(),
+                               torch::nn::Linear(kHidden, kOutput));
+}
+
+void BM_TorchTrainStep(benchmark::State& state) {
+  torch::set_num_threads(1);
+  const int batch = static_cast<int>(state.range(0));
+  auto net = torch_mlp();
+  torch::optim::Adam adam(net->parameters(), torch::optim::AdamOptions(3e-4).eps(1e-4));
+  const torch::Tensor x = torch::randn({batch, kInput}), y = torch::randn({batch, kOutput});
+  for (auto _ : state) {
+    adam.zero_grad();
+    torch::Tensor loss = torch::mse_loss(net->forward(x), y);
+    loss.backward();
+    adam.step();
+    benchmark::DoNotOptimize(loss.data_ptr());
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_TorchTrainStep)->Arg(32)->Arg(kBatch);
+
+void BM_TorchInferOne(benchmark::State& state) {
+  torch::set_num_threads(1);
+  auto net = torch_mlp();
+  torch::NoGradGuard no_grad;
+  const torch::Tensor x = torch::randn({1, kInput});
+  for (auto _ : state) {
+    torch::Tensor out = net->forward(x);
+    benchmark::DoNotOptimize(out.data_ptr());
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_TorchInferOne);
+
+void BM_TorchInferBatch(benchmark::State& state) {
+  torch::set_num_threads(1);
+  auto net = torch_mlp();
+  torch::NoGradGuard no_grad;
+  const torch::Tensor x = torch::randn({kBatch, kInput});
+  for (auto _ : state) {
+    torch::Tensor out = net->forward(x);
+    benchmark::DoNotOptimize(out.data_ptr());
+  }
+  state.SetItemsProcessed(state.iterations() * kBatch);
+}
+BENCHMARK(BM_TorchInferBatch);
+#endif
+
+}  // namespace
