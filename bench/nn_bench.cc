@@ -58,6 +58,14 @@ void BM_EigenInferOne(benchmark::State& state) {
 }
 BENCHMARK(BM_EigenInferOne);
 
+void BM_EigenPredictOneConst(benchmark::State& state) {  // allocating, thread-safe path
+  const batchirl::nn::Network<float> net(mlp(), 1);
+  const RowMatrix<float> x = random_rows(1, kInput, 2);
+  for (auto _ : state) benchmark::DoNotOptimize(net.predict(0, x).data());
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_EigenPredictOneConst);
+
 void BM_EigenInferBatch(benchmark::State& state) {
   batchirl::nn::Network<float> net(mlp(), 1);
   const RowMatrix<float> x = random_rows(kBatch, kInput, 2);

@@ -118,6 +118,52 @@ const typename Network<T>::Mat& Network<T>::forward_from_input(int part, const M
 }
 
 template <typename T>
+typename Network<T>::Mat Network<T>::predict_source(int part, const MatRef& x) const {
+  const int source = parts_.at(part).source;
+  if (source >= 0) return predict(source, x);
+  require(x.cols() == arch_.input_dim, "network: expected {} input columns, got {}",
+          arch_.input_dim, x.cols());
+  return x;
+}
+
+template <typename T>
+typename Network<T>::Mat Network<T>::predict(int part, const MatRef& x) const {
+  const Part& p = parts_.at(part);
+  require(p.extra_dim == 0, "network: part \"{}\" needs an extra input of {} columns",
+          arch_.parts[part].name, p.extra_dim);
+  return predict_layers(part, predict_source(part, x));
+}
+
+template <typename T>
+typename Network<T>::Mat Network<T>::predict(int part, const MatRef& x, const MatRef& extra) const {
+  const Part& p = parts_.at(part);
+  require(extra.cols() == p.extra_dim && extra.rows() == x.rows(),
+          "network: part \"{}\" expects an extra input of {} columns and {} rows, got {}x{}",
+          arch_.parts[part].name, p.extra_dim, x.rows(), extra.rows(), extra.cols());
+  Mat source = predict_source(part, x);
+  Mat h(x.rows(), p.in_dim + p.extra_dim);
+  h.leftCols(p.in_dim) = source;
+  h.rightCols(p.extra_dim) = extra;
+  return predict_layers(part, std::move(h));
+}
+
+template <typename T>
+typename Network<T>::Mat Network<T>::predict_layers(int part, Mat h) const {
+  Mat next;
+  for (const Layer& layer : parts_.at(part).layers) {
+    Eigen::Map<const Mat> w(params_.data() + layer.w_off, layer.in, layer.out);
+    Eigen::Map<const Vec> b(params_.data() + layer.b_off, layer.out);
+    next.resize(h.rows(), layer.out);
+    next.noalias() = h * w;
+    next.rowwise() += b.transpose();
+    if (layer.act == Activation::kTanh) next = next.array().tanh();
+    if (layer.act == Activation::kRelu) next = next.cwiseMax(T(0));
+    h.swap(next);
+  }
+  return h;
+}
+
+template <typename T>
 const typename Network<T>::Mat& Network<T>::run(Part& p) {
   const Eigen::Index batch = p.x.rows();
   for (std::size_t l = 0; l < p.layers.size(); ++l) {

@@ -51,6 +51,12 @@ class Network {
   const Mat& forward_from_input(int part, const MatRef& x);
   const Mat& output(int part) const { return parts_.at(part).layers.back().a; }
 
+  // Stateless inference for const users (a Policy's probabilities() const) and threads: the
+  // output of part for network input x, computing its sources first; extra is appended to
+  // part's own input. Same arithmetic as forward, but allocates its temporaries per call.
+  Mat predict(int part, const MatRef& x) const;
+  Mat predict(int part, const MatRef& x, const MatRef& extra) const;
+
   // Given dL/d(output of part) for the batch of its last forward, adds dL/dθ into grads() and
   // returns dL/d(input of part) (batch × input_dim(part)), valid until the next backward of it.
   const Mat& backward(int part, const MatRef& d_output);
@@ -95,6 +101,8 @@ class Network {
 
   void layout();
   const Mat& run(Part& p);
+  Mat predict_source(int part, const MatRef& x) const;
+  Mat predict_layers(int part, Mat h) const;
   Eigen::Index vector_offset(std::string_view name, Eigen::Index* size) const;
 
   Architecture arch_;

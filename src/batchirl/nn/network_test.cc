@@ -144,6 +144,24 @@ TEST(NnNetworkTest, ForwardFromInputFollowsSources) {
   EXPECT_EQ(chained, net.forward(1, phi));
 }
 
+TEST(NnNetworkTest, ConstPredictMatchesForward) {
+  TrilLike tril;
+  const Network<float> net(tril.arch, 6);
+  Network<float> cached = net;
+  Pcg64 rng(3);
+  RowMatrix<float> x = random_matrix(rng, 5, 3).cast<float>();
+  RowMatrix<float> onehot = RowMatrix<float>::Zero(5, 3);
+  for (int b = 0; b < 5; ++b) onehot(b, b % 3) = 1;
+  const RowMatrix<float>& phi = cached.forward(0, x);
+  EXPECT_EQ(net.predict(0, x), phi);
+  EXPECT_EQ(net.predict(1, x), cached.forward(1, phi));
+  EXPECT_EQ(net.predict(2, x, onehot), cached.forward(2, phi, onehot));
+  RowMatrix<float> one = x.topRows(1);
+  EXPECT_EQ(net.predict(1, one), cached.forward(1, phi).topRows(1));
+  EXPECT_THROW(net.predict(2, x), Error);
+  EXPECT_THROW(net.predict(0, onehot.leftCols(2)), Error);
+}
+
 TEST(NnNetworkTest, SeededInitIsReproducibleAndFollowsItsScheme) {
   Architecture arch;
   arch.input_dim = 4;
