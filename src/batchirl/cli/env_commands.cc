@@ -1,5 +1,5 @@
-// `batchirl env ...`: verify a reference CSV against the Gymnasium-exact envs, list the envs.
-// (`env rollout` needs the dataset layer and is added there.)
+// `batchirl env ...`: verify a reference CSV against the Gymnasium-exact envs, list the envs, and
+// record episodes of a policy as a dataset.
 #include <fmt/format.h>
 
 #include <cmath>
@@ -11,6 +11,10 @@
 #include "batchirl/cli/commands.h"
 #include "batchirl/env/env.h"
 #include "batchirl/env/reference_replay.h"
+#include "batchirl/cli/policy_loader.h"
+#include "batchirl/data/io.h"
+#include "batchirl/data/summary.h"
+#include "batchirl/eval/collect.h"
 
 namespace batchirl::cli {
 namespace {
@@ -40,6 +44,28 @@ void run_list() {
   }
 }
 
+struct RolloutOptions {
+  std::string env_id;
+  std::string policy = "random";
+  int episodes = 10;
+  uint64_t seed = 0;
+  bool stochastic = false;
+  std::string out;
+};
+
+void run_rollout(const RolloutOptions& opt) {
+  auto env = make_env(opt.env_id);
+  auto policy = load_policy_for_env(opt.policy, env->spec());
+  RolloutSettings settings;
+  settings.episodes = opt.episodes;
+  settings.seed = opt.seed;
+  // The random policy samples by definition; a model acts greedily unless --stochastic.
+  settings.stochastic = opt.stochastic || opt.policy == "random";
+  Dataset data = collect_episodes(*env, *policy, settings);
+  save_dataset(opt.out, data);
+  fmt::print("wrote {}\n{}", opt.out, to_text(summarize(data)));
+}
+
 }  // namespace
 
 void add_env_commands(CLI::App& app) {
@@ -55,6 +81,21 @@ void add_env_commands(CLI::App& app) {
 
   CLI::App* list = env->add_subcommand("list", "List the environments");
   list->callback([] { run_list(); });
+
+  auto roll = std::make_shared<RolloutOptions>();
+  CLI::App* rollout = env->add_subcommand("rollout", "Record episodes of a policy as a dataset");
+  rollout->add_option("--env", roll->env_id, "Gymnasium id")->required();
+  rollout->add_option("--policy", roll->policy, "'random' or a model file (.h5)")
+      ->capture_default_str();
+  rollout->add_option("--episodes", roll->episodes, "number of episodes")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  rollout->add_option("--seed", roll->seed, "episode k starts from reset(seed + k)")
+      ->capture_default_str();
+  rollout->add_flag("--stochastic", roll->stochastic, "sample actions from the policy");
+  rollout->add_option("--out", roll->out, "output dataset (.h5 D4RL, .csv, or a Minari directory)")
+      ->required();
+  rollout->callback([roll] { run_rollout(*roll); });
 }
 
 }  // namespace batchirl::cli
