@@ -21,8 +21,8 @@ struct DemoOptions {
 };
 
 void run_demo(const DemoOptions& opt) {
-  fmt::print("{:<16} {:>8} {:>11} {:>14} {:>10}  {}\n", "env", "episodes", "transitions",
-             "return", "terminated", "file");
+  fmt::print("{:<16} {:>8} {:>11} {:>14} {:>10}  {}\n", "env", "episodes", "transitions", "return",
+             "terminated", "file");
   for (const auto& id : env_ids()) {
     auto env = make_env(id);
     RandomPolicy policy(env->spec().obs_dim, env->spec().num_actions);

@@ -9,11 +9,11 @@
 #include <string>
 
 #include "batchirl/cli/commands.h"
-#include "batchirl/env/env.h"
-#include "batchirl/env/reference_replay.h"
 #include "batchirl/cli/policy_loader.h"
 #include "batchirl/data/io.h"
 #include "batchirl/data/summary.h"
+#include "batchirl/env/env.h"
+#include "batchirl/env/reference_replay.h"
 #include "batchirl/eval/collect.h"
 
 namespace batchirl::cli {

@@ -11,8 +11,8 @@ std::shared_ptr<const Policy> load_policy_for_env(const std::string& name, const
   if (name == "random") {
     policy = std::make_shared<RandomPolicy>(spec.obs_dim, spec.num_actions);
   } else {
-    require(std::filesystem::exists(name), "policy '{}': neither 'random' nor an existing model file",
-            name);
+    require(std::filesystem::exists(name),
+            "policy '{}': neither 'random' nor an existing model file", name);
     fail("{}: no policy loader for this model file yet", name);
   }
   require(policy->obs_dim() == spec.obs_dim && policy->num_actions() == spec.num_actions,

@@ -2,10 +2,10 @@
 // or field at fault. The CLI prints it and exits with code 2; nothing else catches it silently.
 #pragma once
 
+#include <fmt/format.h>
+
 #include <stdexcept>
 #include <string>
-
-#include <fmt/format.h>
 
 namespace batchirl {
 

@@ -1,10 +1,9 @@
 #include "batchirl/core/progress.h"
 
+#include <fmt/format.h>
 #include <unistd.h>
 
 #include <cstdio>
-
-#include <fmt/format.h>
 
 namespace batchirl {
 namespace {
@@ -37,7 +36,8 @@ std::string Progress::line(uint64_t done, const std::string& extra) const {
   double rate = elapsed > 0 ? static_cast<double>(done) / elapsed : 0.0;
   std::string out = fmt::format("{}: {}", label_, done);
   if (total_ > 0) {
-    out += fmt::format("/{} ({:.0f}%)", total_, 100.0 * static_cast<double>(done) / static_cast<double>(total_));
+    out += fmt::format("/{} ({:.0f}%)", total_,
+                       100.0 * static_cast<double>(done) / static_cast<double>(total_));
   }
   out += fmt::format(", {:.0f}/s, elapsed {}", rate, format_duration(elapsed));
   if (total_ > 0 && rate > 0 && done < total_) {

@@ -99,7 +99,8 @@ std::vector<uint64_t> SeedSequence::generate_state64(std::size_t n_words) const 
   }
   std::vector<uint64_t> out(n_words);
   for (std::size_t k = 0; k < n_words; ++k) {
-    out[k] = static_cast<uint64_t>(state32[2 * k]) | (static_cast<uint64_t>(state32[2 * k + 1]) << 32);
+    out[k] =
+        static_cast<uint64_t>(state32[2 * k]) | (static_cast<uint64_t>(state32[2 * k + 1]) << 32);
   }
   return out;
 }
@@ -156,8 +157,12 @@ double Pcg64::normal() {
 }
 
 Pcg64::State Pcg64::state() const {
-  return {static_cast<uint64_t>(state_ >> 64), static_cast<uint64_t>(state_),
-          static_cast<uint64_t>(inc_ >> 64), static_cast<uint64_t>(inc_), has_spare_, spare_};
+  return {static_cast<uint64_t>(state_ >> 64),
+          static_cast<uint64_t>(state_),
+          static_cast<uint64_t>(inc_ >> 64),
+          static_cast<uint64_t>(inc_),
+          has_spare_,
+          spare_};
 }
 
 void Pcg64::set_state(const State& s) {

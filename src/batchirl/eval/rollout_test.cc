@@ -136,11 +136,10 @@ TEST(RolloutCliTest, WritesDatasetAndRejectsBadInput) {
     return WEXITSTATUS(status);
   };
   EXPECT_EQ(code("env rollout --env Nope-v0 --out " + (dir / "x.h5").string()), 2);
-  EXPECT_EQ(code("env rollout --env CartPole-v0 --policy missing.h5 --out " +
-                 (dir / "x.h5").string()),
-            2);
-  EXPECT_EQ(code("env rollout --env CartPole-v0 --episodes 0 --out " + (dir / "x.h5").string()),
-            2);
+  EXPECT_EQ(
+      code("env rollout --env CartPole-v0 --policy missing.h5 --out " + (dir / "x.h5").string()),
+      2);
+  EXPECT_EQ(code("env rollout --env CartPole-v0 --episodes 0 --out " + (dir / "x.h5").string()), 2);
   EXPECT_FALSE(fs::exists(dir / "x.h5"));
   EXPECT_EQ(code("demo --episodes 2 --out " + (dir / "demo").string()), 0);
   EXPECT_TRUE(fs::exists(dir / "demo" / "MountainCar-v0-random.h5"));

@@ -41,11 +41,12 @@ MixturePolicy::MixturePolicy(std::vector<std::shared_ptr<const Policy>> componen
                              std::vector<double> weights)
     : components_(std::move(components)), weights_(std::move(weights)) {
   require(!components_.empty(), "mixture policy: no components");
-  require(components_.size() == weights_.size(),
-          "mixture policy: {} components but {} weights", components_.size(), weights_.size());
+  require(components_.size() == weights_.size(), "mixture policy: {} components but {} weights",
+          components_.size(), weights_.size());
   double total = 0.0;
   for (double w : weights_) {
-    require(std::isfinite(w) && w >= 0.0, "mixture policy: weight {} is not a non-negative number", w);
+    require(std::isfinite(w) && w >= 0.0, "mixture policy: weight {} is not a non-negative number",
+            w);
     total += w;
   }
   require(total > 0.0, "mixture policy: weights sum to zero");

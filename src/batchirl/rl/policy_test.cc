@@ -48,7 +48,8 @@ class FixedPolicy : public Policy {
 };
 
 TEST(PolicyTest, MixtureAveragesComponentsWithNormalisedWeights) {
-  MixturePolicy mix({std::make_shared<FixedPolicy>(0), std::make_shared<FixedPolicy>(2)}, {1.0, 3.0});
+  MixturePolicy mix({std::make_shared<FixedPolicy>(0), std::make_shared<FixedPolicy>(2)},
+                    {1.0, 3.0});
   RowMatrixF obs = RowMatrixF::Zero(2, 1), probs;
   mix.probabilities(obs, probs);
   EXPECT_FLOAT_EQ(probs(0, 0), 0.25f);
