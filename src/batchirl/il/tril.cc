@@ -1,0 +1,617 @@
+#include "batchirl/il/tril.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "batchirl/core/error.h"
+#include "batchirl/core/progress.h"
+#include "batchirl/core/rng.h"
+#include "batchirl/data/normalizer.h"
+#include "batchirl/data/split.h"
+#include "batchirl/data/validation.h"
+#include "batchirl/eval/action_match.h"
+#include "batchirl/nn/losses.h"
+
+namespace batchirl::il {
+
+namespace {
+
+using nlohmann::json;
+
+constexpr Eigen::Index kEvalChunk = 8192;  // validation rows per forward pass (bounds memory)
+
+// Independent streams for the three random uses of one seed (split uses Pcg64(seed) itself).
+Pcg64 stream(uint64_t seed, uint32_t purpose) {
+  const uint32_t words[3] = {static_cast<uint32_t>(seed), static_cast<uint32_t>(seed >> 32),
+                             purpose};
+  return Pcg64(SeedSequence(std::span<const uint32_t>(words)));
+}
+
+void check_dataset(const Dataset& data) {
+  require(data.num_transitions() > 0, "tril: the dataset is empty");
+  require(data.action_kind == ActionKind::kDiscrete,
+          "tril: action_kind must be discrete, the dataset has continuous actions");
+  require(data.num_actions >= 1, "tril: num_actions must be >= 1, got {}", data.num_actions);
+  const auto n = data.num_transitions();
+  require(data.obs_dim() > 0, "tril: observations have no columns");
+  require(data.observations.rows() == n && data.next_observations.rows() == n &&
+              static_cast<int64_t>(data.actions.size()) == n,
+          "tril: {} transitions but observations/next_observations/actions have {}/{}/{} rows", n,
+          data.observations.rows(), data.next_observations.rows(), data.actions.size());
+  require(data.next_observations.cols() == data.obs_dim(),
+          "tril: next_observations have {} columns but observations {}",
+          data.next_observations.cols(), data.obs_dim());
+  batchirl::validate(data, "tril dataset");
+}
+
+nn::Normalizer to_nn(const Normalizer& n, double clip) {
+  nn::Normalizer out;
+  out.mean = Eigen::Map<const Eigen::VectorXd>(n.mean.data(), n.dim());
+  out.std = Eigen::Map<const Eigen::VectorXd>(n.std.data(), n.dim());
+  out.clip = clip;
+  return out;
+}
+
+RowMatrixF normalised(const nn::Normalizer& norm, const RowMatrixF& obs, int obs_dim,
+                      const char* who) {
+  require(obs.cols() == obs_dim, "{}: observations have {} columns, the model expects {}", who,
+          obs.cols(), obs_dim);
+  RowMatrixF x = obs;
+  norm.apply(x);
+  return x;
+}
+
+// JSON cannot hold NaN or ±inf (nlohmann writes null); read null back as NaN.
+json number_or_null(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
+double number_from(const json& j, double if_null) {
+  return j.is_null() ? if_null : j.get<double>();
+}
+
+}  // namespace
+
+const char* transition_loss_name(TransitionLoss loss) {
+  return loss == TransitionLoss::kMse ? "mse" : "gaussian_nll";
+}
+
+TransitionLoss parse_transition_loss(const std::string& name) {
+  if (name == "mse") return TransitionLoss::kMse;
+  if (name == "gaussian_nll") return TransitionLoss::kGaussianNll;
+  fail("tril settings: transition_loss must be \"mse\" or \"gaussian_nll\", got \"{}\"", name);
+}
+
+void validate(const TrilSettings& s) {
+  for (int h : s.hidden) require(h > 0, "tril settings: hidden widths must be > 0, got {}", h);
+  require(s.feature_dim > 0, "tril settings: feature_dim must be > 0, got {}", s.feature_dim);
+  require(std::isfinite(s.head_gain) && s.head_gain > 0,
+          "tril settings: head_gain must be > 0, got {}", s.head_gain);
+  require(std::isfinite(s.lambda) && s.lambda >= 0, "tril settings: lambda must be >= 0, got {}",
+          s.lambda);
+  require(std::isfinite(s.adam.lr) && s.adam.lr > 0, "tril settings: adam.lr must be > 0, got {}",
+          s.adam.lr);
+  require(std::isfinite(s.adam.eps) && s.adam.eps > 0,
+          "tril settings: adam.eps must be > 0, got {}", s.adam.eps);
+  require(s.adam.beta1 >= 0 && s.adam.beta1 < 1 && s.adam.beta2 >= 0 && s.adam.beta2 < 1,
+          "tril settings: adam.beta1/beta2 must be in [0, 1), got {}/{}", s.adam.beta1,
+          s.adam.beta2);
+  require(s.batch_size > 0, "tril settings: batch_size must be > 0, got {}", s.batch_size);
+  require(s.max_iterations >= 0, "tril settings: max_iterations must be >= 0, got {}",
+          s.max_iterations);
+  require(s.eval_every > 0, "tril settings: eval_every must be > 0, got {}", s.eval_every);
+  require(std::isfinite(s.min_improvement) && s.min_improvement >= 0,
+          "tril settings: min_improvement must be >= 0, got {}", s.min_improvement);
+  require(s.patience > 0, "tril settings: patience must be > 0, got {}", s.patience);
+  require(std::isfinite(s.stop_below) && s.stop_below >= 0,
+          "tril settings: stop_below must be >= 0, got {}", s.stop_below);
+  require(s.train_fraction > 0 && s.train_fraction <= 1,
+          "tril settings: train_fraction must be in (0, 1], got {}", s.train_fraction);
+  require(std::isfinite(s.normalizer_clip) && s.normalizer_clip >= 0,
+          "tril settings: normalizer_clip must be >= 0, got {}", s.normalizer_clip);
+}
+
+// --- early stopping -----------------------------------------------------------------------------
+
+EarlyStopping::EarlyStopping(double min_improvement, int patience, double stop_below)
+    : min_improvement_(min_improvement), stop_below_(stop_below), patience_(patience) {
+  require(min_improvement >= 0, "early stopping: min_improvement must be >= 0, got {}",
+          min_improvement);
+  require(patience > 0, "early stopping: patience must be > 0, got {}", patience);
+}
+
+bool EarlyStopping::update(double loss) {
+  // NaN compares false everywhere: never best, never an improvement.
+  last_was_best_ = loss < best_;
+  if (last_was_best_) best_ = loss;
+  if (loss < reference_ - min_improvement_) {
+    reference_ = loss;
+    bad_ = 0;
+  } else {
+    ++bad_;
+  }
+  if (stop_below_ > 0 && loss < stop_below_) return true;
+  return bad_ >= patience_;
+}
+
+// --- architecture and objective -----------------------------------------------------------------
+
+nn::Architecture tril_architecture(const TrilSettings& s, int obs_dim, int num_actions) {
+  require(obs_dim > 0 && num_actions > 0, "tril: obs_dim and num_actions must be > 0, got {}, {}",
+          obs_dim, num_actions);
+  nn::Architecture arch;
+  arch.input_dim = obs_dim;
+  nn::PartSpec trunk{"trunk", "", 0, {}};
+  for (int h : s.hidden) trunk.layers.push_back({h, nn::Activation::kTanh, nn::Init::kNormc, 1.0});
+  trunk.layers.push_back({s.feature_dim, nn::Activation::kTanh, nn::Init::kNormc, 1.0});
+  arch.parts.push_back(trunk);
+  arch.parts.push_back(
+      nn::mlp_part("action", {}, num_actions, nn::Activation::kTanh, s.head_gain, "trunk"));
+  if (s.lambda > 0) {
+    arch.parts.push_back(nn::mlp_part("transition", {}, obs_dim, nn::Activation::kTanh, s.head_gain,
+                                      "trunk", num_actions));
+    arch.vectors.push_back({"log_std", obs_dim, 0.0});
+  }
+  arch.validate("tril architecture");
+  return arch;
+}
+
+template <typename T>
+typename TrilObjective<T>::Terms TrilObjective<T>::evaluate(nn::Network<T>& net,
+                                                            const nn::ConstMatrixRef<T>& x,
+                                                            std::span<const int> actions,
+                                                            const nn::ConstMatrixRef<T>& next,
+                                                            bool grads) {
+  const int trunk = net.part("trunk"), act = net.part("action");
+  const int trans = lambda_ > 0 ? net.architecture().part_index("transition") : -1;
+  Terms t;
+  const auto& phi = net.forward(trunk, x);
+  t.ce = nn::softmax_cross_entropy<T>(net.forward(act, phi), actions, d_logits_);
+  if (trans >= 0) {
+    require(next.rows() == x.rows() && next.cols() == net.output_dim(trans),
+            "tril: next states are {}x{}, expected {}x{}", next.rows(), next.cols(), x.rows(),
+            net.output_dim(trans));
+    nn::one_hot<T>(actions, net.output_dim(act), onehot_);
+    const auto& mean = net.forward(trans, phi, onehot_);
+    if (loss_ == TransitionLoss::kMse) {
+      t.transition = nn::mse<T>(mean, next, d_mean_, nn::MseReduction::kMeanAll);
+    } else {
+      t.transition = nn::gaussian_nll<T>(mean, net.vector("log_std"), next, d_mean_, d_log_std_);
+    }
+  }
+  t.total = t.ce + lambda_ * t.transition;
+  if (!grads) return t;
+  d_trunk_ = net.backward(act, d_logits_);
+  if (trans >= 0) {
+    d_mean_ *= static_cast<T>(lambda_);
+    d_trunk_ += net.backward(trans, d_mean_).leftCols(net.output_dim(trunk));
+    if (loss_ == TransitionLoss::kGaussianNll)
+      net.vector_grad("log_std") += static_cast<T>(lambda_) * d_log_std_;
+  }
+  net.backward(trunk, d_trunk_);
+  return t;
+}
+
+template class TrilObjective<float>;
+template class TrilObjective<double>;
+
+// --- training -----------------------------------------------------------------------------------
+
+TrilModel train_tril(const Dataset& data, const TrilSettings& s) {
+  validate(s);
+  check_dataset(data);
+  const int obs_dim = data.obs_dim(), num_actions = data.num_actions;
+  const bool bc = !(s.lambda > 0);
+  const char* label = bc ? "bc" : "tril";
+
+  const Split split = split_episodes(data, {s.train_fraction, s.seed});
+  TrilModel model;
+  model.settings = s;
+  model.obs_dim = obs_dim;
+  model.num_actions = num_actions;
+  model.normalizer = to_nn(Normalizer::fit(split.train), s.normalizer_clip);
+  const auto& norm = model.normalizer;
+  TrilHistory& hist = model.history;
+  hist.overlapping_split = split.overlapping;
+  hist.train_transitions = static_cast<int>(split.train.num_transitions());
+  hist.validation_transitions = static_cast<int>(split.validation.num_transitions());
+
+  RowMatrixF x_train = split.train.observations, next_train = split.train.next_observations;
+  RowMatrixF x_val = split.validation.observations, next_val = split.validation.next_observations;
+  norm.apply(x_train);
+  norm.apply(next_train);
+  norm.apply(x_val);
+  norm.apply(next_val);
+  const std::vector<int>& a_train = split.train.actions;
+  const std::vector<int>& a_val = split.validation.actions;
+
+  Pcg64 init_rng = stream(s.seed, 1), batch_rng = stream(s.seed, 2);
+  nn::Network<float>& net = model.network;
+  net = nn::Network<float>(tril_architecture(s, obs_dim, num_actions), init_rng);
+  nn::Adam<float> adam(s.adam, net.num_params());
+  TrilObjective<float> objective(s.lambda, s.transition_loss);
+  TrilObjective<float> val_objective(s.lambda, s.transition_loss);
+  EarlyStopping stopping(s.min_improvement, s.patience, s.stop_below);
+  nn::Vector<float> best_params = net.params();
+
+  const int batch = s.batch_size;
+  const Eigen::Index n_train = x_train.rows(), n_val = x_val.rows();
+  RowMatrixF bx(batch, obs_dim), bnext(batch, obs_dim);
+  std::vector<int> ba(batch);
+  double train_sum = 0.0;
+  int64_t train_count = 0;
+  Progress progress(label, static_cast<uint64_t>(s.max_iterations), s.quiet);
+
+  // Full validation loss in chunks (weights by rows: every term is a batch mean).
+  auto evaluate = [&](int64_t iteration) {
+    double total = 0, ce = 0, tr = 0;
+    for (Eigen::Index begin = 0; begin < n_val; begin += kEvalChunk) {
+      const Eigen::Index rows = std::min(kEvalChunk, n_val - begin);
+      const auto t = val_objective.evaluate(
+          net, x_val.middleRows(begin, rows),
+          std::span<const int>(a_val.data() + begin, static_cast<std::size_t>(rows)),
+          next_val.middleRows(begin, rows), false);
+      const double w = static_cast<double>(rows) / static_cast<double>(n_val);
+      total += w * t.total;
+      ce += w * t.ce;
+      tr += w * t.transition;
+    }
+    const TrilPolicy policy(net, norm, label);
+    const double accuracy = top_k_match(policy, split.validation, 1);
+    hist.iterations.push_back(iteration);
+    hist.train_loss.push_back(train_count > 0 ? train_sum / static_cast<double>(train_count)
+                                              : std::numeric_limits<double>::quiet_NaN());
+    hist.val_loss.push_back(total);
+    hist.val_ce.push_back(ce);
+    hist.val_transition.push_back(tr);
+    hist.val_accuracy.push_back(accuracy);
+    train_sum = 0;
+    train_count = 0;
+    const bool stop = stopping.update(total);
+    if (stopping.last_was_best()) {
+      best_params = net.params();
+      hist.best_iteration = iteration;
+      hist.best_val_loss = total;
+    }
+    progress.update(static_cast<uint64_t>(iteration),
+                    fmt::format("val loss {:.4f} acc {:.3f}", total, accuracy));
+    return stop;
+  };
+
+  bool stop = evaluate(0);
+  int64_t it = 0;
+  while (!stop && it < s.max_iterations) {
+    ++it;
+    for (int b = 0; b < batch; ++b) {
+      const auto i = static_cast<Eigen::Index>(batch_rng.below(static_cast<uint64_t>(n_train)));
+      bx.row(b) = x_train.row(i);
+      bnext.row(b) = next_train.row(i);
+      ba[b] = a_train[i];
+    }
+    net.zero_grad();
+    train_sum += objective.evaluate(net, bx, ba, bnext, true).total;
+    ++train_count;
+    adam.step(net.params(), net.grads());
+    if (it % s.eval_every == 0 || it == s.max_iterations) stop = evaluate(it);
+  }
+  hist.iterations_run = it;
+  hist.stopped_early = stop && it < s.max_iterations;
+  net.params() = best_params;
+  progress.finish(
+      fmt::format("best val loss {:.4f} at iteration {}", hist.best_val_loss, hist.best_iteration));
+  return model;
+}
+
+TrilModel train_bc(const Dataset& data, TrilSettings settings) {
+  settings.lambda = 0.0;
+  return train_tril(data, settings);
+}
+
+// --- model queries ------------------------------------------------------------------------------
+
+RowMatrixF TrilModel::normalise(const RowMatrixF& obs) const {
+  return normalised(normalizer, obs, obs_dim, "tril model");
+}
+
+RowMatrixF TrilModel::trunk_features(const RowMatrixF& obs) const {
+  return network.predict(network.part("trunk"), normalise(obs));
+}
+
+RowMatrixF TrilModel::action_logits(const RowMatrixF& obs) const {
+  return network.predict(network.part("action"), normalise(obs));
+}
+
+RowMatrixF TrilModel::predict_next_state(const RowMatrixF& obs,
+                                         std::span<const int32_t> actions) const {
+  require(has_transition_head(), "tril model: no transition head (trained with lambda = 0)");
+  require(static_cast<Eigen::Index>(actions.size()) == obs.rows(),
+          "tril model: {} observations but {} actions", obs.rows(), actions.size());
+  RowMatrixF onehot;
+  nn::one_hot<float>(actions, num_actions, onehot);
+  RowMatrixF next = network.predict(network.part("transition"), normalise(obs), onehot);
+  for (Eigen::Index d = 0; d < next.cols(); ++d) {
+    const auto m = static_cast<float>(normalizer.mean[d]),
+               sd = static_cast<float>(normalizer.std[d]);
+    next.col(d) = (next.col(d).array() * sd + m).matrix();
+  }
+  return next;
+}
+
+// --- policy -------------------------------------------------------------------------------------
+
+TrilPolicy::TrilPolicy(const TrilModel& model)
+    : TrilPolicy(model.network, model.normalizer, model.has_transition_head() ? "tril" : "bc") {}
+
+TrilPolicy::TrilPolicy(nn::Network<float> network, nn::Normalizer normalizer, std::string name)
+    : network_(std::move(network)), normalizer_(std::move(normalizer)), name_(std::move(name)) {
+  action_part_ = network_.part("action");
+  obs_dim_ = network_.architecture().input_dim;
+  num_actions_ = network_.output_dim(action_part_);
+  require(normalizer_.mean.size() == obs_dim_ && normalizer_.std.size() == obs_dim_,
+          "tril policy: normaliser has {} entries, the network input {}", normalizer_.mean.size(),
+          obs_dim_);
+}
+
+void TrilPolicy::probabilities(const RowMatrixF& obs, RowMatrixF& probs) const {
+  const RowMatrixF logits =
+      network_.predict(action_part_, normalised(normalizer_, obs, obs_dim_, "tril policy"));
+  nn::softmax<float>(logits, probs);
+}
+
+// --- features -----------------------------------------------------------------------------------
+
+const char* feature_mode_name(TrilFeatureMode mode) {
+  switch (mode) {
+    case TrilFeatureMode::kTrunkOnehot:
+      return "trunk_onehot";
+    case TrilFeatureMode::kTrunkByAction:
+      return "trunk_by_action";
+    case TrilFeatureMode::kAuthors:
+      return "authors";
+  }
+  return "?";
+}
+
+TrilFeatureMode parse_feature_mode(const std::string& name) {
+  for (auto m :
+       {TrilFeatureMode::kTrunkOnehot, TrilFeatureMode::kTrunkByAction, TrilFeatureMode::kAuthors})
+    if (name == feature_mode_name(m)) return m;
+  fail("tril features: mode must be trunk_onehot, trunk_by_action or authors, got \"{}\"", name);
+}
+
+TrilFeatures::TrilFeatures(const TrilModel& model, TrilFeatureMode mode)
+    : network_(model.network),
+      normalizer_(model.normalizer),
+      mode_(mode),
+      trunk_part_(model.network.part("trunk")),
+      obs_dim_(model.obs_dim),
+      num_actions_(model.num_actions),
+      feature_dim_(model.feature_dim()) {}
+
+int TrilFeatures::dim() const {
+  return mode_ == TrilFeatureMode::kTrunkByAction ? feature_dim_ * num_actions_
+                                                  : feature_dim_ + num_actions_;
+}
+
+std::string TrilFeatures::name() const { return std::string("tril:") + feature_mode_name(mode_); }
+
+void TrilFeatures::features(const RowMatrixF& obs, std::span<const int32_t> actions,
+                            RowMatrixD& out) const {
+  require(static_cast<Eigen::Index>(actions.size()) == obs.rows(),
+          "tril features: {} observations but {} actions", obs.rows(), actions.size());
+  const RowMatrixF h =
+      network_.predict(trunk_part_, normalised(normalizer_, obs, obs_dim_, "tril features"));
+  const int f = feature_dim_;
+  out.setZero(obs.rows(), dim());
+  for (Eigen::Index i = 0; i < obs.rows(); ++i) {
+    const int a = actions[i];
+    require(a >= 0 && a < num_actions_, "tril features: action row {}: {} is outside [0, {})", i, a,
+            num_actions_);
+    const auto hi = h.row(i).cast<double>();
+    switch (mode_) {
+      case TrilFeatureMode::kTrunkOnehot:
+        out.row(i).head(f) = (hi.array() + 1.0) * 0.5;
+        out(i, f + a) = 1.0;
+        break;
+      case TrilFeatureMode::kTrunkByAction:
+        out.row(i).segment(static_cast<Eigen::Index>(a) * f, f) = (hi.array() + 1.0) * 0.5;
+        break;
+      case TrilFeatureMode::kAuthors:
+        out.row(i).head(f) = hi;
+        out(i, f + a) = 1.0;
+        break;
+    }
+  }
+}
+
+// --- settings JSON and model files --------------------------------------------------------------
+
+json to_json(const TrilSettings& s) {
+  return json{{"hidden", s.hidden},
+              {"feature_dim", s.feature_dim},
+              {"head_gain", s.head_gain},
+              {"lambda", s.lambda},
+              {"transition_loss", transition_loss_name(s.transition_loss)},
+              {"adam",
+               {{"lr", s.adam.lr},
+                {"beta1", s.adam.beta1},
+                {"beta2", s.adam.beta2},
+                {"eps", s.adam.eps},
+                {"tf_epsilon", s.adam.tf_epsilon}}},
+              {"batch_size", s.batch_size},
+              {"max_iterations", s.max_iterations},
+              {"eval_every", s.eval_every},
+              {"min_improvement", s.min_improvement},
+              {"patience", s.patience},
+              {"stop_below", s.stop_below},
+              {"train_fraction", s.train_fraction},
+              {"normalizer_clip", s.normalizer_clip},
+              {"seed", s.seed},
+              {"quiet", s.quiet}};
+}
+
+TrilSettings tril_settings_from_json(const json& j, const std::string& where) {
+  require(j.is_object(), "{}: settings must be a JSON object", where);
+  TrilSettings s;
+  for (const auto& [key, value] : j.items()) {
+    try {
+      if (key == "hidden") {
+        s.hidden = value.get<std::vector<int>>();
+      } else if (key == "feature_dim") {
+        s.feature_dim = value.get<int>();
+      } else if (key == "head_gain") {
+        s.head_gain = value.get<double>();
+      } else if (key == "lambda") {
+        s.lambda = value.get<double>();
+      } else if (key == "transition_loss") {
+        s.transition_loss = parse_transition_loss(value.get<std::string>());
+      } else if (key == "adam") {
+        require(value.is_object(), "must be an object");
+        for (const auto& [k, v] : value.items()) {
+          if (k == "lr") {
+            s.adam.lr = v.get<double>();
+          } else if (k == "beta1") {
+            s.adam.beta1 = v.get<double>();
+          } else if (k == "beta2") {
+            s.adam.beta2 = v.get<double>();
+          } else if (k == "eps") {
+            s.adam.eps = v.get<double>();
+          } else if (k == "tf_epsilon") {
+            s.adam.tf_epsilon = v.get<bool>();
+          } else {
+            fail("unknown field \"{}\"", k);
+          }
+        }
+      } else if (key == "batch_size") {
+        s.batch_size = value.get<int>();
+      } else if (key == "max_iterations") {
+        s.max_iterations = value.get<int64_t>();
+      } else if (key == "eval_every") {
+        s.eval_every = value.get<int64_t>();
+      } else if (key == "min_improvement") {
+        s.min_improvement = value.get<double>();
+      } else if (key == "patience") {
+        s.patience = value.get<int>();
+      } else if (key == "stop_below") {
+        s.stop_below = value.get<double>();
+      } else if (key == "train_fraction") {
+        s.train_fraction = value.get<double>();
+      } else if (key == "normalizer_clip") {
+        s.normalizer_clip = value.get<double>();
+      } else if (key == "seed") {
+        s.seed = value.get<uint64_t>();
+      } else if (key == "quiet") {
+        s.quiet = value.get<bool>();
+      } else {
+        fail("unknown field");
+      }
+    } catch (const json::exception& e) {
+      fail("{}: settings.{}: {}", where, key, e.what());
+    } catch (const Error& e) {
+      fail("{}: settings.{}: {}", where, key, e.what());
+    }
+  }
+  try {
+    validate(s);
+  } catch (const Error& e) {
+    fail("{}: {}", where, e.what());
+  }
+  return s;
+}
+
+namespace {
+
+json history_to_json(const TrilHistory& h) {
+  auto numbers = [](const std::vector<double>& v) {
+    json a = json::array();
+    for (double x : v) a.push_back(number_or_null(x));
+    return a;
+  };
+  return json{{"iterations", h.iterations},
+              {"train_loss", numbers(h.train_loss)},
+              {"val_loss", numbers(h.val_loss)},
+              {"val_ce", numbers(h.val_ce)},
+              {"val_transition", numbers(h.val_transition)},
+              {"val_accuracy", numbers(h.val_accuracy)},
+              {"iterations_run", h.iterations_run},
+              {"best_iteration", h.best_iteration},
+              {"best_val_loss", number_or_null(h.best_val_loss)},
+              {"stopped_early", h.stopped_early},
+              {"overlapping_split", h.overlapping_split},
+              {"train_transitions", h.train_transitions},
+              {"validation_transitions", h.validation_transitions}};
+}
+
+TrilHistory history_from_json(const json& j) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  auto numbers = [&](const char* key) {
+    std::vector<double> v;
+    for (const auto& x : j.at(key)) v.push_back(number_from(x, nan));
+    return v;
+  };
+  TrilHistory h;
+  h.iterations = j.at("iterations").get<std::vector<int64_t>>();
+  h.train_loss = numbers("train_loss");
+  h.val_loss = numbers("val_loss");
+  h.val_ce = numbers("val_ce");
+  h.val_transition = numbers("val_transition");
+  h.val_accuracy = numbers("val_accuracy");
+  h.iterations_run = j.at("iterations_run").get<int64_t>();
+  h.best_iteration = j.at("best_iteration").get<int64_t>();
+  h.best_val_loss = number_from(j.at("best_val_loss"), std::numeric_limits<double>::infinity());
+  h.stopped_early = j.at("stopped_early").get<bool>();
+  h.overlapping_split = j.at("overlapping_split").get<bool>();
+  h.train_transitions = j.at("train_transitions").get<int>();
+  h.validation_transitions = j.at("validation_transitions").get<int>();
+  return h;
+}
+
+}  // namespace
+
+void save_tril(const std::filesystem::path& path, const TrilModel& model) {
+  nn::ModelExtras extras;
+  extras.normalizer = model.normalizer;
+  extras.metadata = json{{"kind", "tril"},
+                         {"obs_dim", model.obs_dim},
+                         {"num_actions", model.num_actions},
+                         {"settings", to_json(model.settings)},
+                         {"history", history_to_json(model.history)}}
+                        .dump();
+  nn::save_model<float>(path, model.network, extras);
+}
+
+TrilModel load_tril(const std::filesystem::path& path) {
+  const std::string where = path.string();
+  nn::LoadedModel<float> loaded = nn::load_model<float>(path);
+  json meta;
+  try {
+    meta = json::parse(loaded.extras.metadata);
+  } catch (const json::exception&) {
+    fail("{}: metadata: not JSON, so not a TRIL model", where);
+  }
+  require(meta.is_object() && meta.value("kind", "") == "tril",
+          "{}: metadata.kind: not a TRIL model", where);
+  TrilModel model;
+  try {
+    model.obs_dim = meta.at("obs_dim").get<int>();
+    model.num_actions = meta.at("num_actions").get<int>();
+    model.history = history_from_json(meta.at("history"));
+  } catch (const json::exception& e) {
+    fail("{}: metadata: {}", where, e.what());
+  }
+  require(meta.contains("settings"), "{}: metadata.settings: missing", where);
+  model.settings = tril_settings_from_json(meta.at("settings"), where);
+  nn::Architecture expected;
+  try {
+    expected = tril_architecture(model.settings, model.obs_dim, model.num_actions);
+  } catch (const Error& e) {
+    fail("{}: metadata: {}", where, e.what());
+  }
+  require(loaded.network.architecture() == expected,
+          "{}: architecture: does not match the TRIL settings stored with it", where);
+  require(loaded.extras.normalizer.has_value(), "{}: normalizer: missing", where);
+  model.normalizer = *loaded.extras.normalizer;
+  require(model.normalizer.mean.size() == model.obs_dim, "{}: normalizer: {} entries, expected {}",
+          where, model.normalizer.mean.size(), model.obs_dim);
+  model.network = std::move(loaded.network);
+  return model;
+}
+
+}  // namespace batchirl::il

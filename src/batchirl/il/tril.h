@@ -1,0 +1,214 @@
+// Transition-Regularized Imitation Learning (thesis §4.4, Algorithm 5, eq. 4.3): one network with a
+// shared tanh trunk, an action head (softmax, cross-entropy) and a next-state head on
+// [trunk | onehot(a)], trained on L = CE + λ·L_transition. λ = 0 is plain behaviour cloning.
+//
+// Network parts (nn/architecture.h): "trunk" = hidden tanh layers + the feature layer (tanh, the
+// authors' dim_phi, φ_TRIL(s) ∈ [−1,1]^F); "action" = linear logits; "transition" (λ > 0 only) =
+// linear mean of the *normalised* next state from [φ_TRIL(s) | onehot(a)], plus the free vector
+// "log_std" (the Gaussian layer's state-independent log-std, init 0; trained only by the NLL loss).
+//
+// Deliberate choices against the authors' code (notes §1.4): onehot(a), not the raw index, enters
+// the transition head; the state normaliser really is fitted (z-score on the train split, clip ±5)
+// instead of the identity; the MSE is on the predicted mean (deterministic), not on a sample;
+// λ multiplies the transition loss (authors: 0.7·CE + 1.0·MSE, the same ratio up to scale).
+//
+// Early stopping (the thesis stops "when L_val < δ", δ = 5e-3, which a stochastic expert's CE
+// never reaches): every eval_every iterations (and at iterations 0 and the last) the full
+// validation loss L_val = CE + λ·L_transition is computed. The best weights (lowest L_val) are
+// kept. An evaluation counts as an improvement when L_val < reference − min_improvement; the
+// reference is the L_val of the last improvement (+∞ at first). Training stops after `patience`
+// evaluations in a row without improvement, or when L_val < stop_below (the thesis's literal rule,
+// off by default), or at max_iterations. With a single episode, data/split puts it in both train
+// and validation, so L_val is then the training loss (history.overlapping_split says so).
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <limits>
+#include <nlohmann/json.hpp>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "batchirl/data/dataset.h"
+#include "batchirl/irl/feature_map.h"
+#include "batchirl/nn/adam.h"
+#include "batchirl/nn/model_io.h"
+#include "batchirl/nn/network.h"
+#include "batchirl/rl/policy.h"
+
+namespace batchirl::il {
+
+enum class TransitionLoss {
+  kMse,  // mean over batch and dimensions of (μ(s,a) − s′)² in normalised units (default)
+  kGaussianNll,  // N(μ(s,a), diag(exp(log_std))²) NLL, summed over dimensions, batch mean; also
+                 // trains log_std. Its scale differs from the MSE (sum vs mean over dimensions).
+};
+const char* transition_loss_name(TransitionLoss loss);  // "mse" / "gaussian_nll"
+TransitionLoss parse_transition_loss(const std::string& name);
+
+struct TrilSettings {
+  // Architecture (thesis Table 4.5.3: 2 hidden layers of 128, tanh; authors' dim_phi = 64).
+  std::vector<int> hidden = {128, 128};
+  int feature_dim = 64;
+  double head_gain = 0.01;  // normc gain of both heads (authors' normc(0.01)); trunk uses 1.0
+  // Loss L = CE + lambda·L_transition; lambda = 0 → behaviour cloning, no transition head.
+  double lambda = 1.4;
+  TransitionLoss transition_loss = TransitionLoss::kMse;
+  // Optimisation (Table 4.5.3): Adam lr 3e-4, eps 1e-4, batch 64, up to 50 000 iterations.
+  nn::AdamSettings adam;
+  int batch_size = 64;  // drawn uniformly with replacement from the train split
+  int64_t max_iterations = 50000;
+  // Validation and early stopping (rule in the file comment).
+  int64_t eval_every = 500;
+  double min_improvement = 5e-3;  // δ of Table 4.5.3
+  int patience = 10;              // evaluations without improvement before stopping
+  double stop_below = 0.0;        // stop once L_val < this (0 = off)
+  double train_fraction = 0.7;    // episodes in train (thesis 70/30), split by data/split
+  double normalizer_clip = 5.0;   // z-scores clipped to ±clip (authors: 5); 0 = no clipping
+  uint64_t seed = 0;              // split, initialisation and batch sampling
+  bool quiet = true;              // false: progress line on stderr
+};
+
+// Throws Error naming the field (e.g. "tril settings: lambda must be >= 0, got -1").
+void validate(const TrilSettings& settings);
+
+struct TrilHistory {
+  std::vector<int64_t> iterations;  // iteration of each evaluation (0 = before training)
+  std::vector<double> train_loss;   // mean minibatch L since the previous evaluation (NaN at 0)
+  std::vector<double> val_loss, val_ce, val_transition;  // L_val and its two terms
+  std::vector<double> val_accuracy;                      // top-1 action match on validation
+  int64_t iterations_run = 0;
+  int64_t best_iteration = 0;  // whose weights the model holds
+  double best_val_loss = std::numeric_limits<double>::infinity();
+  bool stopped_early = false;      // by patience or stop_below, before max_iterations
+  bool overlapping_split = false;  // one episode: validation = train
+  int train_transitions = 0, validation_transitions = 0;
+};
+
+// The early-stopping rule on its own (so that it can be tested on a scripted loss sequence).
+class EarlyStopping {
+ public:
+  EarlyStopping(double min_improvement, int patience, double stop_below = 0.0);
+  // Records one validation loss; returns true when training should stop.
+  bool update(double loss);
+  bool last_was_best() const { return last_was_best_; }  // lowest loss so far (keep weights)
+  double best() const { return best_; }
+  int evaluations_without_improvement() const { return bad_; }
+
+ private:
+  double min_improvement_, stop_below_;
+  int patience_;
+  double reference_ = std::numeric_limits<double>::infinity();
+  double best_ = std::numeric_limits<double>::infinity();
+  int bad_ = 0;
+  bool last_was_best_ = false;
+};
+
+struct TrilModel {
+  TrilSettings settings;
+  nn::Network<float> network;
+  nn::Normalizer normalizer;  // the network sees normalizer.apply(raw observation)
+  int obs_dim = 0, num_actions = 0;
+  TrilHistory history;
+
+  bool has_transition_head() const { return network.architecture().part_index("transition") >= 0; }
+  int feature_dim() const { return network.output_dim(network.part("trunk")); }
+  // Each takes raw observations (n × obs_dim); Error on a width mismatch or a bad action.
+  RowMatrixF normalise(const RowMatrixF& obs) const;
+  RowMatrixF trunk_features(const RowMatrixF& obs) const;  // φ_TRIL(s) ∈ [−1,1]^F (tanh)
+  RowMatrixF action_logits(const RowMatrixF& obs) const;
+  // Predicted mean next state in raw units (un-normalised); Error when λ = 0 (no head).
+  RowMatrixF predict_next_state(const RowMatrixF& obs, std::span<const int32_t> actions) const;
+};
+
+// Builds the network's shape for obs_dim, num_actions (no transition part when lambda = 0).
+nn::Architecture tril_architecture(const TrilSettings& settings, int obs_dim, int num_actions);
+
+// Algorithm 5 on a discrete-action dataset (raw observations; normalisation is done here).
+// Error for bad settings, an empty or continuous-action dataset, or inconsistent dimensions.
+TrilModel train_tril(const Dataset& data, const TrilSettings& settings = {});
+// Behaviour cloning ("IL (not regularised)" in Table 4.5.2): train_tril with lambda = 0.
+TrilModel train_bc(const Dataset& data, TrilSettings settings = {});
+
+// The loss of eq. 4.3 on one batch of normalised inputs, with its gradient: used by training and,
+// in double precision, by the gradient test. Buffers are reused between calls.
+template <typename T>
+class TrilObjective {
+ public:
+  struct Terms {
+    double total = 0, ce = 0, transition = 0;
+  };
+  TrilObjective(double lambda, TransitionLoss loss) : lambda_(lambda), loss_(loss) {}
+  // x, next: normalised (batch × obs_dim). With grads = true, adds dL/dθ to net.grads() (the
+  // caller zeroes them). The transition term is skipped when the network has no transition part.
+  Terms evaluate(nn::Network<T>& net, const nn::ConstMatrixRef<T>& x, std::span<const int> actions,
+                 const nn::ConstMatrixRef<T>& next, bool grads);
+
+ private:
+  double lambda_;
+  TransitionLoss loss_;
+  nn::RowMatrix<T> onehot_, d_logits_, d_mean_, d_trunk_;
+  nn::Vector<T> d_log_std_;
+};
+
+// π0: the softmax of the action head, on raw observations. Holds its own copy of the weights.
+class TrilPolicy : public Policy {
+ public:
+  explicit TrilPolicy(const TrilModel& model);
+  TrilPolicy(nn::Network<float> network, nn::Normalizer normalizer, std::string name);
+  int num_actions() const override { return num_actions_; }
+  int obs_dim() const override { return obs_dim_; }
+  void probabilities(const RowMatrixF& obs, RowMatrixF& probs) const override;
+  std::string name() const override { return name_; }  // "tril", or "bc" when lambda = 0
+
+ private:
+  nn::Network<float> network_;
+  nn::Normalizer normalizer_;
+  int action_part_ = 0, obs_dim_ = 0, num_actions_ = 0;
+  std::string name_;
+};
+
+// TRIL's reward features φ(s,a), from the trunk's feature layer h(s) = tanh(...) ∈ [−1,1]^F.
+// The thesis assumes φ ∈ [0,1]^d (with ‖w‖ ≤ 1, Abbeel & Ng's bound); the authors used
+// [h(s), onehot(a)] ∈ [−1,1]^F × {0,1}^|A|. Modes:
+//   kTrunkOnehot (default, "trunk_onehot"):  [(h+1)/2, onehot(a)] ∈ [0,1]^{F+|A|}
+//   kTrunkByAction ("trunk_by_action"):      (h+1)/2 in block a of F·|A| dims, zeros elsewhere
+//   kAuthors ("authors"):                    [h, onehot(a)]  (not in [0,1])
+enum class TrilFeatureMode { kTrunkOnehot, kTrunkByAction, kAuthors };
+const char* feature_mode_name(TrilFeatureMode mode);
+TrilFeatureMode parse_feature_mode(const std::string& name);  // Error listing the valid names
+
+class TrilFeatures : public FeatureMap {
+ public:
+  explicit TrilFeatures(const TrilModel& model,
+                        TrilFeatureMode mode = TrilFeatureMode::kTrunkOnehot);
+  int dim() const override;
+  int num_actions() const override { return num_actions_; }
+  int obs_dim() const override { return obs_dim_; }
+  int feature_dim() const { return feature_dim_; }
+  TrilFeatureMode mode() const { return mode_; }
+  // Error if sizes disagree or an action is outside [0, num_actions).
+  void features(const RowMatrixF& obs, std::span<const int32_t> actions,
+                RowMatrixD& out) const override;
+  std::string name() const override;  // "tril:<mode>"
+
+ private:
+  nn::Network<float> network_;
+  nn::Normalizer normalizer_;
+  TrilFeatureMode mode_;
+  int trunk_part_ = 0, obs_dim_ = 0, num_actions_ = 0, feature_dim_ = 0;
+};
+
+// Settings as JSON (all fields), and back; from_json names the bad field, and the result is
+// validated. Missing fields keep their defaults.
+nlohmann::json to_json(const TrilSettings& settings);
+TrilSettings tril_settings_from_json(const nlohmann::json& j, const std::string& where = "tril");
+
+// A model file (nn/model_io.h, float32) whose metadata is JSON {"kind": "tril", "obs_dim",
+// "num_actions", "settings", "history"}; the normaliser travels as the file's normaliser.
+// load_tril checks that the file is a TRIL model and that every part has the expected shape.
+void save_tril(const std::filesystem::path& path, const TrilModel& model);
+TrilModel load_tril(const std::filesystem::path& path);
+
+}  // namespace batchirl::il
