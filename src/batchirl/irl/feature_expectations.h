@@ -1,0 +1,74 @@
+// Feature expectations outside DSFN: the expert's empirical μ_E = (1/E) Σ_e Σ_t γ^t φ(s_t,a_t)
+// (Abbeel & Ng 2004; thesis §4.2.1), each episode discounted from its own t = 0 (the authors'
+// code used the global index, notes §1.5), and Monte-Carlo μ of a policy in a simulator, the
+// reference for tests and diagnostics (the only place here that touches an environment).
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <span>
+
+#include "batchirl/core/types.h"
+#include "batchirl/data/dataset.h"
+#include "batchirl/env/env.h"
+#include "batchirl/irl/dsfn.h"
+#include "batchirl/irl/feature_map.h"
+#include "batchirl/rl/policy.h"
+
+namespace batchirl::irl {
+
+// How μ_E treats an episode that ends by truncation (time limit, file end).
+enum class ExpertMuMode {
+  // The plain definition: the sum stops at T. A DSFN μ^π bootstraps past T (infinite horizon),
+  // so for π ≈ π_E the two differ by ≈ γ^T·μ(s_T) (γ^200 ≈ 0.13 on CartPole-v0): a bias that
+  // max-margin reads as a feature-expectation gap.
+  kEmpirical,
+  // Adds γ^T·Σ_a π̂(a|s_T)·μθ(s_T,a) for every truncated (and not terminated) episode, from a
+  // DSFN model fitted for an estimate π̂ of the expert (e.g. TRIL's π0): μ_E then has the same
+  // infinite-horizon meaning as every DSFN μ^π. Terminated episodes are unchanged.
+  kEmpiricalBootstrapped,
+};
+
+struct ExpertMuSettings {
+  double gamma = 0.99;
+  ExpertMuMode mode = ExpertMuMode::kEmpirical;
+};
+
+// E × d: row e = Σ_{t=0}^{T_e−1} γ^t φ(s_t,a_t) of episode e, plus the bootstrap tail in
+// kEmpiricalBootstrapped mode. model and policy are required (and only read) in that mode; the
+// model's gamma must equal settings.gamma. Errors: empty or continuous-action data, dims that
+// disagree between data, phi, model and policy, gamma ∉ [0,1).
+RowMatrixD episode_feature_sums(const Dataset& data, const FeatureMap& phi,
+                                const ExpertMuSettings& settings = {},
+                                const DsfnModel* model = nullptr, const Policy* policy = nullptr);
+// μ_E: the mean of those rows, every episode weighted equally.
+Eigen::VectorXd expert_feature_expectations(const Dataset& data, const FeatureMap& phi,
+                                            const ExpertMuSettings& settings = {},
+                                            const DsfnModel* model = nullptr,
+                                            const Policy* policy = nullptr);
+
+struct MonteCarloSettings {
+  double gamma = 0.99;
+  // 0: each rollout ends when the environment terminates or truncates (the empirical
+  // definition). > 0: the time limit is ignored and a rollout ends at termination or after
+  // `horizon` steps, i.e. the infinite-horizon μ up to a tail of at most γ^horizon·max‖φ‖/(1−γ).
+  int horizon = 0;
+  bool stochastic = true;      // sample a ~ π(·|s) (true) or act greedily (argmax, lowest index)
+  int rollouts_per_start = 1;  // averaged; > 1 only helps with a stochastic π or environment
+  uint64_t seed = 0;           // action draws (Pcg64)
+};
+
+// μ^π: the mean over rollouts from reset(seed) for each seed of Σ_t γ^t φ(s_t,a_t), a_t ~ π.
+Eigen::VectorXd monte_carlo_mu_from_seeds(Env& env, const Policy& pi, const FeatureMap& phi,
+                                          std::span<const uint64_t> reset_seeds,
+                                          const MonteCarloSettings& settings = {});
+// μ^π from given internal simulator states (rows of env.state()), elapsed step count 0.
+Eigen::VectorXd monte_carlo_mu_from_states(Env& env, const Policy& pi, const FeatureMap& phi,
+                                           const RowMatrixD& states,
+                                           const MonteCarloSettings& settings = {});
+// μ^π(s,a) (n × d): from state i take actions[i] first, then follow π.
+RowMatrixD monte_carlo_mu_sa(Env& env, const Policy& pi, const FeatureMap& phi,
+                             const RowMatrixD& states, std::span<const int32_t> actions,
+                             const MonteCarloSettings& settings = {});
+
+}  // namespace batchirl::irl
