@@ -9,5 +9,6 @@ namespace batchirl::cli {
 void add_env_commands(CLI::App& app);   // env verify | env rollout | env list
 void add_data_commands(CLI::App& app);  // data info | data convert
 void add_demo_command(CLI::App& app);   // demo (the README's main job)
+void add_irl_commands(CLI::App& app);   // irl | eval
 
 }  // namespace batchirl::cli

@@ -15,6 +15,7 @@ int main(int argc, char** argv) {
   batchirl::cli::add_env_commands(app);
   batchirl::cli::add_data_commands(app);
   batchirl::cli::add_demo_command(app);
+  batchirl::cli::add_irl_commands(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

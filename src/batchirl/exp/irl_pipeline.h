@@ -1,0 +1,69 @@
+// The whole batch-IRL data path from one dataset, with no environment access:
+//   dataset → split (70/30 by episodes) → TRIL (π0, φ) → μ_E → batch apprenticeship learning
+//   { DSFN μ^{π_i} → max-margin w → offline Double DQN on r = wᵀφ → π_{i+1} } → run directory.
+// Methods: "tril+dsfn" (all of it), "tril" (π0 alone) and "bc" (TRIL with λ = 0).
+#pragma once
+
+#include <filesystem>
+#include <memory>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "batchirl/data/dataset.h"
+#include "batchirl/il/tril.h"
+#include "batchirl/irl/batch_al.h"
+#include "batchirl/irl/dsfn.h"
+#include "batchirl/irl/feature_expectations.h"
+#include "batchirl/rl/double_dqn.h"
+
+namespace batchirl {
+
+enum class IrlMethod { kTrilDsfn, kTril, kBc };
+const char* to_string(IrlMethod m);
+IrlMethod parse_irl_method(const std::string& name);  // Error listing the known methods
+
+struct IrlConfig {
+  IrlMethod method = IrlMethod::kTrilDsfn;
+  uint64_t seed = 0;             // every stage's seed derives from it (see irl_pipeline.cc)
+  double train_fraction = 0.7;   // thesis: 70/30 split by whole episodes
+  il::TrilFeatureMode features = il::TrilFeatureMode::kTrunkOnehot;
+  irl::ExpertMuMode expert_mu = irl::ExpertMuMode::kEmpirical;
+  il::TrilSettings tril;
+  irl::DsfnSettings dsfn;
+  rl::DqnSettings dqn = default_offline_dqn();
+  BatchAlSettings al;
+  bool quiet = false;  // progress lines on stderr
+
+  // Offline-DQN defaults for the IRL loop: Table 4.5.3 (30 000 iterations, stop at validation
+  // TD loss 1e-2), no progress line per solve.
+  static rl::DqnSettings default_offline_dqn();
+};
+
+// Every field, as JSON / TOML (the run directory's config.toml), and back. Unknown keys are
+// errors naming the key; missing keys keep their defaults.
+nlohmann::json to_json(const IrlConfig& c);
+IrlConfig irl_config_from_json(const nlohmann::json& j, const std::string& where);
+IrlConfig load_irl_config(const std::filesystem::path& toml_path);
+
+struct IrlRunSummary {
+  std::string method;
+  std::string stop_reason;   // batch AL's, or "n/a" for tril/bc
+  int chosen = 0;            // index of the returned policy (-1 = mixture)
+  int iterations = 0;        // IRL policies found (π_1..π_n)
+  double validation_top1 = 0, validation_top3 = 0;  // of the returned policy
+  double seconds = 0;
+};
+
+// Runs the pipeline and writes out_dir (created; existing files replaced atomically):
+//   config.toml, result.json, history.csv, reward_weights.json, tril.h5 (π0 and φ),
+//   policies/pi_<j>.h5 (j ≥ 1), log.txt.
+IrlRunSummary run_irl(const Dataset& data, const std::string& data_path, const IrlConfig& config,
+                      const std::filesystem::path& out_dir);
+
+// The policy a run directory returns (result.json's "final_policy"), loaded from its files.
+std::shared_ptr<const Policy> load_run_policy(const std::filesystem::path& run_dir);
+// Any policy file batchirl writes (TRIL/BC or DQN model), by the kind recorded in it.
+std::shared_ptr<const Policy> load_policy_file(const std::filesystem::path& path);
+
+}  // namespace batchirl
