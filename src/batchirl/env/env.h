@@ -3,6 +3,7 @@
 // internal state stays float64 and is never rebuilt from the observation.
 #pragma once
 
+#include <atomic>
 #include <cstdint>
 #include <memory>
 #include <span>
@@ -32,6 +33,9 @@ struct StepResult {
 class Env {
  public:
   virtual ~Env() = default;
+  // How many Env objects this process has constructed (copies included). Batch-only stages are
+  // tested against it: a learner that never creates a simulator leaves it unchanged.
+  static int64_t instances_created() { return created_.load(std::memory_order_relaxed); }
   virtual const EnvSpec& spec() const = 0;
 
   // reset(seed=seed): new generator from SeedSequence(seed), then the start state, as Gymnasium.
@@ -51,6 +55,14 @@ class Env {
   virtual std::span<const double> state() const = 0;
   virtual void set_state(std::span<const double> state, int elapsed_steps = 0) = 0;
   virtual int elapsed_steps() const = 0;
+
+ protected:
+  Env() { created_.fetch_add(1, std::memory_order_relaxed); }
+  Env(const Env&) { created_.fetch_add(1, std::memory_order_relaxed); }
+  Env& operator=(const Env&) = default;
+
+ private:
+  static inline std::atomic<int64_t> created_{0};
 };
 
 // Creates an environment by Gymnasium id; throws Error listing the known ids if unknown.
