@@ -6,8 +6,10 @@
 
 namespace batchirl::cli {
 
-void add_env_commands(CLI::App& app);   // env verify | env rollout | env list
-void add_data_commands(CLI::App& app);  // data info | data convert
-void add_demo_command(CLI::App& app);   // demo (the README's main job)
+void add_env_commands(CLI::App& app);     // env verify | env rollout | env list
+void add_data_commands(CLI::App& app);    // data info | data convert
+void add_demo_command(CLI::App& app);     // demo (the README's main job)
+void add_expert_commands(CLI::App& app);  // expert train | expert eval (Double DQN experts)
+void add_demos_command(CLI::App& app);    // demos (expert demonstrations of several sizes)
 
 }  // namespace batchirl::cli

@@ -1,9 +1,8 @@
 // batchirl command line: parses, dispatches, and turns every batchirl::Error into a one-line
 // message and exit code 2.
+#include <CLI/CLI.hpp>
 #include <cstdio>
 #include <exception>
-
-#include <CLI/CLI.hpp>
 
 #include "batchirl/cli/commands.h"
 #include "batchirl/core/error.h"
@@ -15,6 +14,8 @@ int main(int argc, char** argv) {
   batchirl::cli::add_env_commands(app);
   batchirl::cli::add_data_commands(app);
   batchirl::cli::add_demo_command(app);
+  batchirl::cli::add_expert_commands(app);
+  batchirl::cli::add_demos_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

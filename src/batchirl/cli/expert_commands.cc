@@ -1,0 +1,258 @@
+// `batchirl expert train|eval` (online Double DQN experts, thesis §4.5.2) and `batchirl demos`
+// (greedy expert demonstrations of several sizes, Gymnasium seeds seed + k).
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "batchirl/cli/commands.h"
+#include "batchirl/core/atomic_file.h"
+#include "batchirl/core/error.h"
+#include "batchirl/data/io.h"
+#include "batchirl/env/env.h"
+#include "batchirl/eval/collect.h"
+#include "batchirl/eval/rollout.h"
+#include "batchirl/rl/double_dqn.h"
+
+namespace batchirl::cli {
+namespace {
+
+// Per-environment settings for expert training (the thesis gives none for its experts; these
+// are what trains each to its Gymnasium threshold within minutes on one core).
+rl::DqnSettings expert_preset(const std::string& env_id) {
+  rl::DqnSettings s;
+  s.checkpoint_every = 10000;
+  if (env_id == "CartPole-v0" || env_id == "CartPole-v1") {
+    s.max_steps = env_id == "CartPole-v0" ? 60000 : 150000;
+    s.learning_starts = 1000;
+    s.lr = 1e-3;
+    s.eps_fraction = 0.2;
+    s.eps_end = 0.02;
+    s.eval_every = 2500;
+  } else if (env_id == "MountainCar-v0") {
+    // Sparse reward: a longer run, more exploration at the end, a larger step size.
+    s.max_steps = 250000;
+    s.learning_starts = 1000;
+    s.lr = 1e-3;
+    s.eps_fraction = 0.3;
+    s.eps_end = 0.07;
+    s.train_every = 4;
+    s.gradient_steps = 2;
+    s.eval_every = 5000;
+  } else if (env_id == "Acrobot-v1") {
+    s.max_steps = 150000;
+    s.learning_starts = 1000;
+    s.lr = 1e-3;
+    s.eps_fraction = 0.15;
+    s.eps_end = 0.05;
+    s.train_every = 2;
+    s.eval_every = 5000;
+  }
+  return s;
+}
+
+// The model must fit the environment; Error naming the model file otherwise.
+std::shared_ptr<rl::QPolicy> load_expert(const std::string& path, const EnvSpec& spec) {
+  auto policy = rl::QPolicy::load(path);
+  require(policy->obs_dim() == spec.obs_dim && policy->num_actions() == spec.num_actions,
+          "{}: model has {} inputs and {} actions but {} has {} and {}", path, policy->obs_dim(),
+          policy->num_actions(), spec.id, spec.obs_dim, spec.num_actions);
+  return policy;
+}
+
+struct TrainOptions {
+  std::string env_id, out, config;
+  uint64_t seed = 0;
+  int64_t max_steps = 0;  // 0 = preset
+  bool resume = false;
+  bool quiet = false;
+  uint64_t eval_seed = 0;
+};
+
+void run_train(const TrainOptions& opt) {
+  std::unique_ptr<Env> env = make_env(opt.env_id);
+  rl::DqnSettings s = expert_preset(opt.env_id);
+  if (!opt.config.empty()) s = rl::load_dqn_settings_toml(opt.config, s);
+  s.seed = opt.seed;
+  if (opt.max_steps > 0) s.max_steps = opt.max_steps;
+  if (std::isnan(s.target_return)) s.target_return = env->spec().reward_threshold;
+  s.quiet = opt.quiet;
+  const std::filesystem::path dir(opt.out);
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  require(!ec && std::filesystem::is_directory(dir), "{}: cannot create output directory: {}",
+          opt.out, ec.message());
+  s.checkpoint_path = dir / "checkpoint.h5";
+  s.validate();
+  write_text_atomically(dir / "config.toml", rl::dqn_settings_to_toml(s));
+
+  std::unique_ptr<rl::OnlineDqn> dqn;
+  if (opt.resume) {
+    require(std::filesystem::exists(s.checkpoint_path), "--resume: no checkpoint at {}",
+            s.checkpoint_path.string());
+    dqn = rl::OnlineDqn::resume(*env, s, s.checkpoint_path);
+  } else {
+    dqn = std::make_unique<rl::OnlineDqn>(*env, s);
+  }
+  const bool solved = dqn->run();
+  const auto best = dqn->best_policy();
+
+  // Held-out check: start states reset(eval_seed + k), k < 100, unlike the in-training ones.
+  RolloutSettings rs;
+  rs.episodes = 100;
+  rs.seed = opt.eval_seed;
+  const ReturnStats final_eval = rollout_returns(*env, *best, rs);
+
+  nlohmann::json evals = nlohmann::json::array();
+  for (const rl::EvalPoint& e : dqn->evaluations())
+    evals.push_back({{"step", e.step}, {"episodes", e.episodes}, {"mean", e.mean}, {"std", e.std}});
+  nlohmann::json summary = {
+      {"env", opt.env_id},
+      {"seed", s.seed},
+      {"steps", dqn->steps()},
+      {"episodes", dqn->episodes()},
+      {"gradient_steps", dqn->gradient_steps()},
+      {"wall_seconds", dqn->wall_seconds()},
+      {"threshold", dqn->target_return()},
+      {"solved_during_training", solved},
+      {"eval",
+       {{"episodes", rs.episodes},
+        {"seed", rs.seed},
+        {"mean_return", final_eval.mean},
+        {"std_return", final_eval.std}}},
+      {"passed", final_eval.mean >= dqn->target_return()},
+      {"settings", rl::to_json(s)},
+      {"training_evaluations", evals},
+  };
+  best->save(dir / "model.h5", summary.dump());
+  write_text_atomically(dir / "summary.json", summary.dump(2) + "\n");
+  std::filesystem::remove(s.checkpoint_path, ec);
+  fmt::print("{}: {} steps, {:.1f} s; eval over {} episodes: {:.2f} ± {:.2f} (threshold {}{})\n",
+             opt.env_id, dqn->steps(), dqn->wall_seconds(), rs.episodes, final_eval.mean,
+             final_eval.std, dqn->target_return(),
+             final_eval.mean >= dqn->target_return() ? ", passed" : ", NOT reached");
+}
+
+struct EvalOptions {
+  std::string env_id, model;
+  int episodes = 100;
+  uint64_t seed = 0;
+  bool json = false;
+};
+
+void run_eval(const EvalOptions& opt) {
+  std::unique_ptr<Env> env = make_env(opt.env_id);
+  const auto policy = load_expert(opt.model, env->spec());
+  require(opt.episodes > 0, "--episodes must be positive, got {}", opt.episodes);
+  RolloutSettings rs;
+  rs.episodes = opt.episodes;
+  rs.seed = opt.seed;
+  const ReturnStats r = rollout_returns(*env, *policy, rs);
+  if (opt.json) {
+    nlohmann::json j = {{"env", opt.env_id},
+                        {"episodes", opt.episodes},
+                        {"mean_return", r.mean},
+                        {"std_return", r.std},
+                        {"seed", opt.seed}};
+    fmt::print("{}\n", j.dump());
+  } else {
+    fmt::print("{}: {:.2f} ± {:.2f} over {} episodes (seed {})\n", opt.env_id, r.mean, r.std,
+               opt.episodes, opt.seed);
+  }
+}
+
+// "1,10,100" → {1, 10, 100}; Error on anything but positive integers.
+std::vector<int> parse_sizes(const std::string& text) {
+  std::vector<int> sizes;
+  std::size_t pos = 0;
+  while (true) {
+    const std::size_t comma = text.find(',', pos);
+    const std::string item = text.substr(pos, comma == std::string::npos ? comma : comma - pos);
+    const bool digits =
+        !item.empty() && item.size() <= 9 &&
+        std::all_of(item.begin(), item.end(), [](char c) { return c >= '0' && c <= '9'; });
+    require(digits && std::stoi(item) > 0,
+            "--episodes: '{}' is not a comma-separated list of positive integers (bad item '{}')",
+            text, item);
+    sizes.push_back(std::stoi(item));
+    if (comma == std::string::npos) break;
+    pos = comma + 1;
+  }
+  return sizes;
+}
+
+struct DemosOptions {
+  std::string env_id, model, episodes = "1,10,100,1000", out;
+  uint64_t seed = 0;
+};
+
+void run_demos(const DemosOptions& opt) {
+  const std::vector<int> sizes = parse_sizes(opt.episodes);
+  std::unique_ptr<Env> env = make_env(opt.env_id);
+  const auto policy = load_expert(opt.model, env->spec());
+  const std::filesystem::path dir(opt.out);
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  require(!ec && std::filesystem::is_directory(dir), "{}: cannot create output directory: {}",
+          opt.out, ec.message());
+  // Episode k always starts from reset(seed + k), so the size-n set is the first n episodes of
+  // the largest one: collect once.
+  RolloutSettings rs;
+  rs.episodes = *std::max_element(sizes.begin(), sizes.end());
+  rs.seed = opt.seed;
+  const Dataset all = collect_episodes(*env, *policy, rs);
+  for (int n : sizes) {
+    const Dataset d = all.first_n_episodes(n);
+    const std::filesystem::path path = dir / fmt::format("{}-{}.h5", opt.env_id, n);
+    save_dataset(path, d);
+    fmt::print("{}: {} episodes, {} transitions, mean return {:.2f}\n", path.string(), n,
+               d.num_transitions(), summarize_returns(d.episode_returns(), {}).mean);
+  }
+}
+
+}  // namespace
+
+void add_expert_commands(CLI::App& app) {
+  CLI::App* expert = app.add_subcommand("expert", "Train and evaluate Double DQN experts");
+  expert->require_subcommand(1);
+
+  auto t = std::make_shared<TrainOptions>();
+  CLI::App* train = expert->add_subcommand("train", "Train an expert by online Double DQN");
+  train->add_option("--env", t->env_id, "Gymnasium id, e.g. CartPole-v0")->required();
+  train->add_option("--out", t->out, "output directory (model.h5, summary.json, config.toml)")
+      ->required();
+  train->add_option("--seed", t->seed, "seed of the network, replay and exploration");
+  train->add_option("--max-steps", t->max_steps, "environment steps (default: the env's preset)");
+  train->add_option("--config", t->config, "TOML file of DQN settings over the env's preset");
+  train->add_option("--eval-seed", t->eval_seed, "final 100-episode evaluation: reset(seed + k)");
+  train->add_flag("--resume", t->resume, "continue from OUT/checkpoint.h5");
+  train->add_flag("--quiet", t->quiet, "no progress line");
+  train->callback([t] { run_train(*t); });
+
+  auto e = std::make_shared<EvalOptions>();
+  CLI::App* eval = expert->add_subcommand("eval", "Greedy returns of a model in its environment");
+  eval->add_option("--env", e->env_id, "Gymnasium id")->required();
+  eval->add_option("--model", e->model, "model file (nn/model_io HDF5)")->required();
+  eval->add_option("--episodes", e->episodes, "episodes (reset(seed + k))");
+  eval->add_option("--seed", e->seed, "seed of the first episode");
+  eval->add_flag("--json", e->json, "print one JSON object");
+  eval->callback([e] { run_eval(*e); });
+}
+
+void add_demos_command(CLI::App& app) {
+  auto d = std::make_shared<DemosOptions>();
+  CLI::App* demos = app.add_subcommand("demos", "Record greedy expert demonstrations");
+  demos->add_option("--env", d->env_id, "Gymnasium id")->required();
+  demos->add_option("--model", d->model, "expert model file")->required();
+  demos->add_option("--episodes", d->episodes, "comma-separated dataset sizes, e.g. 1,10,100");
+  demos->add_option("--seed", d->seed, "episode k starts from reset(seed + k)");
+  demos->add_option("--out", d->out, "output directory (one <env>-<n>.h5 per size)")->required();
+  demos->callback([d] { run_demos(*d); });
+}
+
+}  // namespace batchirl::cli

@@ -1,0 +1,140 @@
+// `batchirl expert train|eval` and `batchirl demos` through the real binary: outputs, exit codes.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "batchirl/core/atomic_file.h"
+#include "batchirl/data/io.h"
+#include "batchirl/env/env.h"
+#include "batchirl/rl/double_dqn.h"
+
+namespace batchirl {
+namespace {
+
+class ExpertCliTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = std::filesystem::temp_directory_path() /
+           ("batchirl_expert_cli_" + std::to_string(::getpid()));
+    std::filesystem::create_directories(dir_);
+    // An untrained CartPole Q-network is a valid (if poor) model.
+    rl::QPolicy p(nn::Network<float>(rl::q_architecture(4, 2, {8}), 1), std::nullopt);
+    cart_model_ = (dir_ / "cart.h5").string();
+    p.save(cart_model_);
+  }
+  void TearDown() override { std::filesystem::remove_all(dir_); }
+
+  int run(const std::string& args) {
+    const std::string out = (dir_ / "out.txt").string();
+    const int status =
+        std::system((std::string(BATCHIRL_CLI) + " " + args + " > " + out + " 2>&1").c_str());
+    output_ = read_text_file(out);
+    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  }
+
+  std::filesystem::path dir_;
+  std::string cart_model_;
+  std::string output_;
+};
+
+TEST_F(ExpertCliTest, EvalPrintsJson) {
+  ASSERT_EQ(
+      run("expert eval --env CartPole-v0 --model " + cart_model_ + " --episodes 5 --seed 3 --json"),
+      0)
+      << output_;
+  const auto j = nlohmann::json::parse(output_);
+  EXPECT_EQ(j["env"], "CartPole-v0");
+  EXPECT_EQ(j["episodes"], 5);
+  EXPECT_EQ(j["seed"], 3);
+  EXPECT_GE(j["mean_return"].get<double>(), 1.0);
+  ASSERT_EQ(run("expert eval --env CartPole-v0 --model " + cart_model_ + " --episodes 5"), 0);
+  EXPECT_NE(output_.find(" ± "), std::string::npos) << output_;
+}
+
+TEST_F(ExpertCliTest, DemosWritesOneDatasetPerSize) {
+  const std::string out = (dir_ / "demos").string();
+  ASSERT_EQ(run("demos --env CartPole-v0 --model " + cart_model_ +
+                " --episodes 1,3 --seed 10 --out " + out),
+            0)
+      << output_;
+  const Dataset one = load_dataset(out + "/CartPole-v0-1.h5");
+  const Dataset three = load_dataset(out + "/CartPole-v0-3.h5");
+  EXPECT_EQ(one.num_episodes(), 1);
+  EXPECT_EQ(three.num_episodes(), 3);
+  // The size-1 set is the first episode of the size-3 set (both start from reset(seed = 10)).
+  EXPECT_EQ(one.observations, three.episode(0).observations);
+  // Untrained CartPole policies fall over: the episodes end terminated, not truncated.
+  EXPECT_EQ(three.terminated[three.episode_end(0) - 1], 1);
+  EXPECT_EQ(three.truncated[three.episode_end(0) - 1], 0);
+  // Starts as Gymnasium's reset(seed=10): the same as a fresh env reset with that seed.
+  auto env = make_env("CartPole-v0");
+  env->reset(10);
+  for (int i = 0; i < 4; ++i) EXPECT_EQ(one.observations(0, i), env->observation()[i]);
+}
+
+TEST_F(ExpertCliTest, BadInputExitsTwo) {
+  EXPECT_EQ(run("expert eval --env Nope-v0 --model " + cart_model_), 2);
+  EXPECT_NE(output_.find("unknown environment id"), std::string::npos) << output_;
+  // A CartPole model does not fit MountainCar.
+  EXPECT_EQ(run("expert eval --env MountainCar-v0 --model " + cart_model_), 2);
+  EXPECT_NE(output_.find("model has 4 inputs and 2 actions but MountainCar-v0 has 2 and 3"),
+            std::string::npos)
+      << output_;
+  EXPECT_EQ(run("expert eval --env CartPole-v0 --model " + (dir_ / "missing.h5").string()), 2);
+  write_text_atomically(dir_ / "junk.h5", "junk");
+  EXPECT_EQ(run("expert eval --env CartPole-v0 --model " + (dir_ / "junk.h5").string()), 2);
+  EXPECT_EQ(run("demos --env CartPole-v0 --model " + cart_model_ + " --episodes 1,x --out " +
+                (dir_ / "d").string()),
+            2);
+  EXPECT_NE(output_.find("bad item 'x'"), std::string::npos) << output_;
+  EXPECT_EQ(run("demos --env CartPole-v0 --model " + cart_model_ + " --episodes 0 --out " +
+                (dir_ / "d").string()),
+            2);
+  EXPECT_EQ(run("demos --env CartPole-v0 --model " + cart_model_ + " --episodes 1,,2 --out " +
+                (dir_ / "d").string()),
+            2);
+  EXPECT_EQ(run("expert train --env Nope-v0 --out " + (dir_ / "t").string()), 2);
+  EXPECT_EQ(run("expert train --env CartPole-v0 --resume --out " + (dir_ / "t").string()), 2);
+  EXPECT_NE(output_.find("no checkpoint"), std::string::npos) << output_;
+  write_text_atomically(dir_ / "bad.toml", "gamma = 2.0\n");
+  EXPECT_EQ(run("expert train --env CartPole-v0 --config " + (dir_ / "bad.toml").string() +
+                " --out " + (dir_ / "t").string()),
+            2);
+  EXPECT_NE(output_.find("gamma"), std::string::npos) << output_;
+}
+
+TEST_F(ExpertCliTest, TrainWritesModelSummaryAndConfig) {
+  write_text_atomically(dir_ / "small.toml",
+                        "hidden = [16]\nlearning_starts = 100\neval_every = 0\n"
+                        "checkpoint_every = 200\n");
+  const std::string out = (dir_ / "expert").string();
+  ASSERT_EQ(run("expert train --env CartPole-v0 --quiet --seed 4 --max-steps 500 --config " +
+                (dir_ / "small.toml").string() + " --out " + out),
+            0)
+      << output_;
+  const auto summary = nlohmann::json::parse(read_text_file(out + "/summary.json"));
+  EXPECT_EQ(summary["env"], "CartPole-v0");
+  EXPECT_EQ(summary["steps"], 500);
+  EXPECT_EQ(summary["seed"], 4);
+  EXPECT_EQ(summary["eval"]["episodes"], 100);
+  EXPECT_EQ(summary["settings"]["hidden"], nlohmann::json::array({16}));
+  EXPECT_FALSE(std::filesystem::exists(out + "/checkpoint.h5"));  // removed once finished
+  const rl::DqnSettings s = rl::load_dqn_settings_toml(out + "/config.toml");
+  EXPECT_EQ(s.max_steps, 500);
+  EXPECT_EQ(s.target_return, 195.0);
+  // The model file evaluates to the summary's numbers.
+  ASSERT_EQ(run("expert eval --env CartPole-v0 --model " + out +
+                "/model.h5 --episodes 100 --seed 0 --json"),
+            0)
+      << output_;
+  const auto j = nlohmann::json::parse(output_);
+  EXPECT_DOUBLE_EQ(j["mean_return"].get<double>(), summary["eval"]["mean_return"].get<double>());
+}
+
+}  // namespace
+}  // namespace batchirl
