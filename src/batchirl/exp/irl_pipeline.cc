@@ -175,6 +175,8 @@ IrlMethod parse_irl_method(const std::string& name) {
 rl::DqnSettings IrlConfig::default_offline_dqn() {
   rl::DqnSettings s;
   s.quiet = true;
+  // Support constraint on TRIL's π0 (discrete BCQ's threshold 0.3): see DqnSettings::bcq_threshold.
+  s.bcq_threshold = 0.3;
   return s;
 }
 
@@ -293,12 +295,15 @@ IrlRunSummary run_irl(const Dataset& data, const std::string& data_path, const I
     phi.features(split.train.observations, split.train.actions, phi_train);
     phi.features(split.validation.observations, split.validation.actions, phi_val);
 
+    // Feature expectations enter the max-margin step as (1−γ)·μ: with φ ∈ [0,1]^d that lies in
+    // [0,1]^d too, so the thesis's margin 0.1 ("φ, w normalised, bounded") keeps its meaning.
+    const double scale = 1.0 - dsfn.gamma;
     // μ^{π0} first: the bootstrapped μ_E needs a DSFN model of a near-expert policy.
-    Eigen::VectorXd mu0 = estimator.estimate(*pi0);
+    Eigen::VectorXd mu0 = scale * estimator.estimate(*pi0);
     irl::DsfnModel model0 = estimator.last_model();
     irl::ExpertMuSettings mu_settings{dsfn.gamma, config.expert_mu};
     Eigen::VectorXd mu_expert =
-        irl::expert_feature_expectations(data, phi, mu_settings, &model0, pi0.get());
+        scale * irl::expert_feature_expectations(data, phi, mu_settings, &model0, pi0.get());
     log("mu_E ({}): |mu_E| = {:.4f}; |mu_E - mu_0| = {:.4f}", expert_mu_name(config.expert_mu),
         mu_expert.norm(), (mu_expert - mu0).norm());
 
@@ -312,7 +317,7 @@ IrlRunSummary run_irl(const Dataset& data, const std::string& data_path, const I
       if (i == 0) return mu0;
       dsfn.seed = config.dsfn.seed + 1000003ULL * static_cast<uint64_t>(i);
       irl::DsfnEstimator e(split.train, split.validation, phi, dsfn);
-      return e.estimate(p);
+      return Eigen::VectorXd(scale * e.estimate(p));
     };
     stages.solve_mdp = [&](const Eigen::VectorXd& w, int i) -> std::shared_ptr<const Policy> {
       rl::RewardFn reward = [&](const Dataset& d, std::span<const int64_t> idx,
@@ -324,14 +329,19 @@ IrlRunSummary run_irl(const Dataset& data, const std::string& data_path, const I
       };
       rl::DqnSettings s = dqn;
       s.seed = config.dqn.seed + 7919ULL * static_cast<uint64_t>(i) + config.seed;
-      rl::OfflineResult r = rl::train_offline(split.train, split.validation, reward, s);
+      rl::OfflineResult r = rl::train_offline(split.train, split.validation, reward, s, pi0);
       std::string file = fmt::format("policies/pi_{}.h5", i);
-      r.policy->save(out_dir / file, json{{"kind", "dqn"}, {"iteration", i}}.dump());
+      json meta = {{"kind", "dqn"}, {"iteration", i}};
+      if (s.bcq_threshold > 0) {
+        meta["behavior"] = "../tril.h5";  // relative to the policy file
+        meta["bcq_threshold"] = s.bcq_threshold;
+      }
+      r.policy->save(out_dir / file, meta.dump());
       policy_files.push_back(file);
       dqn_iterations.push_back(r.iterations);
       log("iteration {}: offline DQN {} iterations, validation TD loss {:.4g}{}", i, r.iterations,
           r.final_val_loss, r.converged ? " (converged)" : "");
-      return r.policy;
+      return r.acting;
     };
     std::vector<json> history;
 
@@ -393,12 +403,21 @@ IrlRunSummary run_irl(const Dataset& data, const std::string& data_path, const I
 std::shared_ptr<const Policy> load_policy_file(const fs::path& path) {
   nn::LoadedModel<float> loaded = nn::load_model<float>(path);
   std::string kind;
+  json meta;
   try {
-    json meta = json::parse(loaded.extras.metadata);
+    meta = json::parse(loaded.extras.metadata);
     if (meta.is_object()) kind = meta.value("kind", "");
   } catch (const json::exception&) {
   }
   if (kind == "tril") return std::make_shared<il::TrilPolicy>(il::load_tril(path));
+  if (kind == "dqn" && meta.contains("behavior")) {
+    // An offline-DQN policy restricted to its behaviour model's support.
+    require(meta["behavior"].is_string() && meta.value("bcq_threshold", 0.0) > 0,
+            "{}: metadata: behavior / bcq_threshold malformed", path.string());
+    auto behavior = load_policy_file(path.parent_path() / meta["behavior"].get<std::string>());
+    return std::make_shared<rl::SupportConstrainedPolicy>(rl::QPolicy::load(path), behavior,
+                                                          meta.value("bcq_threshold", 0.0));
+  }
   // Q-networks (experts, IRL policies) carry kind "dqn" or no kind at all.
   return rl::QPolicy::load(path);
 }

@@ -28,7 +28,11 @@ struct IrlConfig {
   uint64_t seed = 0;             // every stage's seed derives from it (see irl_pipeline.cc)
   double train_fraction = 0.7;   // thesis: 70/30 split by whole episodes
   il::TrilFeatureMode features = il::TrilFeatureMode::kTrunkOnehot;
-  irl::ExpertMuMode expert_mu = irl::ExpertMuMode::kEmpirical;
+  // kEmpiricalBootstrapped by default: the per-episode discounted sum from each episode's t = 0,
+  // plus γ^T·μ̂(s_T) (DSFN of π0) for episodes cut by the time limit, so μ_E has the same infinite
+  // horizon as DSFN's μ^π (plain empirical μ_E is 13–14% short on CartPole-v0, where every expert
+  // episode is truncated at 200 steps; γ^200 ≈ 0.13). Terminated episodes are unchanged.
+  irl::ExpertMuMode expert_mu = irl::ExpertMuMode::kEmpiricalBootstrapped;
   il::TrilSettings tril;
   irl::DsfnSettings dsfn;
   rl::DqnSettings dqn = default_offline_dqn();

@@ -54,6 +54,8 @@ void DqnSettings::validate() const {
   require(val_loss_target >= 0, "dqn settings: val_loss_target must be >= 0");
   positive(val_check_every > 0, "val_check_every");
   positive(val_max_transitions > 0, "val_max_transitions");
+  require(bcq_threshold >= 0 && bcq_threshold <= 1,
+          "dqn settings: bcq_threshold must be in [0, 1], got {}", bcq_threshold);
   require(checkpoint_every >= 0, "dqn settings: checkpoint_every must be >= 0");
 }
 
@@ -101,6 +103,7 @@ void for_each_field(DqnSettings& s, F&& f) {
   f("val_check_every", s.val_check_every);
   f("val_max_transitions", s.val_max_transitions);
   f("offline_normalize", s.offline_normalize);
+  f("bcq_threshold", s.bcq_threshold);
   f("seed", s.seed);
   f("checkpoint_every", s.checkpoint_every);
 }
@@ -317,6 +320,48 @@ std::shared_ptr<QPolicy> QPolicy::load(const std::filesystem::path& path) {
   }
 }
 
+void support_penalty(const Policy& behavior, const RowMatrixF& obs, double threshold,
+                     RowMatrixF& penalty) {
+  RowMatrixF probs;
+  behavior.probabilities(obs, probs);
+  penalty.setZero(obs.rows(), probs.cols());
+  for (Eigen::Index i = 0; i < probs.rows(); ++i) {
+    const float cut = static_cast<float>(threshold) * probs.row(i).maxCoeff();
+    for (Eigen::Index a = 0; a < probs.cols(); ++a)
+      if (probs(i, a) < cut) penalty(i, a) = -1e9f;
+  }
+}
+
+SupportConstrainedPolicy::SupportConstrainedPolicy(std::shared_ptr<const QPolicy> q,
+                                                   std::shared_ptr<const Policy> behavior,
+                                                   double threshold)
+    : q_(std::move(q)), behavior_(std::move(behavior)), threshold_(threshold) {
+  require(q_ && behavior_, "support-constrained policy: needs a Q-policy and a behaviour policy");
+  require(q_->obs_dim() == behavior_->obs_dim() && q_->num_actions() == behavior_->num_actions(),
+          "support-constrained policy: the Q-policy and the behaviour policy disagree on dims");
+  require(threshold_ > 0 && threshold_ <= 1,
+          "support-constrained policy: threshold must be in (0, 1], got {}", threshold_);
+}
+
+void SupportConstrainedPolicy::action_scores(const RowMatrixF& obs, RowMatrixF& scores) const {
+  q_->q_values(obs, scores);
+  RowMatrixF penalty;
+  support_penalty(*behavior_, obs, threshold_, penalty);
+  scores += penalty;
+}
+
+void SupportConstrainedPolicy::probabilities(const RowMatrixF& obs, RowMatrixF& probs) const {
+  RowMatrixF scores;
+  action_scores(obs, scores);
+  probs.setZero(obs.rows(), scores.cols());
+  for (Eigen::Index i = 0; i < scores.rows(); ++i) {
+    Eigen::Index best = 0;
+    for (Eigen::Index a = 1; a < scores.cols(); ++a)
+      if (scores(i, a) > scores(i, best)) best = a;
+    probs(i, best) = 1.0f;
+  }
+}
+
 nn::Normalizer box_normalizer(const EnvSpec& spec) {
   nn::Normalizer n;
   n.mean = Eigen::VectorXd::Zero(spec.obs_dim);
@@ -341,6 +386,7 @@ struct UpdateWorkspace {
   std::vector<uint8_t> term;
   Eigen::VectorXf w, y, td;
   RowMatrixF q_next_online, dq;
+  RowMatrixF next_penalty;  // batch x |A|: 0 or -1e9 per action at s' (support constraint), or empty
   std::vector<double> td_d;
 
   void resize(int batch, int obs_dim) {
@@ -361,6 +407,7 @@ namespace {
 double dqn_update(nn::Network<float>& online, nn::Network<float>& target, nn::Adam<float>& adam,
                   const DqnSettings& s, UpdateWorkspace& ws) {
   ws.q_next_online = online.forward(0, ws.s2);
+  if (ws.next_penalty.rows() > 0) ws.q_next_online += ws.next_penalty;
   const RowMatrixF& q_next_target = target.forward(0, ws.s2);
   double_dqn_targets(ws.q_next_online, q_next_target, ws.r, ws.term, s.gamma, ws.y);
   const RowMatrixF& q = online.forward(0, ws.s);
@@ -867,8 +914,8 @@ uint64_t fingerprint(const RowMatrixF& obs, const std::vector<int>& actions,
 }  // namespace
 
 OfflineDqn::OfflineDqn(const Dataset& train, const Dataset& validation, const RewardFn& reward,
-                       const DqnSettings& settings)
-    : s_(settings) {
+                       const DqnSettings& settings, std::shared_ptr<const Policy> behavior)
+    : s_(settings), behavior_(s_.bcq_threshold > 0 ? std::move(behavior) : nullptr) {
   validate_for_run(s_);
   check_offline_dataset(train, "train");
   require(train.num_transitions() > 0, "offline dqn: the train set is empty");
@@ -901,6 +948,19 @@ OfflineDqn::OfflineDqn(const Dataset& train, const Dataset& validation, const Re
     }
     gather_transitions(validation, vidx, reward, norm_, val_obs_, val_next_obs_, val_actions_,
                        val_rewards_, val_terminated_);
+    if (s_.bcq_threshold > 0) {
+      RowMatrixF raw(static_cast<Eigen::Index>(vidx.size()), validation.obs_dim());
+      for (std::size_t k = 0; k < vidx.size(); ++k)
+        raw.row(static_cast<Eigen::Index>(k)) = validation.next_observations.row(vidx[k]);
+      support_penalty(*behavior_, raw, s_.bcq_threshold, val_next_penalty_);
+    }
+  }
+  if (s_.bcq_threshold > 0) {
+    require(behavior_ != nullptr, "offline dqn: bcq_threshold > 0 needs a behaviour policy");
+    require(behavior_->obs_dim() == train.obs_dim() && behavior_->num_actions() == train.num_actions,
+            "offline dqn: the behaviour policy does not fit the data");
+    // Behaviour policies take raw observations (they own their normalisation).
+    support_penalty(*behavior_, train.next_observations, s_.bcq_threshold, next_penalty_);
   }
   data_fingerprint_ = fingerprint(obs_, actions_, rewards_);
   online_ =
@@ -911,6 +971,7 @@ OfflineDqn::OfflineDqn(const Dataset& train, const Dataset& validation, const Re
   replay_->fill();
   ws_ = std::make_unique<UpdateWorkspace>();
   ws_->resize(s_.batch_size, train.obs_dim());
+  if (next_penalty_.rows() > 0) ws_->next_penalty.resize(s_.batch_size, train.num_actions);
 }
 
 OfflineDqn::~OfflineDqn() = default;
@@ -926,6 +987,7 @@ void OfflineDqn::gradient_step() {
     ws.r[b] = rewards_[i];
     ws.term[b] = terminated_[i];
     ws.w[b] = static_cast<float>(sample.weights[b]);
+    if (next_penalty_.rows() > 0) ws.next_penalty.row(b) = next_penalty_.row(i);
   }
   dqn_update(online_, target_, adam_, s_, ws);
   replay_->update_priorities(sample.slots, ws.td_d);
@@ -943,7 +1005,8 @@ double OfflineDqn::validation_loss() {
   for (Eigen::Index lo = 0; lo < n; lo += kChunk) {
     const Eigen::Index m = std::min(kChunk, n - lo);
     const RowMatrixF s2 = val_next_obs_.middleRows(lo, m);
-    const RowMatrixF q_online_next = online_.predict(0, s2);
+    RowMatrixF q_online_next = online_.predict(0, s2);
+    if (val_next_penalty_.rows() > 0) q_online_next += val_next_penalty_.middleRows(lo, m);
     const RowMatrixF q_target_next = target_.predict(0, s2);
     double_dqn_targets(q_online_next, q_target_next,
                        std::span<const float>(val_rewards_).subspan(lo, m),
@@ -975,6 +1038,10 @@ OfflineResult OfflineDqn::run(int64_t until_iteration) {
   progress.finish(extra());
   OfflineResult res;
   res.policy = std::make_shared<QPolicy>(online_, norm_);
+  res.acting = res.policy;
+  if (behavior_) {
+    res.acting = std::make_shared<SupportConstrainedPolicy>(res.policy, behavior_, s_.bcq_threshold);
+  }
   res.iterations = iter_;
   res.converged = converged_;
   res.final_val_loss = last_val_loss_;
@@ -1006,8 +1073,9 @@ void OfflineDqn::save_checkpoint(const std::filesystem::path& path) const {
 
 std::unique_ptr<OfflineDqn> OfflineDqn::resume(const Dataset& train, const Dataset& validation,
                                                const RewardFn& reward, const DqnSettings& settings,
-                                               const std::filesystem::path& checkpoint) {
-  auto d = std::make_unique<OfflineDqn>(train, validation, reward, settings);
+                                               const std::filesystem::path& checkpoint,
+                                               std::shared_ptr<const Policy> behavior) {
+  auto d = std::make_unique<OfflineDqn>(train, validation, reward, settings, std::move(behavior));
   h5::quiet();
   try {
     CheckpointReader r(checkpoint, "offline");
@@ -1033,8 +1101,8 @@ std::unique_ptr<OfflineDqn> OfflineDqn::resume(const Dataset& train, const Datas
 }
 
 OfflineResult train_offline(const Dataset& train, const Dataset& validation, const RewardFn& reward,
-                            const DqnSettings& settings) {
-  OfflineDqn dqn(train, validation, reward, settings);
+                            const DqnSettings& settings, std::shared_ptr<const Policy> behavior) {
+  OfflineDqn dqn(train, validation, reward, settings, std::move(behavior));
   return dqn.run();
 }
 

@@ -66,6 +66,13 @@ struct DqnSettings {
   int64_t val_check_every = 500;        // check interval (the thesis gives none)
   int64_t val_max_transitions = 10000;  // validation subsample (fixed, seeded) to bound its cost
   bool offline_normalize = false;  // thesis: no state normaliser for DQN; true fits one on train
+  // Offline only. 0 = plain Double DQN (the thesis). > 0 = a support constraint in the manner of
+  // discrete BCQ (Fujimoto et al. 2019): the argmax of the Double-DQN target and of the greedy
+  // policy ranges only over actions a with π_b(a|s) ≥ threshold · max_a' π_b(a'|s), for a behaviour
+  // model π_b passed to the solver (in the IRL loop: TRIL's π0). Demonstrations hold the expert's
+  // actions only, so without it the target bootstraps from Q-values of actions the data never
+  // shows (extrapolation error) — measured here: CartPole-v0 policies of return 9–80 against 200.
+  double bcq_threshold = 0.0;
   // --- run control ---
   uint64_t seed = 0;
   int64_t checkpoint_every = 0;           // 0 = never; else every K env steps (online) / iterations
@@ -212,23 +219,53 @@ using RewardFn =
 RewardFn dataset_rewards();
 
 struct OfflineResult {
-  std::shared_ptr<QPolicy> policy;
+  std::shared_ptr<QPolicy> policy;          // the trained Q-network (what a model file stores)
+  std::shared_ptr<const Policy> acting;     // the policy to act with: policy, or policy restricted
+                                            // to the behaviour model's support (bcq_threshold > 0)
   int64_t iterations = 0;
   bool converged = false;  // the validation TD loss fell below val_loss_target
   double final_val_loss = std::numeric_limits<double>::quiet_NaN();
   std::vector<std::pair<int64_t, double>> val_history;  // (iteration, validation TD loss)
 };
 
+// A greedy Q-policy restricted to the actions a behaviour model supports (bcq_threshold above).
+// action_scores are the Q-values with unsupported actions at -1e9, so top-k ranks the supported
+// ones first.
+class SupportConstrainedPolicy : public Policy {
+ public:
+  SupportConstrainedPolicy(std::shared_ptr<const QPolicy> q, std::shared_ptr<const Policy> behavior,
+                           double threshold);
+  int num_actions() const override { return q_->num_actions(); }
+  int obs_dim() const override { return q_->obs_dim(); }
+  void probabilities(const RowMatrixF& obs, RowMatrixF& probs) const override;
+  void action_scores(const RowMatrixF& obs, RowMatrixF& scores) const override;
+  std::string name() const override { return "dqn+support"; }
+  const std::shared_ptr<const QPolicy>& q_policy() const { return q_; }
+  const std::shared_ptr<const Policy>& behavior() const { return behavior_; }
+  double threshold() const { return threshold_; }
+
+ private:
+  std::shared_ptr<const QPolicy> q_;
+  std::shared_ptr<const Policy> behavior_;
+  double threshold_;
+};
+
+// penalty (n x |A|) = 0 where π_b(a|s) ≥ threshold · max_a' π_b(a'|s), else -1e9.
+void support_penalty(const Policy& behavior, const RowMatrixF& obs, double threshold,
+                     RowMatrixF& penalty);
+
 class OfflineDqn {
  public:
   // train: transitions to learn from; validation: for the stopping rule (may be empty: then it
   // runs max_iterations). Both must be discrete with the same obs_dim and num_actions.
+  // behavior is required when settings.bcq_threshold > 0 (and ignored otherwise).
   OfflineDqn(const Dataset& train, const Dataset& validation, const RewardFn& reward,
-             const DqnSettings& settings);
+             const DqnSettings& settings, std::shared_ptr<const Policy> behavior = nullptr);
   ~OfflineDqn();
   static std::unique_ptr<OfflineDqn> resume(const Dataset& train, const Dataset& validation,
                                             const RewardFn& reward, const DqnSettings& settings,
-                                            const std::filesystem::path& checkpoint);
+                                            const std::filesystem::path& checkpoint,
+                                            std::shared_ptr<const Policy> behavior = nullptr);
   // Runs to max_iterations or convergence (or until_iteration for tests; -1 = no limit).
   OfflineResult run(int64_t until_iteration = -1);
   void save_checkpoint(const std::filesystem::path& path) const;
@@ -248,6 +285,8 @@ class OfflineDqn {
   std::vector<int> actions_;
   std::vector<float> rewards_;
   std::vector<uint8_t> terminated_;
+  std::shared_ptr<const Policy> behavior_;
+  RowMatrixF next_penalty_, val_next_penalty_;  // support constraint at s' (empty when off)
   RowMatrixF val_obs_, val_next_obs_;
   std::vector<int> val_actions_;
   std::vector<float> val_rewards_;
@@ -264,7 +303,9 @@ class OfflineDqn {
 };
 
 // Convenience: one offline solve to completion.
+// With settings.bcq_threshold > 0, result.acting is a SupportConstrainedPolicy over behavior.
 OfflineResult train_offline(const Dataset& train, const Dataset& validation, const RewardFn& reward,
-                            const DqnSettings& settings);
+                            const DqnSettings& settings,
+                            std::shared_ptr<const Policy> behavior = nullptr);
 
 }  // namespace batchirl::rl
