@@ -1,12 +1,11 @@
-// `batchirl irl` (the batch-IRL pipeline from a dataset) and `batchirl eval` (simulator rollouts and
-// held-out action matching of a run or a single policy file).
+// `batchirl irl` (the batch-IRL pipeline from a dataset) and `batchirl eval` (simulator rollouts
+// and held-out action matching of a run or a single policy file).
 #include <fmt/format.h>
 
 #include <filesystem>
 #include <memory>
-#include <optional>
-
 #include <nlohmann/json.hpp>
+#include <optional>
 
 #include "batchirl/cli/commands.h"
 #include "batchirl/core/atomic_file.h"
@@ -34,10 +33,11 @@ void run_irl_command(const IrlOptions& opt) {
   config.quiet = config.quiet || opt.quiet;
   Dataset data = load_dataset(opt.data);
   IrlRunSummary s = run_irl(data, opt.data, config, opt.out);
-  fmt::print("method {}: {} IRL iterations, stop {}, chosen policy {}; validation top-1 {:.3f}, "
-             "top-3 {:.3f}; {:.1f}s -> {}\n",
-             s.method, s.iterations, s.stop_reason, s.chosen, s.validation_top1,
-             s.validation_top3, s.seconds, opt.out);
+  fmt::print(
+      "method {}: {} IRL iterations, stop {}, chosen policy {}; validation top-1 {:.3f}, "
+      "top-3 {:.3f}; {:.1f}s -> {}\n",
+      s.method, s.iterations, s.stop_reason, s.chosen, s.validation_top1, s.validation_top3,
+      s.seconds, opt.out);
 }
 
 struct EvalOptions {
@@ -60,7 +60,8 @@ std::optional<Dataset> held_out_demos(const EvalOptions& opt) {
 }
 
 void run_eval_command(const EvalOptions& opt) {
-  require(opt.run.empty() != opt.model.empty(), "eval: give exactly one of --run DIR or --model FILE");
+  require(opt.run.empty() != opt.model.empty(),
+          "eval: give exactly one of --run DIR or --model FILE");
   auto env = make_env(opt.env_id);
   const EnvSpec& spec = env->spec();
   std::shared_ptr<const Policy> policy =
@@ -76,15 +77,16 @@ void run_eval_command(const EvalOptions& opt) {
   // Normalisation peers, on the same start states: the random policy and the expert.
   RolloutSettings random_settings = settings;
   random_settings.stochastic = true;
-  ReturnStats random = rollout_returns(*env, RandomPolicy(spec.obs_dim, spec.num_actions),
-                                       random_settings);
+  ReturnStats random =
+      rollout_returns(*env, RandomPolicy(spec.obs_dim, spec.num_actions), random_settings);
   std::string expert_path = opt.expert.empty()
                                 ? (fs::path("models/experts") / spec.id / "model.h5").string()
                                 : opt.expert;
-  json out = {{"env", spec.id},       {"episodes", opt.episodes},     {"seed", opt.seed},
-              {"mean_return", r.mean}, {"std_return", r.std},           {"random_return", random.mean},
-              {"expert_return", nullptr}, {"normalized_return", nullptr}, {"top1", nullptr},
-              {"top3", nullptr}};
+  json out = {{"env", spec.id},           {"episodes", opt.episodes},
+              {"seed", opt.seed},         {"mean_return", r.mean},
+              {"std_return", r.std},      {"random_return", random.mean},
+              {"expert_return", nullptr}, {"normalized_return", nullptr},
+              {"top1", nullptr},          {"top3", nullptr}};
   if (fs::exists(expert_path)) {
     ReturnStats expert = rollout_returns(*env, *load_policy_file(expert_path), settings);
     out["expert_return"] = expert.mean;
@@ -133,8 +135,11 @@ void add_irl_commands(CLI::App& app) {
   eval->add_option("--model", ev->model, "a single policy file");
   eval->add_option("--expert", ev->expert, "expert model (default models/experts/ID/model.h5)");
   eval->add_option("--demos", ev->demos, "held-out demonstrations for action matching");
-  eval->add_option("--episodes", ev->episodes, "rollouts")->capture_default_str()->check(CLI::PositiveNumber);
-  eval->add_option("--seed", ev->seed, "episode k starts from reset(seed + k)")->capture_default_str();
+  eval->add_option("--episodes", ev->episodes, "rollouts")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  eval->add_option("--seed", ev->seed, "episode k starts from reset(seed + k)")
+      ->capture_default_str();
   eval->add_flag("--json", ev->json_output, "one JSON object");
   eval->callback([ev] { run_eval_command(*ev); });
 }

@@ -1,9 +1,9 @@
 #include "batchirl/core/toml_json.h"
 
+#include <toml++/toml.h>
+
 #include <cmath>
 #include <sstream>
-
-#include <toml++/toml.h>
 
 #include "batchirl/core/atomic_file.h"
 #include "batchirl/core/error.h"

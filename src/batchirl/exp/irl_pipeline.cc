@@ -1,9 +1,9 @@
 #include "batchirl/exp/irl_pipeline.h"
 
+#include <fmt/format.h>
+
 #include <chrono>
 #include <fstream>
-
-#include <fmt/format.h>
 
 #include "batchirl/core/atomic_file.h"
 #include "batchirl/core/error.h"
@@ -29,7 +29,10 @@ irl::ExpertMuMode parse_expert_mu(const std::string& name) {
 }
 
 json adam_to_json(const nn::AdamSettings& a) {
-  return {{"lr", a.lr}, {"beta1", a.beta1}, {"beta2", a.beta2}, {"eps", a.eps},
+  return {{"lr", a.lr},
+          {"beta1", a.beta1},
+          {"beta2", a.beta2},
+          {"eps", a.eps},
           {"tf_epsilon", a.tf_epsilon}};
 }
 
@@ -109,10 +112,9 @@ json al_to_json(const BatchAlSettings& s) {
 
 BatchAlSettings al_from_json(const json& j, const std::string& where) {
   BatchAlSettings s;
-  check_known_keys(j,
-                   {"max_iterations", "margin_tolerance", "accuracy_drop", "max_margin",
-                    "final_policy"},
-                   where);
+  check_known_keys(
+      j, {"max_iterations", "margin_tolerance", "accuracy_drop", "max_margin", "final_policy"},
+      where);
   read_field(j, "max_iterations", s.max_iterations, where);
   read_field(j, "margin_tolerance", s.margin_tolerance, where);
   read_field(j, "accuracy_drop", s.accuracy_drop, where);
@@ -149,7 +151,9 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
-json vector_json(const Eigen::VectorXd& v) { return std::vector<double>(v.data(), v.data() + v.size()); }
+json vector_json(const Eigen::VectorXd& v) {
+  return std::vector<double>(v.data(), v.data() + v.size());
+}
 
 }  // namespace
 
@@ -219,8 +223,8 @@ IrlConfig irl_config_from_json(const json& j, const std::string& where) {
   if (j.contains("dsfn")) c.dsfn = dsfn_from_json(j.at("dsfn"), where + ".dsfn");
   if (j.contains("dqn")) c.dqn = rl::dqn_settings_from_json(j.at("dqn"), c.dqn, where + ".dqn");
   if (j.contains("al")) c.al = al_from_json(j.at("al"), where + ".al");
-  require(c.train_fraction > 0 && c.train_fraction < 1, "{}.train_fraction: must be in (0, 1), got {}",
-          where, c.train_fraction);
+  require(c.train_fraction > 0 && c.train_fraction < 1,
+          "{}.train_fraction: must be in (0, 1), got {}", where, c.train_fraction);
   require(c.tril.lambda >= 0, "{}.tril.lambda: must be >= 0, got {}", where, c.tril.lambda);
   return c;
 }
@@ -263,8 +267,8 @@ IrlRunSummary run_irl(const Dataset& data, const std::string& data_path, const I
       split.validation.num_episodes(), split.overlapping ? " (one episode: overlapping)" : "");
 
   // Stage 1: TRIL (or BC) gives π0 and φ.
-  il::TrilModel model = config.method == IrlMethod::kBc ? il::train_bc(data, tril)
-                                                         : il::train_tril(data, tril);
+  il::TrilModel model =
+      config.method == IrlMethod::kBc ? il::train_bc(data, tril) : il::train_tril(data, tril);
   il::save_tril(out_dir / "tril.h5", model);
   auto pi0 = std::make_shared<il::TrilPolicy>(model);
   log("{}: {} iterations (best at {}), validation loss {:.4f}, {:.1f}s", pi0->name(),
@@ -364,9 +368,8 @@ IrlRunSummary run_irl(const Dataset& data, const std::string& data_path, const I
     if (al.chosen >= 0) {
       result["final_policy"] = {{"kind", "file"}, {"path", policy_files[al.chosen]}};
     } else {
-      result["final_policy"] = {{"kind", "mixture"},
-                                {"paths", policy_files},
-                                {"weights", vector_json(al.mixture)}};
+      result["final_policy"] = {
+          {"kind", "mixture"}, {"paths", policy_files}, {"weights", vector_json(al.mixture)}};
     }
     result["stop_reason"] = al.stop_reason;
     result["chosen"] = al.chosen;
@@ -439,7 +442,8 @@ std::shared_ptr<const Policy> load_run_policy(const fs::path& run_dir) {
   if (kind == "file") return load_policy_file(run_dir / fp.value("path", ""));
   require(kind == "mixture", "{}: final_policy.kind: unknown '{}'", result_path.string(), kind);
   std::vector<std::shared_ptr<const Policy>> components;
-  for (const auto& p : fp.at("paths")) components.push_back(load_policy_file(run_dir / p.get<std::string>()));
+  for (const auto& p : fp.at("paths"))
+    components.push_back(load_policy_file(run_dir / p.get<std::string>()));
   return std::make_shared<MixturePolicy>(components, fp.at("weights").get<std::vector<double>>());
 }
 

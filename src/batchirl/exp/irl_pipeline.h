@@ -6,9 +6,8 @@
 
 #include <filesystem>
 #include <memory>
-#include <string>
-
 #include <nlohmann/json.hpp>
+#include <string>
 
 #include "batchirl/data/dataset.h"
 #include "batchirl/il/tril.h"
@@ -25,8 +24,8 @@ IrlMethod parse_irl_method(const std::string& name);  // Error listing the known
 
 struct IrlConfig {
   IrlMethod method = IrlMethod::kTrilDsfn;
-  uint64_t seed = 0;             // every stage's seed derives from it (see irl_pipeline.cc)
-  double train_fraction = 0.7;   // thesis: 70/30 split by whole episodes
+  uint64_t seed = 0;            // every stage's seed derives from it (see irl_pipeline.cc)
+  double train_fraction = 0.7;  // thesis: 70/30 split by whole episodes
   il::TrilFeatureMode features = il::TrilFeatureMode::kTrunkOnehot;
   // kEmpiricalBootstrapped by default: the per-episode discounted sum from each episode's t = 0,
   // plus γ^T·μ̂(s_T) (DSFN of π0) for episodes cut by the time limit, so μ_E has the same infinite
@@ -52,9 +51,9 @@ IrlConfig load_irl_config(const std::filesystem::path& toml_path);
 
 struct IrlRunSummary {
   std::string method;
-  std::string stop_reason;   // batch AL's, or "n/a" for tril/bc
-  int chosen = 0;            // index of the returned policy (-1 = mixture)
-  int iterations = 0;        // IRL policies found (π_1..π_n)
+  std::string stop_reason;                          // batch AL's, or "n/a" for tril/bc
+  int chosen = 0;                                   // index of the returned policy (-1 = mixture)
+  int iterations = 0;                               // IRL policies found (π_1..π_n)
   double validation_top1 = 0, validation_top3 = 0;  // of the returned policy
   double seconds = 0;
 };

@@ -386,7 +386,8 @@ struct UpdateWorkspace {
   std::vector<uint8_t> term;
   Eigen::VectorXf w, y, td;
   RowMatrixF q_next_online, dq;
-  RowMatrixF next_penalty;  // batch x |A|: 0 or -1e9 per action at s' (support constraint), or empty
+  RowMatrixF
+      next_penalty;  // batch x |A|: 0 or -1e9 per action at s' (support constraint), or empty
   std::vector<double> td_d;
 
   void resize(int batch, int obs_dim) {
@@ -957,8 +958,9 @@ OfflineDqn::OfflineDqn(const Dataset& train, const Dataset& validation, const Re
   }
   if (s_.bcq_threshold > 0) {
     require(behavior_ != nullptr, "offline dqn: bcq_threshold > 0 needs a behaviour policy");
-    require(behavior_->obs_dim() == train.obs_dim() && behavior_->num_actions() == train.num_actions,
-            "offline dqn: the behaviour policy does not fit the data");
+    require(
+        behavior_->obs_dim() == train.obs_dim() && behavior_->num_actions() == train.num_actions,
+        "offline dqn: the behaviour policy does not fit the data");
     // Behaviour policies take raw observations (they own their normalisation).
     support_penalty(*behavior_, train.next_observations, s_.bcq_threshold, next_penalty_);
   }
@@ -1040,7 +1042,8 @@ OfflineResult OfflineDqn::run(int64_t until_iteration) {
   res.policy = std::make_shared<QPolicy>(online_, norm_);
   res.acting = res.policy;
   if (behavior_) {
-    res.acting = std::make_shared<SupportConstrainedPolicy>(res.policy, behavior_, s_.bcq_threshold);
+    res.acting =
+        std::make_shared<SupportConstrainedPolicy>(res.policy, behavior_, s_.bcq_threshold);
   }
   res.iterations = iter_;
   res.converged = converged_;

@@ -219,9 +219,9 @@ using RewardFn =
 RewardFn dataset_rewards();
 
 struct OfflineResult {
-  std::shared_ptr<QPolicy> policy;          // the trained Q-network (what a model file stores)
-  std::shared_ptr<const Policy> acting;     // the policy to act with: policy, or policy restricted
-                                            // to the behaviour model's support (bcq_threshold > 0)
+  std::shared_ptr<QPolicy> policy;       // the trained Q-network (what a model file stores)
+  std::shared_ptr<const Policy> acting;  // the policy to act with: policy, or policy restricted
+                                         // to the behaviour model's support (bcq_threshold > 0)
   int64_t iterations = 0;
   bool converged = false;  // the validation TD loss fell below val_loss_target
   double final_val_loss = std::numeric_limits<double>::quiet_NaN();
