@@ -1,50 +1,150 @@
-// `batchirl demo`: the README's main job on a built-in default. Rolls a random policy out on each
-// environment, writes one dataset per environment, reads it back and prints its summary.
+// `batchirl demo`: the README's main job on a built-in default. From the committed CartPole-v0
+// expert it records 10 demonstration episodes, then runs behaviour cloning, TRIL and TRIL+DSFN
+// on them with no simulator access, and finally evaluates every policy in the simulator next to
+// the expert and a random policy, printing one table (also written as results.json / .csv).
 #include <fmt/format.h>
 
+#include <chrono>
 #include <filesystem>
 #include <memory>
+#include <nlohmann/json.hpp>
 
 #include "batchirl/cli/commands.h"
+#include "batchirl/core/atomic_file.h"
+#include "batchirl/core/error.h"
 #include "batchirl/data/io.h"
-#include "batchirl/data/summary.h"
+#include "batchirl/data/split.h"
 #include "batchirl/env/env.h"
+#include "batchirl/eval/action_match.h"
 #include "batchirl/eval/collect.h"
+#include "batchirl/exp/irl_pipeline.h"
 
 namespace batchirl::cli {
 namespace {
+namespace fs = std::filesystem;
+using nlohmann::json;
 
 struct DemoOptions {
+  std::string env_id = "CartPole-v0";
+  std::string expert;  // default models/experts/<env>/model.h5
+  std::string config;  // optional IRL settings (TOML)
   std::string out = "runs/demo";
   int episodes = 10;
+  int eval_episodes = 100;
   uint64_t seed = 0;
 };
 
+struct Row {
+  std::string name;
+  ReturnStats returns;
+  double top1 = -1, top3 = -1, seconds = 0;
+};
+
 void run_demo(const DemoOptions& opt) {
-  fmt::print("{:<16} {:>8} {:>11} {:>14} {:>10}  {}\n", "env", "episodes", "transitions", "return",
-             "terminated", "file");
-  for (const auto& id : env_ids()) {
-    auto env = make_env(id);
-    RandomPolicy policy(env->spec().obs_dim, env->spec().num_actions);
-    RolloutSettings settings;
-    settings.episodes = opt.episodes;
-    settings.seed = opt.seed;
-    settings.stochastic = true;
-    const std::filesystem::path file = std::filesystem::path(opt.out) / (id + "-random.h5");
-    save_dataset(file, collect_episodes(*env, policy, settings));
-    const DatasetSummary s = summarize(load_dataset(file));
-    fmt::print("{:<16} {:>8} {:>11} {:>7.1f} ± {:<5.1f} {:>10}  {}\n", id, s.episodes,
-               s.transitions, s.return_mean, s.return_std, s.terminated, file.string());
+  const auto t0 = std::chrono::steady_clock::now();
+  auto env = make_env(opt.env_id);
+  const EnvSpec& spec = env->spec();
+  const fs::path expert_path =
+      opt.expert.empty() ? fs::path("models/experts") / spec.id / "model.h5" : fs::path(opt.expert);
+  require(fs::exists(expert_path),
+          "demo: expert model {} not found (run from the repository root "
+          "or pass --expert)",
+          expert_path.string());
+  auto expert = load_policy_file(expert_path);
+
+  // 1. Demonstrations from the expert (greedy), start states reset(seed + 100 + k).
+  RolloutSettings record;
+  record.episodes = opt.episodes;
+  record.seed = opt.seed + 100;
+  Dataset data = collect_episodes(*env, *expert, record);
+  const fs::path data_path = fs::path(opt.out) / "demos.h5";
+  save_dataset(data_path, data);
+  fmt::print("recorded {} expert episodes ({} transitions) -> {}\n", data.num_episodes(),
+             data.num_transitions(), data_path.string());
+
+  // 2. Batch learning, no simulator.
+  IrlConfig base = opt.config.empty() ? IrlConfig{} : load_irl_config(opt.config);
+  base.seed = opt.seed;
+  const Split split = split_episodes(data, {base.train_fraction, base.seed});
+  RolloutSettings eval;
+  eval.episodes = opt.eval_episodes;
+  eval.seed = opt.seed + 10000;  // evaluation starts differ from the demonstrations'
+  std::vector<Row> rows;
+  for (IrlMethod m : {IrlMethod::kBc, IrlMethod::kTril, IrlMethod::kTrilDsfn}) {
+    IrlConfig c = base;
+    c.method = m;
+    c.quiet = true;  // each run's log is in its run directory
+    const fs::path run = fs::path(opt.out) / to_string(m);
+    fmt::print("running {} ...\n", to_string(m));
+    std::fflush(stdout);
+    IrlRunSummary s = run_irl(data, data_path.string(), c, run);
+    // 3. Evaluation in the simulator (the batch constraint is relaxed only here).
+    auto policy = load_run_policy(run);
+    rows.push_back({to_string(m), rollout_returns(*env, *policy, eval), s.validation_top1,
+                    s.validation_top3, s.seconds});
   }
+  Row expert_row{"expert", rollout_returns(*env, *expert, eval),
+                 top_k_match(*expert, split.validation, 1),
+                 top_k_match(*expert, split.validation, std::min(3, spec.num_actions)), 0};
+  RolloutSettings random_eval = eval;
+  random_eval.stochastic = true;
+  RandomPolicy random(spec.obs_dim, spec.num_actions);
+  Row random_row{"random", rollout_returns(*env, random, random_eval),
+                 top_k_match(random, split.validation, 1),
+                 top_k_match(random, split.validation, std::min(3, spec.num_actions)), 0};
+  rows.insert(rows.begin(), {expert_row, random_row});
+
+  const double r_expert = expert_row.returns.mean, r_random = random_row.returns.mean;
+  fmt::print("\n{} — {} demonstration episodes, {} evaluation episodes (seed {})\n", spec.id,
+             opt.episodes, opt.eval_episodes, eval.seed);
+  fmt::print("{:<10} {:>17} {:>11} {:>7} {:>7} {:>8}\n", "method", "return", "normalised", "top-1",
+             "top-3", "time");
+  json results = json::array();
+  std::string csv = "method,mean_return,std_return,normalized_return,top1,top3,seconds\n";
+  for (const Row& r : rows) {
+    const double norm =
+        r_expert > r_random ? normalized_return(r.returns.mean, r_random, r_expert) : 0.0;
+    fmt::print("{:<10} {:>8.2f} ± {:<6.2f} {:>11.3f} {:>7.3f} {:>7.3f} {:>7.1f}s\n", r.name,
+               r.returns.mean, r.returns.std, norm, r.top1, r.top3, r.seconds);
+    results.push_back({{"method", r.name},
+                       {"mean_return", r.returns.mean},
+                       {"std_return", r.returns.std},
+                       {"normalized_return", norm},
+                       {"top1", r.top1},
+                       {"top3", r.top3},
+                       {"seconds", r.seconds}});
+    csv += fmt::format("{},{},{},{},{},{},{}\n", r.name, r.returns.mean, r.returns.std, norm,
+                       r.top1, r.top3, r.seconds);
+  }
+  write_text_atomically(fs::path(opt.out) / "results.json",
+                        json{{"env", spec.id},
+                             {"episodes", opt.episodes},
+                             {"eval_episodes", opt.eval_episodes},
+                             {"seed", opt.seed},
+                             {"results", results}}
+                            .dump(2));
+  write_text_atomically(fs::path(opt.out) / "results.csv", csv);
+  fmt::print(
+      "top-1/top-3: action match on the {} held-out validation episodes; results in {} "
+      "({:.0f}s)\n",
+      split.validation.num_episodes(), opt.out,
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
 }
 
 }  // namespace
 
 void add_demo_command(CLI::App& app) {
   auto opt = std::make_shared<DemoOptions>();
-  CLI::App* demo = app.add_subcommand("demo", "Run the built-in default job");
+  CLI::App* demo = app.add_subcommand(
+      "demo", "Main job: expert demos -> BC, TRIL, TRIL+DSFN (batch) -> simulator evaluation");
+  demo->add_option("--env", opt->env_id, "Gymnasium id")->capture_default_str();
+  demo->add_option("--expert", opt->expert, "expert model (default models/experts/ID/model.h5)");
+  demo->add_option("--config", opt->config, "IRL settings (TOML)");
   demo->add_option("--out", opt->out, "output directory")->capture_default_str();
-  demo->add_option("--episodes", opt->episodes, "episodes per environment")
+  demo->add_option("--episodes", opt->episodes, "demonstration episodes")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  demo->add_option("--eval-episodes", opt->eval_episodes, "evaluation episodes")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
   demo->add_option("--seed", opt->seed, "seed")->capture_default_str();

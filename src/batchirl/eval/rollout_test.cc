@@ -4,6 +4,7 @@
 
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <string>
 
 #include "batchirl/core/error.h"
@@ -141,8 +142,18 @@ TEST(RolloutCliTest, WritesDatasetAndRejectsBadInput) {
       2);
   EXPECT_EQ(code("env rollout --env CartPole-v0 --episodes 0 --out " + (dir / "x.h5").string()), 2);
   EXPECT_FALSE(fs::exists(dir / "x.h5"));
-  EXPECT_EQ(code("demo --episodes 2 --out " + (dir / "demo").string()), 0);
-  EXPECT_TRUE(fs::exists(dir / "demo" / "MountainCar-v0-random.h5"));
+  // The main job, on a small configuration (the default one is what scripts/main runs).
+  std::ofstream(dir / "small.toml") << "quiet = true\n[tril]\nmax_iterations = 500\n"
+                                    << "[dsfn]\nmax_iterations = 500\n[dqn]\nmax_iterations = 300\n"
+                                    << "[al]\nmax_iterations = 1\n";
+  const std::string expert =
+      std::string(BATCHIRL_TEST_DATA) + "/../../models/experts/CartPole-v0/model.h5";
+  EXPECT_EQ(code("demo --episodes 3 --eval-episodes 5 --expert " + expert + " --config " +
+                 (dir / "small.toml").string() + " --out " + (dir / "demo").string()),
+            0);
+  EXPECT_TRUE(fs::exists(dir / "demo" / "tril+dsfn" / "result.json"));
+  EXPECT_TRUE(fs::exists(dir / "demo" / "results.csv"));
+  EXPECT_EQ(code("demo --expert missing.h5 --out " + (dir / "demo2").string()), 2);
   fs::remove_all(dir);
 }
 
