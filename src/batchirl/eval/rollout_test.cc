@@ -8,6 +8,7 @@
 #include <string>
 
 #include "batchirl/core/error.h"
+#include "batchirl/eval/test_policies.h"
 #include "batchirl/data/io.h"
 #include "batchirl/eval/action_match.h"
 #include "batchirl/eval/collect.h"
@@ -15,17 +16,7 @@
 namespace batchirl {
 namespace {
 
-// Pushes toward the pole's lean: a near-perfect CartPole controller, for known-good rollouts.
-class LeanPolicy : public Policy {
- public:
-  int num_actions() const override { return 2; }
-  int obs_dim() const override { return 4; }
-  void probabilities(const RowMatrixF& obs, RowMatrixF& probs) const override {
-    probs.setZero(obs.rows(), 2);
-    for (int i = 0; i < obs.rows(); ++i) probs(i, obs(i, 2) + 0.5f * obs(i, 3) > 0 ? 1 : 0) = 1;
-  }
-  std::string name() const override { return "lean"; }
-};
+using LeanPolicy = test_util::LeanCartPolePolicy;
 
 TEST(RolloutTest, LeanControllerBalancesAndRandomDoesNot) {
   auto env = make_env("CartPole-v0");

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "batchirl/core/error.h"
+#include "batchirl/eval/test_policies.h"
 #include "batchirl/data/split.h"
 #include "batchirl/data/test_util.h"
 #include "batchirl/env/env.h"
@@ -476,18 +477,7 @@ TEST(TrilTest, BadSettingsAndDataRaiseErrorsNamingTheField) {
 
 // --- CartPole with a hand policy --------------------------------------------------------------
 
-// "Push toward the pole's lean": right (1) when θ + 0.5·θ̇ > 0.
-class LeanPolicy : public Policy {
- public:
-  int num_actions() const override { return 2; }
-  int obs_dim() const override { return 4; }
-  void probabilities(const RowMatrixF& obs, RowMatrixF& probs) const override {
-    probs.setZero(obs.rows(), 2);
-    for (Eigen::Index i = 0; i < obs.rows(); ++i)
-      probs(i, obs(i, 2) + 0.5f * obs(i, 3) > 0 ? 1 : 0) = 1;
-  }
-  std::string name() const override { return "lean"; }
-};
+using LeanPolicy = test_util::LeanCartPolePolicy;
 
 // Top-1 match of the kept weights on the model's own validation split.
 double validation_accuracy(const TrilModel& model, const Dataset& data) {
