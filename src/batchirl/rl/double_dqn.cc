@@ -422,6 +422,24 @@ double dqn_update(nn::Network<float>& online, nn::Network<float>& target, nn::Ad
   return loss;
 }
 
+// Copies the sampled transitions (and, when given, their s' support penalties) into the batch.
+void fill_batch(const ReplaySample& sample, const RowMatrixF& obs, const RowMatrixF& next_obs,
+                const std::vector<int>& actions, const std::vector<float>& rewards,
+                const std::vector<uint8_t>& terminated, const RowMatrixF& next_penalty,
+                UpdateWorkspace& ws) {
+  for (std::size_t b = 0; b < sample.slots.size(); ++b) {
+    const auto i = static_cast<Eigen::Index>(sample.slots[b]);
+    const auto r = static_cast<Eigen::Index>(b);
+    ws.s.row(r) = obs.row(i);
+    ws.s2.row(r) = next_obs.row(i);
+    ws.a[b] = actions[i];
+    ws.r[b] = rewards[i];
+    ws.term[b] = terminated[i];
+    ws.w[r] = static_cast<float>(sample.weights[r]);
+    if (next_penalty.rows() > 0) ws.next_penalty.row(r) = next_penalty.row(i);
+  }
+}
+
 std::unique_ptr<Replay> make_replay(const DqnSettings& s, std::size_t capacity, int64_t steps) {
   const uint64_t seed = s.seed + 17;  // its own stream, apart from init and ε draws
   if (!s.prioritized) return std::make_unique<UniformReplay>(capacity, seed);
@@ -679,15 +697,7 @@ void OnlineDqn::train_round() {
   UpdateWorkspace& ws = *ws_;
   for (int g = 0; g < s_.gradient_steps; ++g) {
     ReplaySample sample = replay_->sample(static_cast<std::size_t>(s_.batch_size), steps_);
-    for (int b = 0; b < s_.batch_size; ++b) {
-      const auto i = static_cast<Eigen::Index>(sample.slots[b]);
-      ws.s.row(b) = obs_.row(i);
-      ws.s2.row(b) = next_obs_.row(i);
-      ws.a[b] = actions_[i];
-      ws.r[b] = rewards_[i];
-      ws.term[b] = terminated_[i];
-      ws.w[b] = static_cast<float>(sample.weights[b]);
-    }
+    fill_batch(sample, obs_, next_obs_, actions_, rewards_, terminated_, RowMatrixF(), ws);
     dqn_update(online_, target_, adam_, s_, ws);
     replay_->update_priorities(sample.slots, ws.td_d);
     ++grad_steps_;
@@ -981,16 +991,7 @@ OfflineDqn::~OfflineDqn() = default;
 void OfflineDqn::gradient_step() {
   UpdateWorkspace& ws = *ws_;
   ReplaySample sample = replay_->sample(static_cast<std::size_t>(s_.batch_size), iter_);
-  for (int b = 0; b < s_.batch_size; ++b) {
-    const auto i = static_cast<Eigen::Index>(sample.slots[b]);
-    ws.s.row(b) = obs_.row(i);
-    ws.s2.row(b) = next_obs_.row(i);
-    ws.a[b] = actions_[i];
-    ws.r[b] = rewards_[i];
-    ws.term[b] = terminated_[i];
-    ws.w[b] = static_cast<float>(sample.weights[b]);
-    if (next_penalty_.rows() > 0) ws.next_penalty.row(b) = next_penalty_.row(i);
-  }
+  fill_batch(sample, obs_, next_obs_, actions_, rewards_, terminated_, next_penalty_, ws);
   dqn_update(online_, target_, adam_, s_, ws);
   replay_->update_priorities(sample.slots, ws.td_d);
   ++iter_;
