@@ -1,5 +1,7 @@
 // Step throughput of each environment: random actions from a pre-generated array, reset on
 // terminated or truncated, as a rollout collector would run them. items_per_second = steps/s.
+// Peer in the same run: one greedy decision of the thesis's 2×128 tanh Q-policy on one observation
+// (what evaluation does each step), so "env step / policy decision" is a ratio from one run.
 #include <benchmark/benchmark.h>
 
 #include <string>
@@ -7,6 +9,7 @@
 
 #include "batchirl/core/rng.h"
 #include "batchirl/env/env.h"
+#include "batchirl/rl/double_dqn.h"
 
 namespace {
 
@@ -27,6 +30,25 @@ void BM_EnvStep(benchmark::State& state, const std::string& id) {
   state.SetItemsProcessed(static_cast<int64_t>(state.iterations()));
 }
 
+void BM_PolicyDecision(benchmark::State& state, const std::string& id) {
+  auto env = batchirl::make_env(id);
+  const batchirl::EnvSpec& spec = env->spec();
+  batchirl::rl::QPolicy policy(
+      batchirl::nn::Network<float>(
+          batchirl::rl::q_architecture(spec.obs_dim, spec.num_actions, {128, 128}), 1),
+      std::nullopt);
+  env->reset(0);
+  batchirl::RowMatrixF obs(1, spec.obs_dim), probs;
+  for (int d = 0; d < spec.obs_dim; ++d) obs(0, d) = env->observation()[d];
+  for (auto _ : state) {
+    policy.probabilities(obs, probs);
+    benchmark::DoNotOptimize(probs.data());
+  }
+  state.SetItemsProcessed(static_cast<int64_t>(state.iterations()));
+}
+
+BENCHMARK_CAPTURE(BM_PolicyDecision, CartPole_v1, std::string("CartPole-v1"));
+BENCHMARK_CAPTURE(BM_PolicyDecision, Acrobot_v1, std::string("Acrobot-v1"));
 BENCHMARK_CAPTURE(BM_EnvStep, CartPole_v1, std::string("CartPole-v1"));
 BENCHMARK_CAPTURE(BM_EnvStep, MountainCar_v0, std::string("MountainCar-v0"));
 BENCHMARK_CAPTURE(BM_EnvStep, Acrobot_v1, std::string("Acrobot-v1"));
