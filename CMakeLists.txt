@@ -38,6 +38,18 @@ file(GLOB_RECURSE BATCHIRL_SOURCES CONFIGURE_DEPENDS src/batchirl/*.cc)
 list(FILTER BATCHIRL_SOURCES EXCLUDE REGEX "_test\\.cc$")
 list(FILTER BATCHIRL_SOURCES EXCLUDE REGEX "src/batchirl/cli/main\\.cc$")
 add_library(batchirl STATIC ${BATCHIRL_SOURCES})
+
+# Open MPI for experiment grids across ranks (mpirun -n K batchirl experiment ...). Only
+# exp/mpi_runner.cc uses it; without it every run is local.
+find_package(MPI QUIET COMPONENTS C)
+option(BATCHIRL_WITH_MPI "Run experiment grids over MPI (on when find_package(MPI) finds it)"
+       ${MPI_C_FOUND})
+if(BATCHIRL_WITH_MPI)
+  find_package(MPI REQUIRED COMPONENTS C)
+  target_link_libraries(batchirl PUBLIC MPI::MPI_C)
+  set_source_files_properties(src/batchirl/exp/mpi_runner.cc PROPERTIES
+    COMPILE_DEFINITIONS BATCHIRL_WITH_MPI=1)
+endif()
 target_include_directories(batchirl PUBLIC src ${HDF5_INCLUDE_DIRS})
 target_compile_definitions(batchirl PUBLIC ${HDF5_DEFINITIONS})
 target_link_libraries(batchirl PUBLIC Eigen3::Eigen ${HDF5_CXX_LIBRARIES} ${HDF5_LIBRARIES}
