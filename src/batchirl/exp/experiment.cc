@@ -1,0 +1,521 @@
+#include "batchirl/exp/experiment.h"
+
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <set>
+
+#include "batchirl/core/atomic_file.h"
+#include "batchirl/core/error.h"
+#include "batchirl/core/progress.h"
+#include "batchirl/core/toml_json.h"
+#include "batchirl/data/io.h"
+#include "batchirl/env/env.h"
+#include "batchirl/eval/action_match.h"
+#include "batchirl/eval/collect.h"
+#include "batchirl/eval/rollout.h"
+#include "batchirl/exp/process_pool.h"
+#include "batchirl/exp/report.h"
+
+namespace batchirl {
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+// Largest seed a grid may name: s·kTrialSeedStride must stay far from 2^64.
+constexpr uint64_t kMaxSeed = 1'000'000'000;
+
+void check_keys(const json& j, std::initializer_list<const char*> known, const std::string& where) {
+  require(j.is_object(), "{}: must be a table", where);
+  for (const auto& [key, value] : j.items()) {
+    bool ok = false;
+    for (const char* k : known) ok = ok || key == k;
+    require(ok, "{}: unknown key '{}' (known: {})", where, key, fmt::join(known, ", "));
+  }
+}
+
+const json& required_list(const json& j, const char* key, const std::string& source) {
+  require(j.contains(key), "{}: {}: missing (a list)", source, key);
+  const json& v = j.at(key);
+  require(v.is_array(), "{}: {}: must be a list, got {}", source, key, v.dump());
+  require(!v.empty(), "{}: {}: must not be empty", source, key);
+  return v;
+}
+
+std::vector<std::string> string_list(const json& j, const char* key, const std::string& source) {
+  std::vector<std::string> out;
+  const json& v = required_list(j, key, source);
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    require(v[i].is_string(), "{}: {}[{}]: must be a string, got {}", source, key, i, v[i].dump());
+    const std::string s = v[i].get<std::string>();
+    require(std::find(out.begin(), out.end(), s) == out.end(), "{}: {}[{}]: '{}' is repeated",
+            source, key, i, s);
+    out.push_back(s);
+  }
+  return out;
+}
+
+// Non-negative integers in [lo, hi], no repeats.
+std::vector<int64_t> int_list(const json& j, const char* key, int64_t lo, int64_t hi,
+                              const std::string& source) {
+  std::vector<int64_t> out;
+  const json& v = required_list(j, key, source);
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    require(v[i].is_number_integer(), "{}: {}[{}]: must be an integer, got {}", source, key, i,
+            v[i].dump());
+    const int64_t x = v[i].get<int64_t>();
+    require(x >= lo && x <= hi, "{}: {}[{}]: must be in [{}, {}], got {}", source, key, i, lo, hi,
+            x);
+    require(std::find(out.begin(), out.end(), x) == out.end(), "{}: {}[{}]: {} is repeated", source,
+            key, i, x);
+    out.push_back(x);
+  }
+  return out;
+}
+
+template <typename T>
+void read_int(const json& j, const char* key, T& out, int64_t lo, int64_t hi,
+              const std::string& where) {
+  if (!j.contains(key)) return;
+  const json& v = j.at(key);
+  require(v.is_number_integer(), "{}.{}: must be an integer, got {}", where, key, v.dump());
+  const int64_t x = v.get<int64_t>();
+  require(x >= lo && x <= hi, "{}.{}: must be in [{}, {}], got {}", where, key, lo, hi, x);
+  out = static_cast<T>(x);
+}
+
+void read_string(const json& j, const char* key, std::string& out, const std::string& where) {
+  if (!j.contains(key)) return;
+  require(j.at(key).is_string(), "{}.{}: must be a string, got {}", where, key, j.at(key).dump());
+  out = j.at(key).get<std::string>();
+}
+
+uint64_t block_seed(uint64_t seed) { return seed * kTrialSeedStride; }
+
+int max_size(const ExperimentConfig& c) {
+  return *std::max_element(c.sizes.begin(), c.sizes.end());
+}
+
+// The cached-demonstration rule of one (env, seed), compared before reusing a cache.
+json demo_rule(const ExperimentConfig& c, const std::string& env, uint64_t seed) {
+  return {{"env", env},
+          {"expert", c.expert_path(env)},
+          {"demo_start_seed", block_seed(seed) + c.demos.seed},
+          {"heldout_start_seed", block_seed(seed) + c.demos.heldout_seed},
+          {"heldout_episodes", c.demos.heldout_episodes}};
+}
+
+fs::path meta_path(const fs::path& out, const std::string& env, uint64_t seed) {
+  return out / "demos" / env / fmt::format("seed-{}.json", seed);
+}
+
+// Appends the items of b missing from a (grids may grow: new axes values join an output dir).
+template <typename T>
+std::vector<T> merged(std::vector<T> a, const std::vector<T>& b) {
+  for (const T& x : b) {
+    if (std::find(a.begin(), a.end(), x) == a.end()) a.push_back(x);
+  }
+  return a;
+}
+
+// experiment.json: the shared settings (must match on reuse) and the union of the axes.
+void record_experiment(const ExperimentConfig& c, const fs::path& out) {
+  const fs::path path = out / "experiment.json";
+  json record = c.to_json();
+  if (fs::exists(path)) {
+    json old;
+    try {
+      old = json::parse(read_text_file(path));
+    } catch (const json::exception& e) {
+      fail("{}: not valid JSON: {}", path.string(), e.what());
+    }
+    require(old.value("shared", json()) == c.shared_settings(),
+            "{}: this output directory was made with other shared settings ([irl], [demos], "
+            "[eval] or experts) than {}; use another --out",
+            path.string(), c.source);
+    record["envs"] = merged(old.value("envs", std::vector<std::string>{}), c.envs);
+    std::vector<int> sizes = merged(old.value("sizes", std::vector<int>{}), c.sizes);
+    std::sort(sizes.begin(), sizes.end());
+    record["sizes"] = sizes;
+    record["methods"] = merged(old.value("methods", std::vector<std::string>{}), c.methods);
+    record["seeds"] = merged(old.value("seeds", std::vector<uint64_t>{}), c.seeds);
+  }
+  write_text_atomically(path, record.dump(2));
+}
+
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+}  // namespace
+
+std::string ExperimentConfig::expert_path(const std::string& env) const {
+  auto it = experts.find(env);
+  if (it != experts.end()) return it->second;
+  return (fs::path(experts_dir) / env / "model.h5").string();
+}
+
+json ExperimentConfig::shared_settings() const {
+  json experts_json = json::object();
+  for (const std::string& env : envs) experts_json[env] = expert_path(env);
+  return {{"irl", irl},
+          {"demos",
+           {{"seed", demos.seed},
+            {"heldout_episodes", demos.heldout_episodes},
+            {"heldout_seed", demos.heldout_seed}}},
+          {"eval", {{"episodes", eval.episodes}, {"seed", eval.seed}}},
+          {"experts", experts_json}};
+}
+
+json ExperimentConfig::to_json() const {
+  return {{"source", source},   {"envs", envs},   {"sizes", sizes},
+          {"methods", methods}, {"seeds", seeds}, {"shared", shared_settings()}};
+}
+
+ExperimentConfig experiment_from_json(const json& j, const std::string& source) {
+  ExperimentConfig c;
+  c.source = source;
+  require(j.is_object(), "{}: must be a TOML table", source);
+  check_keys(j,
+             {"envs", "sizes", "methods", "seeds", "experts_dir", "experts", "demos", "eval", "irl",
+              "out"},
+             source);
+
+  c.envs = string_list(j, "envs", source);
+  const std::vector<std::string> known_envs = env_ids();
+  for (std::size_t i = 0; i < c.envs.size(); ++i) {
+    require(std::find(known_envs.begin(), known_envs.end(), c.envs[i]) != known_envs.end(),
+            "{}: envs[{}]: unknown environment '{}' (known: {})", source, i, c.envs[i],
+            fmt::join(known_envs, ", "));
+  }
+  for (int64_t n : int_list(j, "sizes", 1, kTrialSeedStride / 2, source)) {
+    c.sizes.push_back(static_cast<int>(n));
+  }
+  c.methods = string_list(j, "methods", source);
+  for (std::size_t i = 0; i < c.methods.size(); ++i) {
+    try {
+      parse_irl_method(c.methods[i]);
+    } catch (const Error& e) {
+      fail("{}: methods[{}]: {}", source, i, e.what());
+    }
+  }
+  for (int64_t s : int_list(j, "seeds", 0, static_cast<int64_t>(kMaxSeed), source)) {
+    c.seeds.push_back(static_cast<uint64_t>(s));
+  }
+
+  read_string(j, "experts_dir", c.experts_dir, source);
+  read_string(j, "out", c.out, source);
+  if (j.contains("experts")) {
+    const std::string where = source + ": experts";
+    require(j.at("experts").is_object(), "{}: must be a table (env id = model path)", where);
+    for (const auto& [env, path] : j.at("experts").items()) {
+      require(std::find(c.envs.begin(), c.envs.end(), env) != c.envs.end(),
+              "{}: '{}' is not one of envs", where, env);
+      require(path.is_string(), "{}.\"{}\": must be a path string, got {}", where, env,
+              path.dump());
+      c.experts[env] = path.get<std::string>();
+    }
+  }
+  if (j.contains("demos")) {
+    const std::string where = source + ": demos";
+    const json& d = j.at("demos");
+    check_keys(d, {"seed", "heldout_episodes", "heldout_seed"}, where);
+    read_int(d, "seed", c.demos.seed, 0, kTrialSeedStride - 1, where);
+    read_int(d, "heldout_episodes", c.demos.heldout_episodes, 1, kTrialSeedStride / 2, where);
+    read_int(d, "heldout_seed", c.demos.heldout_seed, 0, kTrialSeedStride - 1, where);
+  }
+  if (j.contains("eval")) {
+    const std::string where = source + ": eval";
+    const json& e = j.at("eval");
+    check_keys(e, {"episodes", "seed"}, where);
+    read_int(e, "episodes", c.eval.episodes, 1, kTrialSeedStride / 2, where);
+    read_int(e, "seed", c.eval.seed, 0, kTrialSeedStride - 1, where);
+  }
+
+  // The three start-state ranges of a trial: inside its block and pairwise disjoint, so no
+  // evaluation or held-out episode starts where a demonstration did.
+  struct Range {
+    const char* name;
+    uint64_t begin, end;
+  };
+  const Range ranges[] = {
+      {"demos.seed + max(sizes)", c.demos.seed, c.demos.seed + static_cast<uint64_t>(max_size(c))},
+      {"eval.seed + eval.episodes", c.eval.seed,
+       c.eval.seed + static_cast<uint64_t>(c.eval.episodes)},
+      {"demos.heldout_seed + demos.heldout_episodes", c.demos.heldout_seed,
+       c.demos.heldout_seed + static_cast<uint64_t>(c.demos.heldout_episodes)}};
+  for (std::size_t a = 0; a < 3; ++a) {
+    require(ranges[a].end <= kTrialSeedStride, "{}: {} = {} passes the trial's seed block of {}",
+            source, ranges[a].name, ranges[a].end, kTrialSeedStride);
+    for (std::size_t b = a + 1; b < 3; ++b) {
+      require(ranges[a].end <= ranges[b].begin || ranges[b].end <= ranges[a].begin,
+              "{}: start seeds overlap: [{}, {}) from {} and [{}, {}) from {}", source,
+              ranges[a].begin, ranges[a].end, ranges[a].name, ranges[b].begin, ranges[b].end,
+              ranges[b].name);
+    }
+  }
+
+  if (j.contains("irl")) {
+    const std::string where = source + ": irl";
+    require(j.at("irl").is_object(), "{}: must be a table", where);
+    for (const char* key : {"method", "seed"}) {
+      require(!j.at("irl").contains(key), "{}.{}: set per cell by the grid (use {}s = [...])",
+              where, key, key);
+    }
+    c.irl = j.at("irl");
+    irl_config_from_json(c.irl, where);  // every error up front, not in the first cell
+  }
+  return c;
+}
+
+ExperimentConfig load_experiment(const fs::path& toml_path) {
+  require(fs::exists(toml_path), "{}: no such file", toml_path.string());
+  return experiment_from_json(load_toml_as_json(toml_path), toml_path.string());
+}
+
+void check_experts_exist(const ExperimentConfig& config) {
+  for (const std::string& env : config.envs) {
+    const std::string path = config.expert_path(env);
+    require(fs::exists(path),
+            "{}: expert model {} for {} not found (run from the repository root, or set "
+            "experts_dir or [experts])",
+            config.source, path, env);
+  }
+}
+
+fs::path Cell::relative_dir() const {
+  return fs::path(env) / std::to_string(n) / method / fmt::format("seed-{}", seed);
+}
+
+std::vector<Cell> expand_grid(const ExperimentConfig& config) {
+  std::vector<Cell> cells;
+  for (const std::string& env : config.envs) {
+    for (int n : config.sizes) {
+      for (const std::string& method : config.methods) {
+        for (uint64_t seed : config.seeds) {
+          cells.push_back({static_cast<int>(cells.size()), env, n, method, seed});
+        }
+      }
+    }
+  }
+  return cells;
+}
+
+IrlConfig cell_irl_config(const ExperimentConfig& config, const Cell& cell) {
+  IrlConfig c = irl_config_from_json(config.irl, config.source + ": irl");
+  c.method = parse_irl_method(cell.method);
+  c.seed = cell.seed;
+  c.quiet = true;  // each run's log is in its directory; the grid prints one progress line
+  return c;
+}
+
+fs::path demos_path(const fs::path& out, const std::string& env, uint64_t seed) {
+  return out / "demos" / env / fmt::format("seed-{}.h5", seed);
+}
+
+fs::path heldout_path(const fs::path& out, const std::string& env, uint64_t seed) {
+  return out / "demos" / env / fmt::format("seed-{}-heldout.h5", seed);
+}
+
+void prepare_demos(const ExperimentConfig& config, const fs::path& out, const std::string& env,
+                   uint64_t seed) {
+  const int needed = max_size(config);
+  const json rule = demo_rule(config, env, seed);
+  const fs::path meta = meta_path(out, env, seed);
+  if (fs::exists(meta) && fs::exists(demos_path(out, env, seed)) &&
+      fs::exists(heldout_path(out, env, seed))) {
+    try {
+      json m = json::parse(read_text_file(meta));
+      // Episode k always starts from the same seed, so a longer cache holds the shorter one.
+      if (m.value("rule", json()) == rule && m.value("episodes", 0) >= needed) return;
+    } catch (const json::exception&) {
+      // unreadable: record again
+    }
+  }
+  auto sim = make_env(env);
+  auto expert = load_policy_file(config.expert_path(env));
+  RolloutSettings rs;  // greedy expert
+  rs.episodes = needed;
+  rs.seed = rule["demo_start_seed"].get<uint64_t>();
+  Dataset demos = collect_episodes(*sim, *expert, rs);
+  rs.episodes = config.demos.heldout_episodes;
+  rs.seed = rule["heldout_start_seed"].get<uint64_t>();
+  Dataset heldout = collect_episodes(*sim, *expert, rs);
+  save_dataset(demos_path(out, env, seed), demos);
+  save_dataset(heldout_path(out, env, seed), heldout);
+  // The metadata last: its presence (with this rule) marks a complete cache.
+  write_text_atomically(meta,
+                        json{{"rule", rule},
+                             {"episodes", needed},
+                             {"transitions", demos.num_transitions()},
+                             {"mean_return", summarize_returns(demos.episode_returns(), {}).mean}}
+                            .dump(2));
+}
+
+bool cell_done(const fs::path& out, const Cell& cell) {
+  return fs::exists(out / cell.relative_dir() / "eval.json");
+}
+
+json run_cell(const ExperimentConfig& config, const fs::path& out, const Cell& cell) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const fs::path final_dir = out / cell.relative_dir();
+  const fs::path tmp = final_dir.parent_path() /
+                       fmt::format(".{}.partial.{}", final_dir.filename().string(), ::getpid());
+  std::error_code ec;
+  fs::remove_all(tmp, ec);
+  try {
+    const IrlConfig irl = cell_irl_config(config, cell);
+    const fs::path demo_file = demos_path(out, cell.env, cell.seed);
+    const Dataset all = load_dataset(demo_file);
+    require(all.num_episodes() >= cell.n, "{}: {} episodes, the cell needs {}", demo_file.string(),
+            all.num_episodes(), cell.n);
+    const Dataset data = all.first_n_episodes(cell.n);
+    const IrlRunSummary s = run_irl(data, demo_file.string(), irl, tmp);
+    const double train_seconds = seconds_since(t0);
+
+    // Simulator evaluation: the policy, the expert and a random policy on the same starts.
+    auto sim = make_env(cell.env);
+    const EnvSpec& spec = sim->spec();
+    auto policy = load_run_policy(tmp);
+    RolloutSettings eval;
+    eval.episodes = config.eval.episodes;
+    eval.seed = block_seed(cell.seed) + config.eval.seed;
+    RolloutSettings sampled = eval;
+    sampled.stochastic = true;
+    // The random baseline acts by sampling (greedy on a uniform π would always pick action 0);
+    // every learned policy acts greedily, as in the thesis's evaluation.
+    const ReturnStats r = rollout_returns(*sim, *policy, cell.method == "random" ? sampled : eval);
+    const ReturnStats expert =
+        rollout_returns(*sim, *load_policy_file(config.expert_path(cell.env)), eval);
+    const ReturnStats random =
+        rollout_returns(*sim, RandomPolicy(spec.obs_dim, spec.num_actions), sampled);
+    const Dataset heldout = load_dataset(heldout_path(out, cell.env, cell.seed));
+
+    json e = {{"env", cell.env},
+              {"n", cell.n},
+              {"method", cell.method},
+              {"seed", cell.seed},
+              {"demos", demo_file.string()},
+              {"demo_episodes", data.num_episodes()},
+              {"demo_transitions", data.num_transitions()},
+              {"eval_episodes", eval.episodes},
+              {"eval_seed", eval.seed},
+              {"mean_return", r.mean},
+              {"std_return", r.std},
+              {"expert_return", expert.mean},
+              {"random_return", random.mean},
+              {"normalized_return", nullptr},
+              {"heldout_episodes", heldout.num_episodes()},
+              {"top1", top_k_match(*policy, heldout, 1)},
+              {"top3", top_k_match(*policy, heldout, std::min(3, spec.num_actions))},
+              {"irl",
+               {{"stop_reason", s.stop_reason},
+                {"iterations", s.iterations},
+                {"chosen", s.chosen},
+                {"validation_top1", s.validation_top1},
+                {"validation_top3", s.validation_top3}}},
+              {"train_seconds", train_seconds}};
+    if (expert.mean > random.mean) {
+      e["normalized_return"] = normalized_return(r.mean, random.mean, expert.mean);
+    }
+    e["seconds"] = seconds_since(t0);
+    write_text_atomically(tmp / "eval.json", e.dump(2));
+    // Replace any leftover (a cell directory whose eval.json was deleted) in one rename.
+    fs::remove_all(final_dir);
+    fs::rename(tmp, final_dir);
+    return e;
+  } catch (...) {
+    fs::remove_all(tmp, ec);
+    throw;
+  }
+}
+
+ExperimentResult run_experiment(const ExperimentConfig& config, const ExperimentOptions& options,
+                                Cluster& cluster) {
+  const auto t0 = std::chrono::steady_clock::now();
+  ExperimentResult result;
+  result.out = !options.out.empty()  ? options.out
+               : !config.out.empty() ? fs::path(config.out)
+                                     : fs::path("runs") / fs::path(config.source).stem();
+  const fs::path& out = result.out;
+  require(options.jobs >= 1, "experiment: --jobs must be at least 1, got {}", options.jobs);
+  require(!cluster.is_mpi() || options.jobs == 1,
+          "experiment: --jobs {} under mpirun: use more ranks (mpirun -n K) instead", options.jobs);
+  check_experts_exist(config);
+  const int rank = cluster.rank(), size = cluster.size();
+  if (rank == 0) {
+    fs::create_directories(out);
+    record_experiment(config, out);
+  }
+  cluster.barrier();
+
+  // 1. Expert demonstrations per (env, seed), shared by every size and method.
+  std::vector<std::pair<std::string, uint64_t>> pairs, my_pairs;
+  for (const std::string& env : config.envs) {
+    for (uint64_t seed : config.seeds) pairs.emplace_back(env, seed);
+  }
+  for (std::size_t i = 0; i < pairs.size(); ++i) {
+    if (static_cast<int>(i % size) == rank) my_pairs.push_back(pairs[i]);
+  }
+  const int demo_failures = run_tasks(static_cast<int>(my_pairs.size()), options.jobs, [&](int i) {
+    prepare_demos(config, out, my_pairs[i].first, my_pairs[i].second);
+    return true;
+  });
+  require(demo_failures == 0,
+          "experiment: recording demonstrations failed for {} (env, seed) pairs", demo_failures);
+  cluster.barrier();
+
+  // 2. This rank's cells (index % size == rank) that are not done yet.
+  const std::vector<Cell> cells = expand_grid(config);
+  result.cells = static_cast<int>(cells.size());
+  std::vector<Cell> todo;
+  for (const Cell& c : cells) {
+    if (static_cast<int>(c.index % size) != rank) continue;
+    if (cell_done(out, c)) {
+      ++result.skipped;
+    } else {
+      todo.push_back(c);
+    }
+  }
+  const std::string label =
+      size > 1 ? fmt::format("experiment rank {}/{}", rank, size) : std::string("experiment");
+  Progress progress(label, todo.size(), options.quiet, 0.0);
+  int finished = 0, failed_here = 0;
+  run_tasks(
+      static_cast<int>(todo.size()), options.jobs,
+      [&](int i) {
+        run_cell(config, out, todo[i]);
+        return true;
+      },
+      [&](int i, bool ok) {
+        ++finished;
+        if (!ok) {
+          ++failed_here;
+          std::fprintf(stderr, "batchirl: cell %s failed\n",
+                       todo[i].relative_dir().string().c_str());
+        }
+        progress.update(
+            finished, fmt::format("{:.1f}s/cell, last {}{}", progress.elapsed_seconds() / finished,
+                                  todo[i].relative_dir().string(),
+                                  failed_here ? fmt::format(", {} failed", failed_here) : ""));
+      });
+  if (!todo.empty()) progress.finish(fmt::format("{} skipped (done before)", result.skipped));
+  result.ran = finished - failed_here;
+  cluster.barrier();
+
+  // 3. Every rank sees the same files now: count what is missing; rank 0 writes the report.
+  for (const Cell& c : cells) result.failed += cell_done(out, c) ? 0 : 1;
+  if (rank == 0 && options.report) write_report(out);
+  result.seconds = seconds_since(t0);
+  require(result.failed == 0,
+          "experiment: {} of {} cells failed (messages above); run the same command again to retry "
+          "them",
+          result.failed, result.cells);
+  return result;
+}
+
+}  // namespace batchirl

@@ -1,0 +1,118 @@
+// Experiment grids (thesis §4.5.1, Figure 4.5.1): environments × demonstration sizes × methods ×
+// seeds, one batch-IRL run per cell, each evaluated by simulator rollouts against the expert and a
+// random policy on the same start states, plus top-1/top-3 action match on held-out expert
+// episodes.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "batchirl/exp/cluster.h"
+#include "batchirl/exp/irl_pipeline.h"
+
+namespace batchirl {
+
+// Start-state rule. Trial (seed) s owns the Gymnasium seeds [s·kTrialSeedStride, (s+1)·stride);
+// inside that block demonstration episode k starts from reset(block + demos_seed + k), evaluation
+// episode k from reset(block + eval_seed + k) and held-out episode k from
+// reset(block + heldout_seed + k). The three ranges must not overlap (checked).
+inline constexpr uint64_t kTrialSeedStride = 1'000'000;
+
+struct GridDemoSettings {
+  uint64_t seed = 0;  // offset of the demonstrations inside a trial's seed block
+  // Held-out expert episodes for top-1/top-3 (never seen by any learner).
+  int heldout_episodes = 10;
+  uint64_t heldout_seed = 900'000;
+};
+
+struct GridEvalSettings {
+  int episodes = 100;       // thesis: 100 evaluation episodes
+  uint64_t seed = 500'000;  // offset inside the trial's seed block
+};
+
+struct ExperimentConfig {
+  std::vector<std::string> envs;
+  std::vector<int> sizes;  // demonstration episodes
+  std::vector<std::string> methods;
+  std::vector<uint64_t> seeds;
+  // Expert model per environment; default <experts_dir>/<env>/model.h5 (relative to the working
+  // directory, like `batchirl demo`).
+  std::string experts_dir = "models/experts";
+  std::map<std::string, std::string> experts;
+  GridDemoSettings demos;
+  GridEvalSettings eval;
+  nlohmann::json irl = nlohmann::json::object();  // the [irl] table, as irl_config_from_json reads
+  std::string out;     // default output directory ("" = runs/<file stem>)
+  std::string source;  // file name, for messages
+
+  std::string expert_path(const std::string& env) const;
+  // Settings every cell shares (not the grid's axes): an output directory holds one of these.
+  nlohmann::json shared_settings() const;
+  nlohmann::json to_json() const;
+};
+
+// Parses and checks everything up front (unknown keys, unknown env or method, empty or repeated
+// lists, non-positive sizes, overlapping seed ranges, a bad [irl] table), naming source and field.
+ExperimentConfig experiment_from_json(const nlohmann::json& j, const std::string& source);
+ExperimentConfig load_experiment(const std::filesystem::path& toml_path);
+// Checks that every expert model file exists (separate so that parsing needs no files).
+void check_experts_exist(const ExperimentConfig& config);
+
+struct Cell {
+  int index = 0;  // position in expand_grid's order
+  std::string env;
+  int n = 0;  // demonstration episodes
+  std::string method;
+  uint64_t seed = 0;
+  // <env>/<n>/<method>/seed-<seed>, relative to the output directory.
+  std::filesystem::path relative_dir() const;
+};
+
+// Every cell, ordered env, then size, then method, then seed (each as listed).
+std::vector<Cell> expand_grid(const ExperimentConfig& config);
+// The IRL settings of one cell: [irl] with the cell's method and seed.
+IrlConfig cell_irl_config(const ExperimentConfig& config, const Cell& cell);
+
+// Cached expert episodes of one (env, seed): demonstrations (the largest size; a cell of size n
+// uses the first n) and held-out episodes, under <out>/demos/<env>/.
+std::filesystem::path demos_path(const std::filesystem::path& out, const std::string& env,
+                                 uint64_t seed);
+std::filesystem::path heldout_path(const std::filesystem::path& out, const std::string& env,
+                                   uint64_t seed);
+// Records both files unless a cache made by the same rule with enough episodes is there.
+void prepare_demos(const ExperimentConfig& config, const std::filesystem::path& out,
+                   const std::string& env, uint64_t seed);
+
+// Runs one cell into a temporary sibling directory, writes eval.json last, and renames it into
+// place (so a cell directory with eval.json is always complete). Returns eval.json's content.
+nlohmann::json run_cell(const ExperimentConfig& config, const std::filesystem::path& out,
+                        const Cell& cell);
+bool cell_done(const std::filesystem::path& out, const Cell& cell);
+
+struct ExperimentOptions {
+  std::filesystem::path out;  // "" = config.out, else runs/<stem of config.source>
+  int jobs = 1;               // local processes (must be 1 under MPI: use more ranks instead)
+  bool quiet = false;         // no progress line
+  bool report = true;         // write summary.csv and the figure at the end (rank 0)
+};
+
+struct ExperimentResult {
+  std::filesystem::path out;
+  int cells = 0;    // in the grid
+  int skipped = 0;  // already done (by any rank)
+  int ran = 0;      // run by this process
+  int failed = 0;   // cells without eval.json at the end
+  double seconds = 0;
+};
+
+// Prepares demonstrations, runs this rank's share of the cells not yet done (cell i on rank
+// i % size), waits for every rank, and on rank 0 writes the report. Throws Error if any cell is
+// missing at the end (after writing the report of those that finished).
+ExperimentResult run_experiment(const ExperimentConfig& config, const ExperimentOptions& options,
+                                Cluster& cluster);
+
+}  // namespace batchirl

@@ -1,0 +1,348 @@
+#include "batchirl/exp/report.h"
+
+#include <fmt/format.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <limits>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <tuple>
+
+#include "batchirl/core/atomic_file.h"
+#include "batchirl/core/error.h"
+
+namespace batchirl {
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+struct CellValues {
+  std::vector<double> normalized, mean_return, top1, top3;
+  int cells = 0;
+};
+
+void add_value(const json& e, const char* key, std::vector<double>& out, const fs::path& path) {
+  require(e.contains(key), "{}: {}: missing", path.string(), key);
+  const json& v = e.at(key);
+  if (v.is_null()) return;  // e.g. no normalised return when the expert is not above random
+  require(v.is_number(), "{}: {}: must be a number, got {}", path.string(), key, v.dump());
+  out.push_back(v.get<double>());
+}
+
+// Position of x in the grid's order (unknown ones after, in their own sorted order).
+template <typename T>
+std::size_t rank_in(const std::vector<T>& order, const T& x) {
+  auto it = std::find(order.begin(), order.end(), x);
+  return static_cast<std::size_t>(it - order.begin());
+}
+
+std::string num(double x) {
+  if (std::isnan(x)) return "nan";
+  return fmt::format("{}", x);
+}
+
+// gnuplot's single-quoted strings: a quote is doubled.
+std::string gp_quote(const std::string& s) {
+  std::string out = "'";
+  for (char ch : s) {
+    out += ch;
+    if (ch == '\'') out += '\'';
+  }
+  return out + "'";
+}
+
+std::string shell_quote(const std::string& s) {
+  std::string out = "'";
+  for (char ch : s) {
+    if (ch == '\'') {
+      out += "'\\''";
+    } else {
+      out += ch;
+    }
+  }
+  return out + "'";
+}
+
+bool on_path(const std::string& program) {
+  const char* path = std::getenv("PATH");
+  if (path == nullptr) return false;
+  std::stringstream ss(path);
+  std::string dir;
+  while (std::getline(ss, dir, ':')) {
+    if (dir.empty()) continue;
+    if (::access((fs::path(dir) / program).c_str(), X_OK) == 0) return true;
+  }
+  return false;
+}
+
+// Colours that stay apart in print (Okabe–Ito), one per method in the grid's order.
+constexpr const char* kColors[] = {"#0072B2", "#D55E00", "#009E73", "#CC79A7",
+                                   "#E69F00", "#56B4E9", "#000000", "#F0E442"};
+constexpr int kPoints[] = {7, 5, 9, 11, 13, 15, 1, 2};
+constexpr const char* kFigureTitle =
+    "Normalised return vs demonstration episodes (mean ± 1 s.e. over seeds)";
+
+}  // namespace
+
+MeanSe mean_se(const std::vector<double>& values) {
+  MeanSe m;
+  m.count = static_cast<int>(values.size());
+  if (values.empty()) {
+    m.mean = m.se = std::numeric_limits<double>::quiet_NaN();
+    return m;
+  }
+  double sum = 0;
+  for (double v : values) sum += v;
+  m.mean = sum / m.count;
+  if (m.count > 1) {
+    double sq = 0;
+    for (double v : values) sq += (v - m.mean) * (v - m.mean);
+    m.se = std::sqrt(sq / (m.count - 1)) / std::sqrt(static_cast<double>(m.count));
+  }
+  return m;
+}
+
+std::vector<ReportRow> aggregate_runs(const fs::path& dir) {
+  require(fs::is_directory(dir), "report: {}: not a directory", dir.string());
+  std::vector<std::string> env_order, method_order;
+  const fs::path exp_path = dir / "experiment.json";
+  if (fs::exists(exp_path)) {
+    try {
+      json e = json::parse(read_text_file(exp_path));
+      env_order = e.value("envs", env_order);
+      method_order = e.value("methods", method_order);
+    } catch (const json::exception& ex) {
+      fail("{}: not valid JSON: {}", exp_path.string(), ex.what());
+    }
+  }
+
+  std::map<std::tuple<std::string, int, std::string>, CellValues> groups;
+  std::vector<fs::path> files;
+  for (auto it = fs::recursive_directory_iterator(dir); it != fs::recursive_directory_iterator();
+       ++it) {
+    const std::string name = it->path().filename().string();
+    // Temporary cell directories (".seed-k.partial.pid") and the demonstration cache hold no
+    // finished cell.
+    if (it->is_directory() && (name.starts_with(".") || (it.depth() == 0 && name == "demos"))) {
+      it.disable_recursion_pending();
+      continue;
+    }
+    if (name == "eval.json" && it->path().parent_path().filename().string().starts_with("seed-")) {
+      files.push_back(it->path());
+    }
+  }
+  std::sort(files.begin(), files.end());  // directory order is unspecified; sums are not exact
+  for (const fs::path& path : files) {
+    json e;
+    try {
+      e = json::parse(read_text_file(path));
+    } catch (const json::exception& ex) {
+      fail("{}: not valid JSON: {}", path.string(), ex.what());
+    }
+    require(e.is_object() && e.contains("env") && e["env"].is_string() && e.contains("n") &&
+                e["n"].is_number_integer() && e.contains("method") && e["method"].is_string(),
+            "{}: needs env, n and method", path.string());
+    CellValues& g =
+        groups[{e["env"].get<std::string>(), e["n"].get<int>(), e["method"].get<std::string>()}];
+    ++g.cells;
+    add_value(e, "normalized_return", g.normalized, path);
+    add_value(e, "mean_return", g.mean_return, path);
+    add_value(e, "top1", g.top1, path);
+    add_value(e, "top3", g.top3, path);
+  }
+
+  std::vector<ReportRow> rows;
+  for (const auto& [key, g] : groups) {
+    ReportRow r;
+    std::tie(r.env, r.n, r.method) = key;
+    r.cells = g.cells;
+    r.normalized = mean_se(g.normalized);
+    r.mean_return = mean_se(g.mean_return);
+    r.top1 = mean_se(g.top1);
+    r.top3 = mean_se(g.top3);
+    rows.push_back(r);
+  }
+  // Methods missing from experiment.json go after the listed ones, sorted.
+  std::vector<std::string> methods = method_order;
+  for (const ReportRow& r : rows) {
+    if (std::find(methods.begin(), methods.end(), r.method) == methods.end()) {
+      methods.push_back(r.method);  // deterministic: the order of the sorted groups
+    }
+  }
+  for (ReportRow& r : rows) r.method_rank = static_cast<int>(rank_in(methods, r.method));
+  // The map's order is sorted; keep it as the tie-break inside the grid's order.
+  std::stable_sort(rows.begin(), rows.end(), [&](const ReportRow& a, const ReportRow& b) {
+    return std::make_tuple(rank_in(env_order, a.env), a.n, a.method_rank) <
+           std::make_tuple(rank_in(env_order, b.env), b.n, b.method_rank);
+  });
+  return rows;
+}
+
+std::string summary_csv(const std::vector<ReportRow>& rows) {
+  std::string csv =
+      "env,n,method,cells,normalized_mean,normalized_se,return_mean,return_se,top1_mean,top1_se,"
+      "top3_mean,top3_se\n";
+  for (const ReportRow& r : rows) {
+    csv += fmt::format("{},{},{},{},{},{},{},{},{},{},{},{}\n", r.env, r.n, r.method, r.cells,
+                       num(r.normalized.mean), num(r.normalized.se), num(r.mean_return.mean),
+                       num(r.mean_return.se), num(r.top1.mean), num(r.top1.se), num(r.top3.mean),
+                       num(r.top3.se));
+  }
+  return csv;
+}
+
+std::string figure_script(const std::vector<ReportRow>& rows, const fs::path& png_path,
+                          const fs::path& svg_path, const std::string& title) {
+  std::vector<std::string> envs, methods;
+  int n_min = std::numeric_limits<int>::max(), n_max = 0;
+  double y_lo = 0.0, y_hi = 1.0;  // always show random (0) and expert (1)
+  for (const ReportRow& r : rows) {
+    if (std::find(envs.begin(), envs.end(), r.env) == envs.end()) envs.push_back(r.env);
+    if (r.normalized.count == 0) continue;
+    n_min = std::min(n_min, r.n);
+    n_max = std::max(n_max, r.n);
+    y_lo = std::min(y_lo, r.normalized.mean - r.normalized.se);
+    y_hi = std::max(y_hi, r.normalized.mean + r.normalized.se);
+  }
+  std::vector<const ReportRow*> by_rank;
+  for (const ReportRow& r : rows) by_rank.push_back(&r);
+  std::stable_sort(by_rank.begin(), by_rank.end(), [](const ReportRow* a, const ReportRow* b) {
+    return a->method_rank < b->method_rank;
+  });
+  for (const ReportRow* r : by_rank) {
+    if (std::find(methods.begin(), methods.end(), r->method) == methods.end()) {
+      methods.push_back(r->method);
+    }
+  }
+  require(!envs.empty(), "report: nothing to plot");
+  if (n_max == 0) n_min = n_max = 1;
+  const double pad = 0.08 * (y_hi - y_lo);
+  // Methods are drawn slightly apart along x (a factor ≤ 1.15 either side) so that error bars at
+  // the same size do not hide each other.
+  auto x_shift = [&](std::size_t m) {
+    if (methods.size() < 2) return 1.0;
+    const double t = static_cast<double>(m) / static_cast<double>(methods.size() - 1) - 0.5;
+    return std::pow(1.3, t);
+  };
+
+  std::string s = "# batchirl report: Figure 4.5.1 (normalised return vs demonstration episodes)\n";
+  // Data blocks, one per (env, method): n, mean, standard error.
+  for (std::size_t e = 0; e < envs.size(); ++e) {
+    for (std::size_t m = 0; m < methods.size(); ++m) {
+      s += fmt::format("# {} / {}: n normalized_mean normalized_se\n$d_{}_{} << EOD\n", envs[e],
+                       methods[m], e, m);
+      for (const ReportRow& r : rows) {
+        if (r.env == envs[e] && r.method == methods[m] && r.normalized.count > 0) {
+          s += fmt::format("{} {} {}\n", r.n, num(r.normalized.mean), num(r.normalized.se));
+        }
+      }
+      s += "EOD\n";
+    }
+  }
+  const int panel_w = 520, panel_h = 460;
+  const int width = std::max(720, panel_w * static_cast<int>(envs.size())), height = panel_h + 40;
+  std::string body;
+  body +=
+      fmt::format("set multiplot layout 1,{} title {} font ',15'\n", envs.size(), gp_quote(title));
+  body +=
+      "set logscale x 10\nset grid xtics ytics lc rgb '#dddddd'\nset border 3\nset tics nomirror\n"
+      "set xlabel 'demonstration episodes'\nset ylabel 'normalised return'\n";
+  // Tics at the grid's sizes, written plainly (1, 10, 100, 1000 in the thesis).
+  std::vector<int> sizes;
+  for (const ReportRow& r : rows) {
+    if (std::find(sizes.begin(), sizes.end(), r.n) == sizes.end()) sizes.push_back(r.n);
+  }
+  std::sort(sizes.begin(), sizes.end());
+  body += "set xtics (";
+  for (std::size_t i = 0; i < sizes.size(); ++i) {
+    body += fmt::format("{}'{}' {}", i ? ", " : "", sizes[i], sizes[i]);
+  }
+  body += ")\nset mxtics 10\n";
+  body += fmt::format("set xrange [{}:{}]\nset yrange [{}:{}]\n", n_min / 1.8, n_max * 1.8,
+                      y_lo - pad, y_hi + pad);
+  for (std::size_t e = 0; e < envs.size(); ++e) {
+    body += fmt::format("set title {} font ',13'\n", gp_quote(envs[e]));
+    // One legend, in the first panel.
+    body += e == 0 ? "set key bottom right box opaque font ',10' spacing 1.1\n" : "unset key\n";
+    body +=
+        "plot 1 with lines dt 2 lc rgb '#888888' title 'expert', "
+        "0 with lines dt 3 lc rgb '#888888' title 'random policy'";
+    for (std::size_t m = 0; m < methods.size(); ++m) {
+      body += fmt::format(
+          ", \\\n  $d_{}_{} using ($1*{}):2:3 with yerrorlines lw 2 pt {} ps 1.1 lc rgb '{}' "
+          "title {}",
+          e, m, x_shift(m), kPoints[m % 8], kColors[m % 8], gp_quote(methods[m]));
+    }
+    body += "\n";
+  }
+  body += "unset multiplot\n";
+  s += fmt::format("set terminal pngcairo size {},{} enhanced font 'DejaVu Sans,11'\n", width,
+                   height);
+  s += fmt::format("set output {}\n", gp_quote(png_path.string())) + body + "set output\n";
+  s +=
+      fmt::format("set terminal svg size {},{} enhanced font 'DejaVu Sans,11' background 'white'\n",
+                  width, height);
+  s += fmt::format("set output {}\n", gp_quote(svg_path.string())) + body + "set output\n";
+  return s;
+}
+
+ReportResult write_report(const fs::path& dir) {
+  ReportResult result;
+  result.rows = aggregate_runs(dir);
+  require(!result.rows.empty(), "report: {}: no eval.json found (not a grid output directory?)",
+          dir.string());
+  result.csv = dir / "summary.csv";
+  write_text_atomically(result.csv, summary_csv(result.rows));
+
+  if (!on_path("gnuplot")) {
+    result.note = "gnuplot not found on PATH: no figure (install gnuplot-nox)";
+    return result;
+  }
+  // gnuplot writes into temporary names; both are renamed only once it succeeded.
+  const std::string tag = fmt::format(".tmp.{}", static_cast<long>(::getpid()));
+  const fs::path png = dir / "figure.png", svg = dir / "figure.svg";
+  fs::path png_tmp = png, svg_tmp = svg;
+  png_tmp += tag;
+  svg_tmp += tag;
+  const fs::path script = dir / "figure.gp";
+  write_text_atomically(script, figure_script(result.rows, png, svg, kFigureTitle));
+  // The committed script names the final files; the run uses the temporary ones.
+  const std::string run_text = figure_script(result.rows, png_tmp, svg_tmp, kFigureTitle);
+  fs::path run_script = script;
+  run_script += tag;
+  write_text_atomically(run_script, run_text);
+  const std::string command = "gnuplot " + shell_quote(run_script.string()) + " 2>&1";
+  std::fflush(stdout);
+  std::fflush(stderr);
+  FILE* pipe = ::popen(command.c_str(), "r");
+  require(pipe != nullptr, "report: cannot start gnuplot");
+  std::string output;
+  char buffer[512];
+  while (std::fgets(buffer, sizeof buffer, pipe) != nullptr) output += buffer;
+  const int status = ::pclose(pipe);
+  std::error_code ec;
+  fs::remove(run_script, ec);
+  const bool ok = status == 0 && fs::exists(png_tmp) && fs::file_size(png_tmp) > 0 &&
+                  fs::exists(svg_tmp) && fs::file_size(svg_tmp) > 0;
+  if (!ok) {
+    fs::remove(png_tmp, ec);
+    fs::remove(svg_tmp, ec);
+    std::string first_line = output.substr(0, output.find('\n'));
+    fail("report: gnuplot failed on {} (status {}): {}", script.string(), status,
+         first_line.empty() ? "no output" : first_line);
+  }
+  fs::rename(png_tmp, png);
+  fs::rename(svg_tmp, svg);
+  result.png = png;
+  result.svg = svg;
+  if (!output.empty()) result.note = "gnuplot: " + output.substr(0, output.find('\n'));
+  return result;
+}
+
+}  // namespace batchirl
