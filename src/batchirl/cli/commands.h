@@ -12,5 +12,6 @@ void add_demo_command(CLI::App& app);     // demo (the README's main job)
 void add_expert_commands(CLI::App& app);  // expert train | expert eval (Double DQN experts)
 void add_demos_command(CLI::App& app);    // demos (expert demonstrations of several sizes)
 void add_irl_commands(CLI::App& app);     // irl | eval
+void add_experiment_commands(CLI::App& app);  // experiment | report (grids, Figure 4.5.1)
 
 }  // namespace batchirl::cli

@@ -17,6 +17,7 @@ int main(int argc, char** argv) {
   batchirl::cli::add_expert_commands(app);
   batchirl::cli::add_demos_command(app);
   batchirl::cli::add_irl_commands(app);
+  batchirl::cli::add_experiment_commands(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -1,0 +1,95 @@
+// `batchirl experiment FILE.toml` (an environments × sizes × methods × seeds grid, locally with
+// --jobs N processes or over Open MPI under mpirun) and `batchirl report DIR` (summary.csv and
+// Figure 4.5.1 from the cells' eval.json files).
+#include <fmt/format.h>
+
+#include <cstdio>
+#include <exception>
+#include <filesystem>
+#include <memory>
+
+#include "batchirl/cli/commands.h"
+#include "batchirl/core/error.h"
+#include "batchirl/exp/cluster.h"
+#include "batchirl/exp/experiment.h"
+#include "batchirl/exp/report.h"
+
+namespace batchirl::cli {
+namespace {
+namespace fs = std::filesystem;
+
+struct ExperimentCliOptions {
+  std::string file, out;
+  int jobs = 1;
+  bool quiet = false;
+};
+
+void print_table(const std::vector<ReportRow>& rows) {
+  fmt::print("{:<16} {:>6} {:<10} {:>5} {:>17} {:>19} {:>7} {:>7}\n", "env", "n", "method", "cells",
+             "normalised ± se", "return ± se", "top-1", "top-3");
+  for (const ReportRow& r : rows) {
+    fmt::print(
+        "{:<16} {:>6} {:<10} {:>5} {:>8.3f} ± {:<6.3f} {:>9.2f} ± {:<7.2f} {:>7.3f} {:>7.3f}\n",
+        r.env, r.n, r.method, r.cells, r.normalized.mean, r.normalized.se, r.mean_return.mean,
+        r.mean_return.se, r.top1.mean, r.top3.mean);
+  }
+}
+
+void print_report(const ReportResult& r) {
+  print_table(r.rows);
+  fmt::print("summary: {}\n", r.csv.string());
+  if (!r.png.empty()) fmt::print("figure: {} and {}\n", r.png.string(), r.svg.string());
+  if (!r.note.empty()) fmt::print(stderr, "batchirl: {}\n", r.note);
+}
+
+void run_experiment_command(const ExperimentCliOptions& opt) {
+  // Parse and check everything before MPI or any work starts: a bad file fails on every rank alike.
+  const ExperimentConfig config = load_experiment(opt.file);
+  std::unique_ptr<Cluster> cluster = make_cluster();
+  ExperimentOptions options;
+  options.out = opt.out;
+  options.jobs = opt.jobs;
+  options.quiet = opt.quiet;
+  options.report = false;  // printed below, on rank 0 only
+  ExperimentResult result;
+  try {
+    result = run_experiment(config, options, *cluster);
+  } catch (const std::exception& e) {
+    if (cluster->size() > 1) {
+      // One rank's error would leave the others waiting at a barrier.
+      std::fprintf(stderr, "batchirl: error (rank %d): %s\n", cluster->rank(), e.what());
+      cluster->abort(2);
+    }
+    throw;
+  }
+  const int rank = cluster->rank(), size = cluster->size();
+  cluster.reset();  // MPI_Finalize before the report starts gnuplot (no fork() inside MPI)
+  if (rank != 0) return;
+  fmt::print("{} cells: {} run{}, {} done before; {:.1f}s -> {}\n", result.cells, result.ran,
+             size > 1 ? fmt::format(" by rank 0 of {}", size) : "", result.skipped, result.seconds,
+             result.out.string());
+  print_report(write_report(result.out));
+}
+
+}  // namespace
+
+void add_experiment_commands(CLI::App& app) {
+  auto opt = std::make_shared<ExperimentCliOptions>();
+  CLI::App* cmd = app.add_subcommand(
+      "experiment", "Run an experiment grid (envs x sizes x methods x seeds); resumable");
+  cmd->add_option("file", opt->file, "experiment TOML (see experiments/)")->required();
+  cmd->add_option("--out", opt->out, "output directory (default: the file's out, else runs/STEM)");
+  cmd->add_option("--jobs", opt->jobs, "cells in parallel (local processes)")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  cmd->add_flag("--quiet", opt->quiet, "no progress line");
+  cmd->callback([opt] { run_experiment_command(*opt); });
+
+  auto dir = std::make_shared<std::string>();
+  CLI::App* report = app.add_subcommand(
+      "report", "Aggregate a grid's eval.json files: summary.csv and Figure 4.5.1 (PNG, SVG)");
+  report->add_option("dir", *dir, "grid output directory")->required();
+  report->callback([dir] { print_report(write_report(*dir)); });
+}
+
+}  // namespace batchirl::cli
