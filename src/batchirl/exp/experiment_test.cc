@@ -1,0 +1,414 @@
+// Experiment grids: parsing and its errors, expansion, cells, the process pool, and the committed
+// experiments/smoke.toml end to end through the CLI (resumability, report numbers against a hand
+// computation, the figure files, and an MPI run with 2 ranks against a local run).
+#include "batchirl/exp/experiment.h"
+
+#include <gtest/gtest.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <fstream>
+#include <map>
+#include <sstream>
+
+#include "batchirl/core/atomic_file.h"
+#include "batchirl/core/error.h"
+#include "batchirl/core/toml_json.h"
+#include "batchirl/exp/cluster.h"
+#include "batchirl/exp/process_pool.h"
+#include "batchirl/exp/report.h"
+
+namespace batchirl {
+namespace {
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+const fs::path kRepo = fs::path(BATCHIRL_TEST_DATA).parent_path().parent_path();
+
+fs::path fresh_dir(const std::string& name) {
+  fs::path d = fs::temp_directory_path() / fmt::format("batchirl_{}_{}", name, ::getpid());
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+json base_grid() {
+  return {{"envs", {"CartPole-v0", "Acrobot-v1"}},
+          {"sizes", {1, 10}},
+          {"methods", {"tril", "bc", "tril+dsfn"}},
+          {"seeds", {3, 4}}};
+}
+
+// The message of the Error that parsing j throws ("" if none).
+std::string parse_error(const json& j) {
+  try {
+    experiment_from_json(j, "grid.toml");
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(ExperimentGrid, ExpandsEnvSizeMethodSeedInOrder) {
+  json j = base_grid();
+  j["irl"] = {{"tril", {{"max_iterations", 123}}}, {"al", {{"max_iterations", 2}}}};
+  const ExperimentConfig c = experiment_from_json(j, "grid.toml");
+  const std::vector<Cell> cells = expand_grid(c);
+  ASSERT_EQ(cells.size(), 2u * 2u * 3u * 2u);
+  for (std::size_t i = 0; i < cells.size(); ++i) EXPECT_EQ(cells[i].index, static_cast<int>(i));
+  EXPECT_EQ(cells[0].env, "CartPole-v0");
+  EXPECT_EQ(cells[0].n, 1);
+  EXPECT_EQ(cells[0].method, "tril");
+  EXPECT_EQ(cells[0].seed, 3u);
+  EXPECT_EQ(cells[1].seed, 4u);  // seed varies fastest
+  EXPECT_EQ(cells[2].method, "bc");
+  EXPECT_EQ(cells[6].n, 10);
+  EXPECT_EQ(cells[12].env, "Acrobot-v1");
+  EXPECT_EQ(cells[23].relative_dir(), fs::path("Acrobot-v1/10/tril+dsfn/seed-4"));
+
+  const IrlConfig irl = cell_irl_config(c, cells[5]);  // CartPole, 1, tril+dsfn, seed 4
+  EXPECT_EQ(irl.method, IrlMethod::kTrilDsfn);
+  EXPECT_EQ(irl.seed, 4u);
+  EXPECT_EQ(irl.tril.max_iterations, 123);
+  EXPECT_EQ(irl.al.max_iterations, 2);
+  EXPECT_TRUE(irl.quiet);
+  EXPECT_EQ(c.expert_path("Acrobot-v1"), "models/experts/Acrobot-v1/model.h5");
+}
+
+TEST(ExperimentGrid, CommittedGridsParse) {
+  const ExperimentConfig smoke = load_experiment(kRepo / "experiments/smoke.toml");
+  EXPECT_EQ(expand_grid(smoke).size(), 12u);
+  EXPECT_EQ(smoke.eval.episodes, 5);
+  // The Figure 4.5.1 grid names the baselines; it parses once the pipeline knows every method.
+  const json fig = load_toml_as_json(kRepo / "experiments/figure-4-5-1.toml");
+  EXPECT_EQ(fig["envs"].size() * fig["sizes"].size() * fig["methods"].size() * fig["seeds"].size(),
+            3u * 4u * 6u * 5u);
+  bool all_known = true;
+  for (const auto& m : fig["methods"]) {
+    try {
+      parse_irl_method(m.get<std::string>());
+    } catch (const Error&) {
+      all_known = false;
+    }
+  }
+  if (all_known) {
+    EXPECT_EQ(expand_grid(load_experiment(kRepo / "experiments/figure-4-5-1.toml")).size(), 360u);
+  } else {
+    EXPECT_NE(parse_error(fig).find("methods["), std::string::npos);
+  }
+}
+
+TEST(ExperimentGrid, BadConfigsNameTheField) {
+  auto with = [](const char* key, json value) {
+    json j = base_grid();
+    j[key] = std::move(value);
+    return parse_error(j);
+  };
+  auto contains = [](const std::string& msg, const std::string& part) {
+    return msg.find(part) != std::string::npos;
+  };
+  EXPECT_TRUE(contains(with("envs", {"CartPole-v0", "Pong-v5"}),
+                       "grid.toml: envs[1]: unknown "
+                       "environment 'Pong-v5'"));
+  EXPECT_TRUE(contains(with("methods", {"tril", "magic"}), "grid.toml: methods[1]:"));
+  EXPECT_TRUE(contains(with("methods", {"tril", "magic"}), "magic"));
+  EXPECT_TRUE(contains(with("envs", json::array()), "envs: must not be empty"));
+  EXPECT_TRUE(contains(with("methods", json::array()), "methods: must not be empty"));
+  EXPECT_TRUE(contains(with("seeds", json::array()), "seeds: must not be empty"));
+  EXPECT_TRUE(contains(with("sizes", json::array()), "sizes: must not be empty"));
+  EXPECT_TRUE(contains(with("sizes", {1, 0}), "sizes[1]: must be in [1,"));
+  EXPECT_TRUE(contains(with("sizes", {-3}), "sizes[0]: must be in [1,"));
+  EXPECT_TRUE(contains(with("sizes", {1.5}), "sizes[0]: must be an integer"));
+  EXPECT_TRUE(contains(with("sizes", {"10"}), "sizes[0]: must be an integer"));
+  EXPECT_TRUE(contains(with("sizes", {10, 10}), "sizes[1]: 10 is repeated"));
+  EXPECT_TRUE(contains(with("sizes", 10), "sizes: must be a list"));
+  EXPECT_TRUE(contains(with("seeds", {-1}), "seeds[0]: must be in [0,"));
+  EXPECT_TRUE(contains(with("colour", "red"), "unknown key 'colour'"));
+  EXPECT_TRUE(contains(with("eval", {{"episodes", 0}}), "grid.toml: eval.episodes: must be in"));
+  EXPECT_TRUE(contains(with("eval", {{"rounds", 3}}), "eval: unknown key 'rounds'"));
+  EXPECT_TRUE(contains(with("demos", {{"heldout_seed", 5}}), "start seeds overlap"));
+  EXPECT_TRUE(contains(with("sizes", {600000}), "must be in [1, 500000]"));
+  EXPECT_TRUE(contains(with("irl", {{"tril", {{"lambada", 1}}}}), "irl.tril"));
+  EXPECT_TRUE(contains(with("irl", {{"method", "bc"}}), "irl.method: set per cell"));
+  EXPECT_TRUE(contains(with("experts", {{"MountainCar-v0", "x.h5"}}), "not one of envs"));
+  json missing = base_grid();
+  missing.erase("seeds");
+  EXPECT_TRUE(contains(parse_error(missing), "seeds: missing"));
+}
+
+TEST(ExperimentGrid, MissingExpertIsAnError) {
+  json j = base_grid();
+  j["experts_dir"] = "/nonexistent/experts";
+  const ExperimentConfig c = experiment_from_json(j, "grid.toml");
+  try {
+    check_experts_exist(c);
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("/nonexistent/experts/CartPole-v0/model.h5"),
+              std::string::npos);
+  }
+}
+
+TEST(ExperimentGrid, FailedCellLeavesNoDirectory) {
+  const fs::path out = fresh_dir("failed_cell");
+  json j = base_grid();
+  const ExperimentConfig c = experiment_from_json(j, "grid.toml");
+  const Cell cell = expand_grid(c)[0];
+  EXPECT_THROW(run_cell(c, out, cell), Error);  // no cached demonstrations
+  EXPECT_FALSE(cell_done(out, cell));
+  const fs::path parent = (out / cell.relative_dir()).parent_path();
+  if (fs::exists(parent)) {
+    EXPECT_TRUE(fs::is_empty(parent));
+  }
+  fs::remove_all(out);
+}
+
+TEST(ProcessPool, CountsFailuresAndRunsEveryTask) {
+  const fs::path dir = fresh_dir("pool");
+  std::vector<int> seen;
+  const int failed = run_tasks(
+      7, 3,
+      [&](int i) {
+        if (i == 2) throw Error("task two fails");
+        if (i == 4) std::abort();  // a crash stays in its child
+        write_text_atomically(dir / std::to_string(i), "ok");
+        return i != 5;
+      },
+      [&](int i, bool) { seen.push_back(i); });
+  EXPECT_EQ(failed, 3);
+  std::sort(seen.begin(), seen.end());
+  EXPECT_EQ(seen, (std::vector<int>{0, 1, 2, 3, 4, 5, 6}));
+  for (int i : {0, 1, 3, 5, 6}) EXPECT_TRUE(fs::exists(dir / std::to_string(i))) << i;
+  // In-process (jobs 1) gives the same count for the same failures.
+  EXPECT_EQ(run_tasks(4, 1, [](int i) { return i % 2 == 0; }), 2);
+  fs::remove_all(dir);
+}
+
+TEST(Cluster, LocalWithoutMpirun) {
+  if (launched_by_mpi()) GTEST_SKIP() << "the test binary itself runs under mpirun";
+  auto c = make_cluster();
+  EXPECT_EQ(c->size(), 1);
+  EXPECT_EQ(c->rank(), 0);
+  EXPECT_FALSE(c->is_mpi());
+  c->barrier();
+}
+
+// ---------------------------------------------------------------------------------------------
+// End to end: the committed smoke grid through the CLI, once, shared by the tests below.
+
+struct CliResult {
+  int code = -1;
+  std::string output;
+};
+
+CliResult run_cli(const std::string& args, const std::string& prefix = "") {
+  const fs::path log =
+      fs::temp_directory_path() / fmt::format("batchirl_grid_cli_{}.txt", ::getpid());
+  const std::string cmd = fmt::format("cd '{}' && {}'{}' {} > '{}' 2>&1", kRepo.string(), prefix,
+                                      BATCHIRL_CLI, args, log.string());
+  const int status = std::system(cmd.c_str());
+  CliResult r;
+  r.output = read_text_file(log);
+  fs::remove(log);
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+class SmokeGrid : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    out_ = new fs::path(fresh_dir("smoke"));
+    // Two local processes: the fork path; the MPI test below compares against this run.
+    first_ =
+        new CliResult(run_cli(fmt::format("experiment experiments/smoke.toml --out '{}' "
+                                          "--jobs 2 --quiet",
+                                          out_->string())));
+  }
+  static void TearDownTestSuite() {
+    fs::remove_all(*out_);
+    delete out_;
+    delete first_;
+  }
+  void SetUp() override { ASSERT_EQ(first_->code, 0) << first_->output; }
+
+  static std::vector<fs::path> eval_files() {
+    std::vector<fs::path> files;
+    for (const Cell& c : expand_grid(load_experiment(kRepo / "experiments/smoke.toml"))) {
+      files.push_back(*out_ / c.relative_dir() / "eval.json");
+    }
+    return files;
+  }
+
+  static fs::path* out_;
+  static CliResult* first_;
+};
+fs::path* SmokeGrid::out_ = nullptr;
+CliResult* SmokeGrid::first_ = nullptr;
+
+TEST_F(SmokeGrid, EveryCellHasItsRunAndEvaluation) {
+  for (const fs::path& f : eval_files()) {
+    ASSERT_TRUE(fs::exists(f)) << f;
+    EXPECT_TRUE(fs::exists(f.parent_path() / "result.json")) << f;
+    EXPECT_TRUE(fs::exists(f.parent_path() / "config.toml")) << f;
+    const json e = json::parse(read_text_file(f));
+    EXPECT_EQ(e["eval_episodes"], 5);
+    EXPECT_EQ(e["heldout_episodes"], 3);
+    EXPECT_EQ(e["demo_episodes"], e["n"]);
+    const double r = e["mean_return"], lo = e["random_return"], hi = e["expert_return"];
+    EXPECT_GT(hi, lo);
+    EXPECT_NEAR(e["normalized_return"].get<double>(), (r - lo) / (hi - lo), 1e-12);
+    EXPECT_GE(e["top1"].get<double>(), 0.0);
+    EXPECT_LE(e["top1"].get<double>(), e["top3"].get<double>());
+  }
+  // Demonstrations recorded once per (env, seed), with the largest size.
+  EXPECT_TRUE(fs::exists(*out_ / "demos/MountainCar-v0/seed-0.h5"));
+  EXPECT_TRUE(fs::exists(*out_ / "demos/MountainCar-v0/seed-1-heldout.h5"));
+  const json meta = json::parse(read_text_file(*out_ / "demos/MountainCar-v0/seed-1.json"));
+  EXPECT_EQ(meta["episodes"], 3);
+  EXPECT_EQ(meta["rule"]["demo_start_seed"], 1'000'000);
+  EXPECT_EQ(meta["rule"]["heldout_start_seed"], 1'900'000);
+  // No temporary directory left behind.
+  for (const auto& entry : fs::recursive_directory_iterator(*out_)) {
+    EXPECT_EQ(entry.path().filename().string().find(".partial"), std::string::npos) << entry.path();
+  }
+}
+
+TEST_F(SmokeGrid, SummaryMatchesHandComputation) {
+  // Group the eval.json values by (n, method) and compute mean and standard error by hand.
+  std::map<std::pair<int, std::string>, std::vector<json>> groups;
+  for (const fs::path& f : eval_files()) {
+    const json e = json::parse(read_text_file(f));
+    groups[{e["n"].get<int>(), e["method"].get<std::string>()}].push_back(e);
+  }
+  std::istringstream csv(read_text_file(*out_ / "summary.csv"));
+  std::string line;
+  std::getline(csv, line);
+  EXPECT_EQ(line,
+            "env,n,method,cells,normalized_mean,normalized_se,return_mean,return_se,top1_mean,"
+            "top1_se,top3_mean,top3_se");
+  int rows = 0;
+  std::vector<std::string> order;
+  while (std::getline(csv, line)) {
+    std::vector<std::string> f;
+    std::stringstream ss(line);
+    for (std::string x; std::getline(ss, x, ',');) f.push_back(x);
+    ASSERT_EQ(f.size(), 12u) << line;
+    EXPECT_EQ(f[0], "MountainCar-v0");
+    order.push_back(f[1] + " " + f[2]);
+    const auto& cells = groups.at({std::stoi(f[1]), f[2]});
+    ASSERT_EQ(std::stoi(f[3]), 2);
+    ASSERT_EQ(cells.size(), 2u);
+    int col = 4;
+    for (const char* key : {"normalized_return", "mean_return", "top1", "top3"}) {
+      const double a = cells[0][key], b = cells[1][key];
+      const double mean = (a + b) / 2;
+      // Two values: sample sd = |a − b| / √2, standard error = sd / √2 = |a − b| / 2.
+      const double se = std::abs(a - b) / 2;
+      EXPECT_NEAR(std::stod(f[col]), mean, 1e-12 * (1 + std::abs(mean))) << key << ": " << line;
+      EXPECT_NEAR(std::stod(f[col + 1]), se, 1e-12 * (1 + se)) << key << ": " << line;
+      col += 2;
+    }
+    ++rows;
+  }
+  EXPECT_EQ(rows, 6);
+  // Grid order: sizes ascending, methods as listed in the file.
+  EXPECT_EQ(order, (std::vector<std::string>{"1 tril+dsfn", "1 tril", "1 bc", "3 tril+dsfn",
+                                             "3 tril", "3 bc"}));
+}
+
+TEST_F(SmokeGrid, FigureFilesArePngAndSvg) {
+  if (std::system("command -v gnuplot > /dev/null 2>&1") != 0) GTEST_SKIP() << "no gnuplot";
+  const std::string png = read_text_file(*out_ / "figure.png");
+  ASSERT_GT(png.size(), 2000u);
+  EXPECT_EQ(png.substr(0, 8), std::string("\x89PNG\r\n\x1a\n", 8));
+  const std::string svg = read_text_file(*out_ / "figure.svg");
+  ASSERT_GT(svg.size(), 2000u);
+  EXPECT_NE(svg.find("<svg"), std::string::npos);
+  EXPECT_NE(svg.find("</svg>"), std::string::npos);
+  for (const char* text :
+       {"MountainCar-v0", "tril+dsfn", "bc", "demonstration episodes", "normalised return"}) {
+    EXPECT_NE(svg.find(text), std::string::npos) << text;
+  }
+  for (const auto& entry : fs::directory_iterator(*out_)) {  // no temporary file left
+    EXPECT_EQ(entry.path().filename().string().find(".tmp."), std::string::npos) << entry.path();
+  }
+}
+
+TEST_F(SmokeGrid, RerunSkipsDoneCellsAndRedoesADeletedOne) {
+  const std::string summary = read_text_file(*out_ / "summary.csv");
+  const std::vector<fs::path> files = eval_files();
+  std::map<fs::path, struct stat> before;
+  for (const fs::path& f : files) ::stat(f.c_str(), &before[f]);
+  const fs::path victim = files[7].parent_path();  // 3 episodes, tril+dsfn, seed 1
+  fs::remove_all(victim);
+  const CliResult again =
+      run_cli(fmt::format("experiment experiments/smoke.toml --out '{}' --quiet", out_->string()));
+  ASSERT_EQ(again.code, 0) << again.output;
+  EXPECT_NE(again.output.find("12 cells: 1 run, 11 done before"), std::string::npos)
+      << again.output;
+  for (const fs::path& f : files) {
+    struct stat now;
+    ASSERT_EQ(::stat(f.c_str(), &now), 0) << f;
+    if (f.parent_path() == victim) continue;
+    EXPECT_EQ(now.st_ino, before[f].st_ino) << f << " was rewritten";
+    EXPECT_EQ(now.st_mtim.tv_nsec, before[f].st_mtim.tv_nsec) << f;
+  }
+  // Deterministic: the redone cell gives the same numbers, so the summary is unchanged.
+  EXPECT_EQ(read_text_file(*out_ / "summary.csv"), summary);
+
+  // `batchirl report DIR` alone writes the same summary.
+  fs::remove(*out_ / "summary.csv");
+  const CliResult rep = run_cli(fmt::format("report '{}'", out_->string()));
+  ASSERT_EQ(rep.code, 0) << rep.output;
+  EXPECT_EQ(read_text_file(*out_ / "summary.csv"), summary);
+}
+
+TEST_F(SmokeGrid, MpiTwoRanksGiveTheLocalSummary) {
+  if (!mpi_built()) GTEST_SKIP() << "built without BATCHIRL_WITH_MPI";
+  if (std::system("command -v mpirun > /dev/null 2>&1") != 0) GTEST_SKIP() << "no mpirun";
+  const fs::path out = fresh_dir("smoke_mpi");
+  const CliResult r =
+      run_cli(fmt::format("experiment experiments/smoke.toml --out '{}' --quiet", out.string()),
+              "mpirun --allow-run-as-root --oversubscribe -n 2 ");
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("by rank 0 of 2"), std::string::npos) << r.output;
+  EXPECT_EQ(read_text_file(out / "summary.csv"), read_text_file(*out_ / "summary.csv"));
+  fs::remove_all(out);
+}
+
+TEST(ExperimentCli, BadGridFilesExitTwoBeforeRunningAnything) {
+  const fs::path dir = fresh_dir("bad_grids");
+  const std::map<std::string, std::string> cases = {
+      {"envs = [\"Nope-v0\"]\nsizes = [1]\nmethods = [\"bc\"]\nseeds = [0]\n",
+       "envs[0]: unknown environment 'Nope-v0'"},
+      {"envs = [\"MountainCar-v0\"]\nsizes = [1]\nmethods = [\"bc\", \"sorcery\"]\nseeds = [0]\n",
+       "methods[1]: "},
+      {"envs = []\nsizes = [1]\nmethods = [\"bc\"]\nseeds = [0]\n", "envs: must not be empty"},
+      {"envs = [\"MountainCar-v0\"]\nsizes = [0, 10]\nmethods = [\"bc\"]\nseeds = [0]\n",
+       "sizes[0]: must be in"},
+      {"envs = [\"MountainCar-v0\"]\nsizes = [1\n", "line"},
+  };
+  int k = 0;
+  for (const auto& [text, message] : cases) {
+    const fs::path file = dir / fmt::format("bad{}.toml", k++);
+    write_text_atomically(file, text);
+    const fs::path out = dir / "out";
+    const CliResult r =
+        run_cli(fmt::format("experiment '{}' --out '{}'", file.string(), out.string()));
+    EXPECT_EQ(r.code, 2) << text << r.output;
+    EXPECT_NE(r.output.find("batchirl: error: "), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find(message), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find(file.string()), std::string::npos) << r.output;
+    EXPECT_FALSE(fs::exists(out)) << "something ran for: " << text;
+  }
+  const CliResult none = run_cli(fmt::format("report '{}'", dir.string()));
+  EXPECT_EQ(none.code, 2) << none.output;
+  EXPECT_NE(none.output.find("no eval.json"), std::string::npos) << none.output;
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace batchirl

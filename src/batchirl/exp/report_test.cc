@@ -1,0 +1,99 @@
+// The report on hand-made eval.json files: grouping, order, mean and standard error, nulls,
+// temporary directories ignored, and the gnuplot script's content.
+#include "batchirl/exp/report.h"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <nlohmann/json.hpp>
+
+#include "batchirl/core/atomic_file.h"
+#include "batchirl/core/error.h"
+
+namespace batchirl {
+namespace {
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+TEST(Report, MeanAndStandardError) {
+  const MeanSe m = mean_se({1.0, 2.0, 6.0});
+  EXPECT_DOUBLE_EQ(m.mean, 3.0);
+  // sample variance ((4 + 1 + 9) / 2) = 7; se = √7 / √3
+  EXPECT_NEAR(m.se, std::sqrt(7.0 / 3.0), 1e-15);
+  EXPECT_EQ(m.count, 3);
+  EXPECT_EQ(mean_se({5.0}).se, 0.0);
+  EXPECT_TRUE(std::isnan(mean_se({}).mean));
+}
+
+class ReportDir : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() / ("batchirl_report_" + std::to_string(::getpid()));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  void cell(const std::string& rel, const std::string& env, int n, const std::string& method,
+            json normalized, double ret, double top1) {
+    write_text_atomically(dir_ / rel / "eval.json", json{{"env", env},
+                                                         {"n", n},
+                                                         {"method", method},
+                                                         {"normalized_return", normalized},
+                                                         {"mean_return", ret},
+                                                         {"top1", top1},
+                                                         {"top3", 1.0}}
+                                                        .dump());
+  }
+  fs::path dir_;
+};
+
+TEST_F(ReportDir, GroupsInGridOrderAndSkipsTemporaryCells) {
+  cell("B-v0/10/zeta/seed-0", "B-v0", 10, "zeta", 0.5, 10, 0.1);
+  cell("B-v0/10/zeta/seed-1", "B-v0", 10, "zeta", 0.7, 20, 0.3);
+  cell("B-v0/10/zeta/seed-2", "B-v0", 10, "zeta", nullptr, 30, 0.5);  // no normalised value
+  cell("B-v0/2/alpha/seed-0", "B-v0", 2, "alpha", 1.0, 5, 0.9);
+  cell("A-v0/2/alpha/seed-0", "A-v0", 2, "alpha", 0.0, 1, 0.2);
+  cell("B-v0/10/zeta/.seed-3.partial.77", "B-v0", 10, "zeta", 99.0, 99, 0.9);  // unfinished
+  cell("demos/x/seed-0", "B-v0", 10, "zeta", 99.0, 99, 0.9);                   // not a cell
+  // The grid's order: B before A, zeta before alpha.
+  write_text_atomically(dir_ / "experiment.json",
+                        json{{"envs", {"B-v0", "A-v0"}}, {"methods", {"zeta", "alpha"}}}.dump());
+  const std::vector<ReportRow> rows = aggregate_runs(dir_);
+  ASSERT_EQ(rows.size(), 3u);
+  EXPECT_EQ(rows[0].env, "B-v0");
+  EXPECT_EQ(rows[0].n, 2);
+  EXPECT_EQ(rows[1].method, "zeta");
+  EXPECT_EQ(rows[2].env, "A-v0");
+  const ReportRow& z = rows[1];
+  EXPECT_EQ(z.cells, 3);
+  EXPECT_EQ(z.normalized.count, 2);
+  EXPECT_NEAR(z.normalized.mean, 0.6, 1e-15);
+  EXPECT_NEAR(z.normalized.se, 0.1, 1e-15);  // |0.5 − 0.7| / 2
+  EXPECT_DOUBLE_EQ(z.mean_return.mean, 20.0);
+  EXPECT_NEAR(z.mean_return.se, 10.0 / std::sqrt(3.0), 1e-12);
+  EXPECT_NEAR(z.top1.mean, 0.3, 1e-15);
+
+  const std::string csv = summary_csv(rows);
+  EXPECT_NE(csv.find("\nB-v0,10,zeta,3,0.6,0.09999999999999998,20,5.773502691896"),
+            std::string::npos)
+      << csv;
+
+  const std::string gp = figure_script(rows, "f.png", "f.svg", "T");
+  EXPECT_NE(gp.find("set multiplot layout 1,2"), std::string::npos);
+  EXPECT_NE(gp.find("set logscale x"), std::string::npos);
+  EXPECT_NE(gp.find("set output 'f.png'"), std::string::npos);
+  EXPECT_NE(gp.find("set output 'f.svg'"), std::string::npos);
+  EXPECT_NE(gp.find("yerrorlines"), std::string::npos);
+  EXPECT_NE(gp.find("title 'zeta'"), std::string::npos);
+  EXPECT_NE(gp.find("$d_0_0 << EOD\n10 0.6 0.09999999999999998\nEOD"), std::string::npos) << gp;
+}
+
+TEST_F(ReportDir, BrokenEvalJsonIsAnError) {
+  write_text_atomically(dir_ / "E/1/m/seed-0/eval.json", "{not json");
+  EXPECT_THROW(aggregate_runs(dir_), Error);
+  EXPECT_THROW(write_report(dir_ / "nope"), Error);
+}
+
+}  // namespace
+}  // namespace batchirl
