@@ -246,7 +246,7 @@ std::string figure_script(const std::vector<ReportRow>& rows, const fs::path& pn
     }
   }
   const int panel_w = 520, panel_h = 460;
-  const int width = std::max(720, panel_w * static_cast<int>(envs.size())), height = panel_h + 40;
+  const int width = std::max(860, panel_w * static_cast<int>(envs.size())), height = panel_h + 40;
   std::string body;
   body +=
       fmt::format("set multiplot layout 1,{} title {} font ',15'\n", envs.size(), gp_quote(title));
