@@ -72,6 +72,8 @@ void run_eval_command(const EvalOptions& opt) {
   RolloutSettings settings;
   settings.episodes = opt.episodes;
   settings.seed = opt.seed;
+  // Greedy rollouts, except for the random baseline: argmax of a uniform π is always action 0.
+  settings.stochastic = dynamic_cast<const RandomPolicy*>(policy.get()) != nullptr;
   ReturnStats r = rollout_returns(*env, *policy, settings);
 
   // Normalisation peers, on the same start states: the random policy and the expert.
@@ -121,7 +123,8 @@ void add_irl_commands(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand("irl", "Batch IRL / imitation from a dataset (no simulator)");
   cmd->add_option("--data", irl->data, "demonstrations (.h5 D4RL, Minari directory or .csv)")
       ->required();
-  cmd->add_option("--method", irl->method, "tril+dsfn (default), tril or bc");
+  cmd->add_option("--method", irl->method,
+                  "tril+dsfn (default), tril, bc, lstd-mu, scirl or random");
   cmd->add_option("--config", irl->config, "TOML settings (see experiments/)");
   cmd->add_option("--seed", irl->seed, "seed of every stage");
   cmd->add_option("--out", irl->out, "run directory")->required();

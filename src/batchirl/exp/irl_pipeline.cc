@@ -2,14 +2,17 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <chrono>
 #include <fstream>
+#include <functional>
 
 #include "batchirl/core/atomic_file.h"
 #include "batchirl/core/error.h"
 #include "batchirl/core/toml_json.h"
 #include "batchirl/data/split.h"
 #include "batchirl/eval/action_match.h"
+#include "batchirl/irl/basis_feature_map.h"
 #include "batchirl/nn/model_io.h"
 
 namespace batchirl {
@@ -130,6 +133,80 @@ BatchAlSettings al_from_json(const json& j, const std::string& where) {
   return s;
 }
 
+json lstd_to_json(const irl::LstdMuSettings& s) {
+  return {{"gamma", s.gamma},
+          {"ridge", s.ridge},
+          {"rank_tolerance", s.rank_tolerance},
+          {"chunk_rows", s.chunk_rows}};
+}
+
+irl::LstdMuSettings lstd_from_json(const json& j, const std::string& where) {
+  irl::LstdMuSettings s;
+  check_known_keys(j, {"gamma", "ridge", "rank_tolerance", "chunk_rows"}, where);
+  read_field(j, "gamma", s.gamma, where);
+  read_field(j, "ridge", s.ridge, where);
+  read_field(j, "rank_tolerance", s.rank_tolerance, where);
+  read_field(j, "chunk_rows", s.chunk_rows, where);
+  require(s.gamma >= 0 && s.gamma < 1, "{}.gamma: must be in [0, 1), got {}", where, s.gamma);
+  require(s.ridge >= 0, "{}.ridge: must be >= 0, got {}", where, s.ridge);
+  require(s.rank_tolerance > 0 && s.rank_tolerance < 1, "{}.rank_tolerance: must be in (0, 1)",
+          where);
+  require(s.chunk_rows >= 1, "{}.chunk_rows: must be >= 1", where);
+  return s;
+}
+
+json scirl_to_json(const irl::ScirlSettings& s) {
+  return {{"non_expert_mu", irl::to_string(s.non_expert)},
+          {"margin", s.margin},
+          {"iterations", s.iterations},
+          {"step", s.step},
+          {"l2", s.l2},
+          {"max_samples", s.max_samples}};
+}
+
+irl::ScirlSettings scirl_from_json(const json& j, const std::string& where) {
+  irl::ScirlSettings s;
+  check_known_keys(j, {"non_expert_mu", "margin", "iterations", "step", "l2", "max_samples"},
+                   where);
+  if (j.contains("non_expert_mu")) {
+    std::string name;
+    read_field(j, "non_expert_mu", name, where);
+    s.non_expert = irl::parse_scirl_non_expert_mu(name);
+  }
+  read_field(j, "margin", s.margin, where);
+  read_field(j, "iterations", s.iterations, where);
+  read_field(j, "step", s.step, where);
+  read_field(j, "l2", s.l2, where);
+  read_field(j, "max_samples", s.max_samples, where);
+  try {
+    irl::validate(s);
+  } catch (const Error& e) {
+    fail("{}: {}", where, e.what());
+  }
+  return s;
+}
+
+json baseline_to_json(const BaselineConfig& b) {
+  return {{"features", b.features},
+          {"pi0", b.pi0},
+          {"lstd", lstd_to_json(b.lstd)},
+          {"scirl", scirl_to_json(b.scirl)}};
+}
+
+BaselineConfig baseline_from_json(const json& j, const std::string& where) {
+  BaselineConfig b;
+  check_known_keys(j, {"features", "pi0", "lstd", "scirl"}, where);
+  read_field(j, "features", b.features, where);
+  read_field(j, "pi0", b.pi0, where);
+  require(b.features == "basis" || b.features == "tril",
+          "{}.features: unknown value '{}' (expected basis or tril)", where, b.features);
+  require(b.pi0 == "bc" || b.pi0 == "tril", "{}.pi0: unknown value '{}' (expected bc or tril)",
+          where, b.pi0);
+  if (j.contains("lstd")) b.lstd = lstd_from_json(j.at("lstd"), where + ".lstd");
+  if (j.contains("scirl")) b.scirl = scirl_from_json(j.at("scirl"), where + ".scirl");
+  return b;
+}
+
 // Appends one line to the run's log and, unless quiet, to stderr.
 class RunLog {
  public:
@@ -165,15 +242,23 @@ const char* to_string(IrlMethod m) {
       return "tril";
     case IrlMethod::kBc:
       return "bc";
+    case IrlMethod::kLstdMu:
+      return "lstd-mu";
+    case IrlMethod::kScirl:
+      return "scirl";
+    case IrlMethod::kRandom:
+      return "random";
   }
   return "?";
 }
 
 IrlMethod parse_irl_method(const std::string& name) {
-  for (IrlMethod m : {IrlMethod::kTrilDsfn, IrlMethod::kTril, IrlMethod::kBc}) {
+  for (IrlMethod m : {IrlMethod::kTrilDsfn, IrlMethod::kTril, IrlMethod::kBc, IrlMethod::kLstdMu,
+                      IrlMethod::kScirl, IrlMethod::kRandom}) {
     if (name == to_string(m)) return m;
   }
-  fail("method: unknown method '{}' (expected tril+dsfn, tril or bc)", name);
+  fail("method: unknown method '{}' (expected tril+dsfn, tril, bc, lstd-mu, scirl or random)",
+       name);
 }
 
 rl::DqnSettings IrlConfig::default_offline_dqn() {
@@ -194,14 +279,15 @@ json to_json(const IrlConfig& c) {
           {"tril", il::to_json(c.tril)},
           {"dsfn", dsfn_to_json(c.dsfn)},
           {"dqn", rl::to_json(c.dqn)},
-          {"al", al_to_json(c.al)}};
+          {"al", al_to_json(c.al)},
+          {"baseline", baseline_to_json(c.baseline)}};
 }
 
 IrlConfig irl_config_from_json(const json& j, const std::string& where) {
   IrlConfig c;
   check_known_keys(j,
                    {"method", "seed", "train_fraction", "features", "expert_mu", "quiet", "tril",
-                    "dsfn", "dqn", "al"},
+                    "dsfn", "dqn", "al", "baseline"},
                    where);
   std::string name;
   if (j.contains("method")) {
@@ -223,6 +309,8 @@ IrlConfig irl_config_from_json(const json& j, const std::string& where) {
   if (j.contains("dsfn")) c.dsfn = dsfn_from_json(j.at("dsfn"), where + ".dsfn");
   if (j.contains("dqn")) c.dqn = rl::dqn_settings_from_json(j.at("dqn"), c.dqn, where + ".dqn");
   if (j.contains("al")) c.al = al_from_json(j.at("al"), where + ".al");
+  if (j.contains("baseline"))
+    c.baseline = baseline_from_json(j.at("baseline"), where + ".baseline");
   require(c.train_fraction > 0 && c.train_fraction < 1,
           "{}.train_fraction: must be in (0, 1), got {}", where, c.train_fraction);
   require(c.tril.lambda >= 0, "{}.tril.lambda: must be >= 0, got {}", where, c.tril.lambda);
@@ -233,6 +321,177 @@ IrlConfig load_irl_config(const fs::path& toml_path) {
   return irl_config_from_json(load_toml_as_json(toml_path), toml_path.string());
 }
 
+namespace {
+
+// r(s,a) = wᵀφ(s,a) over the two splits, for the offline DQN: from φ precomputed for every
+// transition (TRIL's φ, as before), or computed chunk by chunk (the baselines' bases, whose
+// N × d matrices get large at 1000 episodes; each row is computed independently, so chunking
+// changes no value).
+rl::RewardFn linear_reward(const FeatureMap& phi, const Eigen::VectorXd& w, const Split& split,
+                           const RowMatrixD* phi_train, const RowMatrixD* phi_val) {
+  return [&phi, w, &split, phi_train, phi_val](const Dataset& d, std::span<const int64_t> idx,
+                                               std::span<double> out) {
+    require(&d == &split.train || &d == &split.validation,
+            "irl: the DQN asked for rewards of an unknown dataset");
+    const RowMatrixD* pre = &d == &split.train ? phi_train : phi_val;
+    if (pre != nullptr) {
+      for (std::size_t k = 0; k < idx.size(); ++k) out[k] = pre->row(idx[k]).dot(w);
+      return;
+    }
+    constexpr std::size_t kChunk = 4096;
+    RowMatrixF obs;
+    std::vector<int32_t> act;
+    RowMatrixD f;
+    for (std::size_t b = 0; b < idx.size(); b += kChunk) {
+      const std::size_t e = std::min(idx.size(), b + kChunk);
+      obs.resize(static_cast<Eigen::Index>(e - b), d.obs_dim());
+      act.resize(e - b);
+      for (std::size_t k = b; k < e; ++k) {
+        obs.row(static_cast<Eigen::Index>(k - b)) = d.observations.row(idx[k]);
+        act[k - b] = d.actions[static_cast<std::size_t>(idx[k])];
+      }
+      phi.features(obs, act, f);
+      const Eigen::VectorXd r = f * w;
+      for (std::size_t k = b; k < e; ++k) out[k] = r[static_cast<Eigen::Index>(k - b)];
+    }
+  };
+}
+
+// What the IRL stages of one run share.
+struct RunContext {
+  const Dataset& data;
+  const Split& split;
+  const IrlConfig& config;
+  const rl::DqnSettings& dqn;
+  const fs::path& out_dir;
+  RunLog& log;
+  std::shared_ptr<const Policy> pi0;  // also the DQN's behaviour model
+  std::string pi0_file;               // relative to out_dir
+};
+
+struct SolveResult {
+  std::shared_ptr<const Policy> acting;
+  int64_t iterations = 0;
+};
+
+// One offline Double DQN solve on r = wᵀφ, saved to out_dir/file (a policies/ path).
+SolveResult solve_and_save(const RunContext& ctx, const rl::RewardFn& reward, uint64_t seed,
+                           const std::string& file, json meta) {
+  rl::DqnSettings s = ctx.dqn;
+  s.seed = seed;
+  rl::OfflineResult r =
+      rl::train_offline(ctx.split.train, ctx.split.validation, reward, s, ctx.pi0);
+  if (s.bcq_threshold > 0) {
+    meta["behavior"] = "../" + ctx.pi0_file;  // relative to the policy file
+    meta["bcq_threshold"] = s.bcq_threshold;
+  }
+  r.policy->save(ctx.out_dir / file, meta.dump());
+  ctx.log("{}: offline DQN {} iterations, validation TD loss {:.4g}{}", file, r.iterations,
+          r.final_val_loss, r.converged ? " (converged)" : "");
+  return {r.acting, r.iterations};
+}
+
+// Batch apprenticeship learning (Algorithm 3) with a given μ estimator (already scaled by 1−γ),
+// writing history.csv and reward_weights.json and filling result/summary.
+void run_al_loop(const RunContext& ctx, const FeatureMap& phi, const RowMatrixD* phi_train,
+                 const RowMatrixD* phi_val, const Eigen::VectorXd& mu_expert,
+                 const std::function<Eigen::VectorXd(const Policy&, int)>& estimate_mu,
+                 json& result, IrlRunSummary& summary,
+                 std::shared_ptr<const Policy>& final_policy) {
+  const IrlConfig& config = ctx.config;
+  std::vector<std::string> policy_files{ctx.pi0_file};
+  std::vector<int64_t> dqn_iterations{0};
+  BatchAlStages stages;
+  stages.validation_accuracy = [&](const Policy& p) {
+    return top_k_match(p, ctx.split.validation, 1);
+  };
+  stages.estimate_mu = estimate_mu;
+  stages.solve_mdp = [&](const Eigen::VectorXd& w, int i) -> std::shared_ptr<const Policy> {
+    std::string file = fmt::format("policies/pi_{}.h5", i);
+    SolveResult r =
+        solve_and_save(ctx, linear_reward(phi, w, ctx.split, phi_train, phi_val),
+                       config.dqn.seed + 7919ULL * static_cast<uint64_t>(i) + config.seed, file,
+                       json{{"kind", "dqn"}, {"iteration", i}});
+    policy_files.push_back(file);
+    dqn_iterations.push_back(r.iterations);
+    return r.acting;
+  };
+  std::vector<json> history;
+  BatchAlResult al = run_batch_al(mu_expert, ctx.pi0, stages, config.al);
+  for (const BatchAlIteration& row : al.history) {
+    ctx.log("pi_{}: validation top-1 {:.4f}, margin {:.4f}", row.iteration, row.validation_top1,
+            row.margin);
+    history.push_back({{"iteration", row.iteration},
+                       {"policy", policy_files[row.iteration]},
+                       {"validation_top1", row.validation_top1},
+                       {"margin", row.margin},
+                       {"dqn_iterations", dqn_iterations[row.iteration]},
+                       {"mu", vector_json(row.mu)},
+                       {"w", vector_json(row.w)}});
+  }
+  summary.stop_reason = al.stop_reason;
+  summary.chosen = al.chosen;
+  summary.iterations = static_cast<int>(al.policies.size()) - 1;
+  final_policy = al.final_policy;
+  if (al.chosen >= 0) {
+    result["final_policy"] = {{"kind", "file"}, {"path", policy_files[al.chosen]}};
+  } else {
+    result["final_policy"] = {
+        {"kind", "mixture"}, {"paths", policy_files}, {"weights", vector_json(al.mixture)}};
+  }
+  result["stop_reason"] = al.stop_reason;
+  result["chosen"] = al.chosen;
+  result["mu_expert"] = vector_json(mu_expert);
+  result["history"] = history;
+  write_text_atomically(ctx.out_dir / "reward_weights.json",
+                        json{{"features", phi.name()},
+                             {"dim", phi.dim()},
+                             {"w", vector_json(al.w)},
+                             {"mixture", vector_json(al.mixture)}}
+                            .dump(2));
+  std::string csv = "iteration,policy,validation_top1,margin,dqn_iterations\n";
+  for (const auto& h : history) {
+    csv += fmt::format("{},{},{},{},{}\n", h["iteration"].get<int>(),
+                       h["policy"].get<std::string>(), h["validation_top1"].get<double>(),
+                       h["margin"].get<double>(), h["dqn_iterations"].get<int64_t>());
+  }
+  write_text_atomically(ctx.out_dir / "history.csv", csv);
+}
+
+// The baselines' φ and how a policy file names it again (paths relative to policies/).
+struct BaselineFeatures {
+  std::shared_ptr<const FeatureMap> phi;
+  json file_json;
+};
+
+BaselineFeatures baseline_features(const RunContext& ctx, const il::TrilModel* tril_model,
+                                   const std::string& tril_file) {
+  const IrlConfig& config = ctx.config;
+  if (config.baseline.features == "tril") {
+    require(tril_model != nullptr, "irl: baseline.features = tril without a TRIL model");
+    return {std::make_shared<il::TrilFeatures>(*tril_model, config.features),
+            json{{"type", "tril"},
+                 {"model", "../" + tril_file},
+                 {"mode", il::feature_mode_name(config.features)}}};
+  }
+  // The basis is fitted on the env's observation box: the env id must be known.
+  auto basis = std::make_shared<irl::BasisFeatureMap>(
+      irl::basis_recipe_for_env(ctx.data.env_id, config.seed));
+  require(basis->obs_dim() == ctx.data.obs_dim() && basis->num_actions() == ctx.data.num_actions,
+          "irl: the {} basis ({} obs, {} actions) does not fit the dataset ({} obs, {} actions)",
+          ctx.data.env_id, basis->obs_dim(), basis->num_actions(), ctx.data.obs_dim(),
+          ctx.data.num_actions);
+  json j = {{"type", "basis"}, {"basis", basis->to_json()}};
+  return {basis, j};
+}
+
+json lstd_info_json(const irl::LstdMuFitInfo& i) {
+  return {{"transitions", i.transitions}, {"dim_psi", i.dim_psi},         {"rank", i.rank},
+          {"fallback", i.fallback},       {"pivot_ratio", i.pivot_ratio}, {"residual", i.residual}};
+}
+
+}  // namespace
+
 IrlRunSummary run_irl(const Dataset& data, const std::string& data_path, const IrlConfig& config,
                       const fs::path& out_dir) {
   const auto t0 = std::chrono::steady_clock::now();
@@ -240,6 +499,10 @@ IrlRunSummary run_irl(const Dataset& data, const std::string& data_path, const I
   require(data.action_kind == ActionKind::kDiscrete,
           "{}: batch IRL needs discrete actions, the dataset has continuous ones", data_path);
   require(config.tril.lambda >= 0, "tril.lambda: must be >= 0, got {}", config.tril.lambda);
+  const bool baseline = config.method == IrlMethod::kLstdMu || config.method == IrlMethod::kScirl;
+  // Unknown env ids fail here, before any training.
+  if (baseline && config.baseline.features == "basis")
+    irl::basis_recipe_for_env(data.env_id, config.seed);
 
   // Stage settings, with seeds derived from the run's seed so one number reproduces the run.
   il::TrilSettings tril = config.tril;
@@ -266,15 +529,6 @@ IrlRunSummary run_irl(const Dataset& data, const std::string& data_path, const I
   log("split: {} train / {} validation episodes{}", split.train.num_episodes(),
       split.validation.num_episodes(), split.overlapping ? " (one episode: overlapping)" : "");
 
-  // Stage 1: TRIL (or BC) gives π0 and φ.
-  il::TrilModel model =
-      config.method == IrlMethod::kBc ? il::train_bc(data, tril) : il::train_tril(data, tril);
-  il::save_tril(out_dir / "tril.h5", model);
-  auto pi0 = std::make_shared<il::TrilPolicy>(model);
-  log("{}: {} iterations (best at {}), validation loss {:.4f}, {:.1f}s", pi0->name(),
-      model.history.iterations_run, model.history.best_iteration, model.history.best_val_loss,
-      seconds_since(t0));
-
   json result = {{"method", to_string(config.method)},
                  {"env_id", data.env_id},
                  {"data", data_path},
@@ -282,117 +536,166 @@ IrlRunSummary run_irl(const Dataset& data, const std::string& data_path, const I
                  {"validation_episodes", split.validation_episodes}};
   IrlRunSummary summary;
   summary.method = to_string(config.method);
-  std::shared_ptr<const Policy> final_policy = pi0;
+  summary.stop_reason = "n/a";
+  std::shared_ptr<const Policy> final_policy;
 
-  if (config.method != IrlMethod::kTrilDsfn) {
-    summary.stop_reason = "n/a";
-    result["final_policy"] = {{"kind", "file"}, {"path", "tril.h5"}};
+  if (config.method == IrlMethod::kRandom) {
+    // No training: π(a|s) = 1/|A|.
+    final_policy = std::make_shared<RandomPolicy>(data.obs_dim(), data.num_actions);
+    result["final_policy"] = {
+        {"kind", "random"}, {"obs_dim", data.obs_dim()}, {"num_actions", data.num_actions}};
   } else {
-    // Stage 2: features, μ_E, and the batch apprenticeship-learning loop.
-    il::TrilFeatures phi(model, config.features);
-    irl::DsfnSettings dsfn = config.dsfn;
-    dsfn.quiet = config.quiet;
-    irl::DsfnEstimator estimator(split.train, split.validation, phi, dsfn);
+    // Stage 1: π0 (TRIL or BC); for the baselines BC unless baseline.pi0 = "tril".
+    const bool pi0_bc =
+        config.method == IrlMethod::kBc || (baseline && config.baseline.pi0 == "bc");
+    il::TrilModel model = pi0_bc ? il::train_bc(data, tril) : il::train_tril(data, tril);
+    il::save_tril(out_dir / "tril.h5", model);
+    auto pi0 = std::make_shared<il::TrilPolicy>(model);
+    log("{}: {} iterations (best at {}), validation loss {:.4f}, {:.1f}s", pi0->name(),
+        model.history.iterations_run, model.history.best_iteration, model.history.best_val_loss,
+        seconds_since(t0));
+    final_policy = pi0;
+    result["final_policy"] = {{"kind", "file"}, {"path", "tril.h5"}};
+    RunContext ctx{data, split, config, dqn, out_dir, log, pi0, "tril.h5"};
 
-    // φ of every transition of both splits, computed once: the DQN reward is wᵀφ.
-    RowMatrixD phi_train, phi_val;
-    phi.features(split.train.observations, split.train.actions, phi_train);
-    phi.features(split.validation.observations, split.validation.actions, phi_val);
+    if (config.method == IrlMethod::kTrilDsfn) {
+      // Stage 2: features, μ_E, and the batch apprenticeship-learning loop.
+      il::TrilFeatures phi(model, config.features);
+      irl::DsfnSettings dsfn = config.dsfn;
+      dsfn.quiet = config.quiet;
+      irl::DsfnEstimator estimator(split.train, split.validation, phi, dsfn);
 
-    // Feature expectations enter the max-margin step as (1−γ)·μ: with φ ∈ [0,1]^d that lies in
-    // [0,1]^d too, so the thesis's margin 0.1 ("φ, w normalised, bounded") keeps its meaning.
-    const double scale = 1.0 - dsfn.gamma;
-    // μ^{π0} first: the bootstrapped μ_E needs a DSFN model of a near-expert policy.
-    Eigen::VectorXd mu0 = scale * estimator.estimate(*pi0);
-    irl::DsfnModel model0 = estimator.last_model();
-    irl::ExpertMuSettings mu_settings{dsfn.gamma, config.expert_mu};
-    Eigen::VectorXd mu_expert =
-        scale * irl::expert_feature_expectations(data, phi, mu_settings, &model0, pi0.get());
-    log("mu_E ({}): |mu_E| = {:.4f}; |mu_E - mu_0| = {:.4f}", expert_mu_name(config.expert_mu),
-        mu_expert.norm(), (mu_expert - mu0).norm());
+      // φ of every transition of both splits, computed once: the DQN reward is wᵀφ.
+      RowMatrixD phi_train, phi_val;
+      phi.features(split.train.observations, split.train.actions, phi_train);
+      phi.features(split.validation.observations, split.validation.actions, phi_val);
 
-    std::vector<std::string> policy_files{"tril.h5"};
-    std::vector<int64_t> dqn_iterations{0};
-    BatchAlStages stages;
-    stages.validation_accuracy = [&](const Policy& p) {
-      return top_k_match(p, split.validation, 1);
-    };
-    stages.estimate_mu = [&](const Policy& p, int i) {
-      if (i == 0) return mu0;
-      dsfn.seed = config.dsfn.seed + 1000003ULL * static_cast<uint64_t>(i);
-      irl::DsfnEstimator e(split.train, split.validation, phi, dsfn);
-      return Eigen::VectorXd(scale * e.estimate(p));
-    };
-    stages.solve_mdp = [&](const Eigen::VectorXd& w, int i) -> std::shared_ptr<const Policy> {
-      rl::RewardFn reward = [&](const Dataset& d, std::span<const int64_t> idx,
-                                std::span<double> out) {
-        const RowMatrixD& phis = &d == &split.train ? phi_train : phi_val;
-        require(&d == &split.train || &d == &split.validation,
-                "irl: the DQN asked for rewards of an unknown dataset");
-        for (std::size_t k = 0; k < idx.size(); ++k) out[k] = phis.row(idx[k]).dot(w);
+      // Feature expectations enter the max-margin step as (1−γ)·μ: with φ ∈ [0,1]^d that lies in
+      // [0,1]^d too, so the thesis's margin 0.1 ("φ, w normalised, bounded") keeps its meaning.
+      const double scale = 1.0 - dsfn.gamma;
+      // μ^{π0} first: the bootstrapped μ_E needs a DSFN model of a near-expert policy.
+      Eigen::VectorXd mu0 = scale * estimator.estimate(*pi0);
+      irl::DsfnModel model0 = estimator.last_model();
+      irl::ExpertMuSettings mu_settings{dsfn.gamma, config.expert_mu};
+      Eigen::VectorXd mu_expert =
+          scale * irl::expert_feature_expectations(data, phi, mu_settings, &model0, pi0.get());
+      log("mu_E ({}): |mu_E| = {:.4f}; |mu_E - mu_0| = {:.4f}", expert_mu_name(config.expert_mu),
+          mu_expert.norm(), (mu_expert - mu0).norm());
+      auto estimate = [&](const Policy& p, int i) {
+        if (i == 0) return mu0;
+        dsfn.seed = config.dsfn.seed + 1000003ULL * static_cast<uint64_t>(i);
+        irl::DsfnEstimator e(split.train, split.validation, phi, dsfn);
+        return Eigen::VectorXd(scale * e.estimate(p));
       };
-      rl::DqnSettings s = dqn;
-      s.seed = config.dqn.seed + 7919ULL * static_cast<uint64_t>(i) + config.seed;
-      rl::OfflineResult r = rl::train_offline(split.train, split.validation, reward, s, pi0);
-      std::string file = fmt::format("policies/pi_{}.h5", i);
-      json meta = {{"kind", "dqn"}, {"iteration", i}};
-      if (s.bcq_threshold > 0) {
-        meta["behavior"] = "../tril.h5";  // relative to the policy file
-        meta["bcq_threshold"] = s.bcq_threshold;
+      run_al_loop(ctx, phi, &phi_train, &phi_val, mu_expert, estimate, result, summary,
+                  final_policy);
+    } else if (baseline) {
+      // TRIL's φ when asked for: the π0 model itself, or a TRIL model trained beside a BC π0.
+      std::unique_ptr<il::TrilModel> tril_phi;
+      std::string tril_file = "tril.h5";
+      if (config.baseline.features == "tril" && pi0_bc) {
+        tril_phi = std::make_unique<il::TrilModel>(il::train_tril(data, tril));
+        tril_file = "tril_features.h5";
+        il::save_tril(out_dir / tril_file, *tril_phi);
+        log("tril (features): {} iterations, {:.1f}s", tril_phi->history.iterations_run,
+            seconds_since(t0));
       }
-      r.policy->save(out_dir / file, meta.dump());
-      policy_files.push_back(file);
-      dqn_iterations.push_back(r.iterations);
-      log("iteration {}: offline DQN {} iterations, validation TD loss {:.4g}{}", i, r.iterations,
-          r.final_val_loss, r.converged ? " (converged)" : "");
-      return r.acting;
-    };
-    std::vector<json> history;
+      BaselineFeatures features =
+          baseline_features(ctx, tril_phi ? tril_phi.get() : &model, tril_file);
+      const FeatureMap& phi = *features.phi;
+      log("features: {} ({} dims)", phi.name(), phi.dim());
+      result["features"] = phi.name();
+      irl::LstdMuSettings lstd = config.baseline.lstd;
 
-    BatchAlResult al = run_batch_al(mu_expert, pi0, stages, config.al);
-    for (const BatchAlIteration& row : al.history) {
-      log("pi_{}: validation top-1 {:.4f}, margin {:.4f}", row.iteration, row.validation_top1,
-          row.margin);
-      history.push_back({{"iteration", row.iteration},
-                         {"policy", policy_files[row.iteration]},
-                         {"validation_top1", row.validation_top1},
-                         {"margin", row.margin},
-                         {"dqn_iterations", dqn_iterations[row.iteration]},
-                         {"mu", vector_json(row.mu)},
-                         {"w", vector_json(row.w)}});
+      if (config.method == IrlMethod::kLstdMu) {
+        irl::LstdMuEstimator estimator(split.train, split.validation, features.phi, nullptr, lstd);
+        const double scale = 1.0 - lstd.gamma;  // as for DSFN: (1−γ)μ enters max-margin
+        Eigen::VectorXd mu0 = scale * estimator.estimate(*pi0);
+        const irl::LstdMuModel model0 = estimator.last_model();
+        Eigen::VectorXd mu_expert =
+            config.expert_mu == irl::ExpertMuMode::kEmpirical
+                ? Eigen::VectorXd(scale *
+                                  irl::expert_feature_expectations(
+                                      data, phi, {lstd.gamma, irl::ExpertMuMode::kEmpirical}))
+                : Eigen::VectorXd(scale *
+                                  irl::expert_feature_expectations_lstd(data, phi, model0, *pi0));
+        log("lstd-mu of pi0: rank {}/{}{}, pivot ratio {:.3g}, residual {:.3g}", model0.info().rank,
+            model0.info().dim_psi, model0.info().fallback ? " (min-norm fallback)" : "",
+            model0.info().pivot_ratio, model0.info().residual);
+        log("mu_E ({}): |mu_E| = {:.4f}; |mu_E - mu_0| = {:.4f}", expert_mu_name(config.expert_mu),
+            mu_expert.norm(), (mu_expert - mu0).norm());
+        std::vector<json> fits{lstd_info_json(model0.info())};
+        auto estimate = [&](const Policy& p, int i) {
+          if (i == 0) return mu0;
+          Eigen::VectorXd mu = scale * estimator.estimate(p);
+          fits.push_back(lstd_info_json(estimator.last_model().info()));
+          return mu;
+        };
+        run_al_loop(ctx, phi, nullptr, nullptr, mu_expert, estimate, result, summary, final_policy);
+        result["lstd_fits"] = fits;
+      } else {
+        // SCIRL on the train split; π0 stands in for the expert's next action at truncations.
+        irl::ScirlSettings ss = config.baseline.scirl;
+        ss.lstd = lstd;
+        ss.seed = config.seed;
+        irl::ScirlResult sc = irl::scirl(split.train, features.phi, nullptr, pi0.get(), ss);
+        const irl::ClassifierResult& cl = sc.classifier;
+        log("scirl: lstd-mu rank {}/{}{}; classifier J {:.4f} (J(0) = {:.4f}) at iteration {} of "
+            "{}, train accuracy {:.4f} on {} samples, {:.1f}s",
+            sc.expert_mu->info().rank, sc.expert_mu->info().dim_psi,
+            sc.expert_mu->info().fallback ? " (min-norm fallback)" : "", cl.objective,
+            cl.objectives.front(), cl.best_iteration, cl.iterations_run, cl.train_accuracy,
+            sc.samples, sc.seconds);
+        const std::string classifier_file = "policies/scirl_classifier.json";
+        write_text_atomically(out_dir / classifier_file,
+                              json{{"kind", "linear_score"},
+                                   {"name", "scirl"},
+                                   {"features", features.file_json},
+                                   {"v", vector_json(sc.policy->weights())}}
+                                  .dump(2));
+        // The MDP solver on r = wᵀφ, w scaled to unit norm (the classifier's scale is arbitrary;
+        // the max-margin loop's w is unit-norm too, so the DQN sees rewards of the same size).
+        const double wn = sc.w.norm();
+        const Eigen::VectorXd w_unit = wn > 0 ? Eigen::VectorXd(sc.w / wn) : sc.w;
+        const std::string dqn_file = "policies/scirl_dqn.h5";
+        SolveResult solved =
+            solve_and_save(ctx, linear_reward(phi, w_unit, split, nullptr, nullptr),
+                           config.dqn.seed + 7919ULL + config.seed, dqn_file,
+                           json{{"kind", "dqn"}, {"method", "scirl"}});
+        final_policy = sc.policy;
+        const double top1_classifier = top_k_match(*sc.policy, split.validation, 1);
+        const double top1_dqn = top_k_match(*solved.acting, split.validation, 1);
+        log("scirl: validation top-1 classifier {:.4f}, MDP solver {:.4f}", top1_classifier,
+            top1_dqn);
+        result["final_policy"] = {{"kind", "file"}, {"path", classifier_file}};
+        result["policies"] = {
+            {"classifier", {{"path", classifier_file}, {"validation_top1", top1_classifier}}},
+            {"mdp_solver",
+             {{"path", dqn_file},
+              {"validation_top1", top1_dqn},
+              {"validation_top3", top_k_match(*solved.acting, split.validation, 3)},
+              {"dqn_iterations", solved.iterations}}}};
+        result["scirl"] = {{"objective", cl.objective},
+                           {"objective_at_zero", cl.objectives.front()},
+                           {"best_iteration", cl.best_iteration},
+                           {"iterations_run", cl.iterations_run},
+                           {"train_accuracy", cl.train_accuracy},
+                           {"samples", sc.samples},
+                           {"lstd", lstd_info_json(sc.expert_mu->info())}};
+        write_text_atomically(out_dir / "reward_weights.json",
+                              json{{"features", phi.name()},
+                                   {"dim", phi.dim()},
+                                   {"w", vector_json(w_unit)},
+                                   {"w_classifier", vector_json(sc.w)}}
+                                  .dump(2));
+      }
     }
-    summary.stop_reason = al.stop_reason;
-    summary.chosen = al.chosen;
-    summary.iterations = static_cast<int>(al.policies.size()) - 1;
-    final_policy = al.final_policy;
-    if (al.chosen >= 0) {
-      result["final_policy"] = {{"kind", "file"}, {"path", policy_files[al.chosen]}};
-    } else {
-      result["final_policy"] = {
-          {"kind", "mixture"}, {"paths", policy_files}, {"weights", vector_json(al.mixture)}};
-    }
-    result["stop_reason"] = al.stop_reason;
-    result["chosen"] = al.chosen;
-    result["mu_expert"] = vector_json(mu_expert);
-    result["history"] = history;
-    write_text_atomically(out_dir / "reward_weights.json",
-                          json{{"features", il::feature_mode_name(config.features)},
-                               {"dim", phi.dim()},
-                               {"w", vector_json(al.w)},
-                               {"mixture", vector_json(al.mixture)}}
-                              .dump(2));
-    std::string csv = "iteration,policy,validation_top1,margin,dqn_iterations\n";
-    for (const auto& h : history) {
-      csv += fmt::format("{},{},{},{},{}\n", h["iteration"].get<int>(),
-                         h["policy"].get<std::string>(), h["validation_top1"].get<double>(),
-                         h["margin"].get<double>(), h["dqn_iterations"].get<int64_t>());
-    }
-    write_text_atomically(out_dir / "history.csv", csv);
   }
 
   summary.validation_top1 = top_k_match(*final_policy, split.validation, 1);
   summary.validation_top3 = top_k_match(*final_policy, split.validation, 3);
   summary.seconds = seconds_since(t0);
+  result["stop_reason"] = summary.stop_reason;
   result["validation_top1"] = summary.validation_top1;
   result["validation_top3"] = summary.validation_top3;
   result["seconds"] = summary.seconds;
@@ -403,7 +706,52 @@ IrlRunSummary run_irl(const Dataset& data, const std::string& data_path, const I
   return summary;
 }
 
+namespace {
+
+// A SCIRL decision rule saved as JSON: its feature map is rebuilt (basis refitted and checked,
+// or TRIL's model loaded) and v read back.
+std::shared_ptr<const Policy> load_linear_score_policy(const fs::path& path) {
+  json j;
+  try {
+    j = json::parse(read_text_file(path));
+  } catch (const json::exception& e) {
+    fail("{}: not valid JSON: {}", path.string(), e.what());
+  }
+  const std::string where = path.string();
+  require(j.is_object() && j.value("kind", "") == "linear_score", "{}: kind: expected linear_score",
+          where);
+  require(j.contains("features") && j["features"].is_object(), "{}: features: missing", where);
+  const json& f = j["features"];
+  const std::string type = f.value("type", "");
+  std::shared_ptr<const FeatureMap> phi;
+  if (type == "basis") {
+    require(f.contains("basis"), "{}: features.basis: missing", where);
+    phi = std::make_shared<irl::BasisFeatureMap>(
+        irl::BasisFeatureMap::from_json(f["basis"], where + ": features.basis"));
+  } else if (type == "tril") {
+    require(f.contains("model") && f["model"].is_string() && f.contains("mode"),
+            "{}: features: model / mode missing", where);
+    phi = std::make_shared<il::TrilFeatures>(
+        il::load_tril(path.parent_path() / f["model"].get<std::string>()),
+        il::parse_feature_mode(f.value("mode", "")));
+  } else {
+    fail("{}: features.type: unknown '{}' (expected basis or tril)", where, type);
+  }
+  std::vector<double> v;
+  try {
+    v = j.at("v").get<std::vector<double>>();
+  } catch (const json::exception&) {
+    fail("{}: v: expected a list of numbers", where);
+  }
+  return std::make_shared<irl::LinearScorePolicy>(
+      phi, Eigen::Map<const Eigen::VectorXd>(v.data(), static_cast<Eigen::Index>(v.size())),
+      j.value("name", "scirl"));
+}
+
+}  // namespace
+
 std::shared_ptr<const Policy> load_policy_file(const fs::path& path) {
+  if (path.extension() == ".json") return load_linear_score_policy(path);
   nn::LoadedModel<float> loaded = nn::load_model<float>(path);
   std::string kind;
   json meta;
@@ -440,6 +788,12 @@ std::shared_ptr<const Policy> load_run_policy(const fs::path& run_dir) {
   const json& fp = result["final_policy"];
   const std::string kind = fp.value("kind", "");
   if (kind == "file") return load_policy_file(run_dir / fp.value("path", ""));
+  if (kind == "random") {
+    require(fp.contains("obs_dim") && fp.contains("num_actions") && fp["obs_dim"].is_number() &&
+                fp["num_actions"].is_number(),
+            "{}: final_policy: obs_dim / num_actions missing", result_path.string());
+    return std::make_shared<RandomPolicy>(fp["obs_dim"].get<int>(), fp["num_actions"].get<int>());
+  }
   require(kind == "mixture", "{}: final_policy.kind: unknown '{}'", result_path.string(), kind);
   std::vector<std::shared_ptr<const Policy>> components;
   for (const auto& p : fp.at("paths"))

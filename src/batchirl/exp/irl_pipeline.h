@@ -1,7 +1,9 @@
 // The whole batch-IRL data path from one dataset, with no environment access:
 //   dataset → split (70/30 by episodes) → TRIL (π0, φ) → μ_E → batch apprenticeship learning
 //   { DSFN μ^{π_i} → max-margin w → offline Double DQN on r = wᵀφ → π_{i+1} } → run directory.
-// Methods: "tril+dsfn" (all of it), "tril" (π0 alone) and "bc" (TRIL with λ = 0).
+// Methods: "tril+dsfn" (all of it), "tril" (π0 alone) and "bc" (TRIL with λ = 0); the thesis's
+// baselines (§4.5.1): "lstd-mu" (LSTD-μ in place of DSFN, same loop and solver), "scirl"
+// (irl/scirl.h) and "random" (no training).
 #pragma once
 
 #include <filesystem>
@@ -14,13 +16,30 @@
 #include "batchirl/irl/batch_al.h"
 #include "batchirl/irl/dsfn.h"
 #include "batchirl/irl/feature_expectations.h"
+#include "batchirl/irl/lstd_mu.h"
+#include "batchirl/irl/scirl.h"
 #include "batchirl/rl/double_dqn.h"
 
 namespace batchirl {
 
-enum class IrlMethod { kTrilDsfn, kTril, kBc };
+enum class IrlMethod { kTrilDsfn, kTril, kBc, kLstdMu, kScirl, kRandom };
 const char* to_string(IrlMethod m);
 IrlMethod parse_irl_method(const std::string& name);  // Error listing the known methods
+
+// Settings of the lstd-mu and scirl baselines (the [baseline] table).
+struct BaselineConfig {
+  // "basis" (default): the hand-made basis of irl/basis_feature_map.h for the dataset's env_id,
+  // fitted on states drawn uniformly from its observation box with the run's seed, as the thesis
+  // ran the control tasks (no TRIL warm start). "tril": TRIL's φ (IrlConfig::features mode), the
+  // thesis's warm start for the sepsis study.
+  std::string features = "basis";
+  // π0 of the loop, which is also the offline DQN's behaviour model (support constraint) and
+  // SCIRL's stand-in for the expert's next action at truncated episode ends: "bc" (default;
+  // behaviour cloning, so the baselines use nothing of TRIL) or "tril" (the authors' code).
+  std::string pi0 = "bc";
+  irl::LstdMuSettings lstd;  // γ 0.99, ε 0.01; also SCIRL's LSTD-μ (scirl.lstd is ignored)
+  irl::ScirlSettings scirl;  // classifier settings; seed set from the run's seed
+};
 
 struct IrlConfig {
   IrlMethod method = IrlMethod::kTrilDsfn;
@@ -36,6 +55,7 @@ struct IrlConfig {
   irl::DsfnSettings dsfn;
   rl::DqnSettings dqn = default_offline_dqn();
   BatchAlSettings al;
+  BaselineConfig baseline;
   bool quiet = false;  // progress lines on stderr
 
   // Offline-DQN defaults for the IRL loop: Table 4.5.3 (30 000 iterations, stop at validation
@@ -61,12 +81,19 @@ struct IrlRunSummary {
 // Runs the pipeline and writes out_dir (created; existing files replaced atomically):
 //   config.toml, result.json, history.csv, reward_weights.json, tril.h5 (π0 and φ),
 //   policies/pi_<j>.h5 (j ≥ 1), log.txt.
+// lstd-mu: the same files (tril.h5 is π0: BC unless baseline.pi0 = "tril"; with
+//   baseline.features = "tril" and a BC π0, TRIL's φ is tril_features.h5).
+// scirl: tril.h5 (π0), policies/scirl_classifier.json (the decision rule, the final policy),
+//   policies/scirl_dqn.h5 (offline DQN on the SCIRL reward), reward_weights.json; result.json
+//   records both policies under "policies" with their validation top-1.
+// random: config.toml, result.json, log.txt. No environment is created by any method.
 IrlRunSummary run_irl(const Dataset& data, const std::string& data_path, const IrlConfig& config,
                       const std::filesystem::path& out_dir);
 
 // The policy a run directory returns (result.json's "final_policy"), loaded from its files.
 std::shared_ptr<const Policy> load_run_policy(const std::filesystem::path& run_dir);
-// Any policy file batchirl writes (TRIL/BC or DQN model), by the kind recorded in it.
+// Any policy file batchirl writes (TRIL/BC or DQN model, or a SCIRL decision rule .json), by the
+// kind recorded in it.
 std::shared_ptr<const Policy> load_policy_file(const std::filesystem::path& path);
 
 }  // namespace batchirl
