@@ -641,11 +641,11 @@ IrlRunSummary run_irl(const Dataset& data, const std::string& data_path, const I
         irl::ScirlResult sc = irl::scirl(split.train, features.phi, nullptr, pi0.get(), ss);
         const irl::ClassifierResult& cl = sc.classifier;
         log("scirl: lstd-mu rank {}/{}{}; classifier J {:.4f} (J(0) = {:.4f}) at iteration {} of "
-            "{}, train accuracy {:.4f} on {} samples, {:.1f}s",
+            "{}; decision rule matches {:.4f} of {} train samples, {:.1f}s",
             sc.expert_mu->info().rank, sc.expert_mu->info().dim_psi,
             sc.expert_mu->info().fallback ? " (min-norm fallback)" : "", cl.objective,
-            cl.objectives.front(), cl.best_iteration, cl.iterations_run, cl.train_accuracy,
-            sc.samples, sc.seconds);
+            cl.objectives.front(), cl.best_iteration, cl.iterations_run, sc.train_match, sc.samples,
+            sc.seconds);
         const std::string classifier_file = "policies/scirl_classifier.json";
         write_text_atomically(out_dir / classifier_file,
                               json{{"kind", "linear_score"},
@@ -679,7 +679,8 @@ IrlRunSummary run_irl(const Dataset& data, const std::string& data_path, const I
                            {"objective_at_zero", cl.objectives.front()},
                            {"best_iteration", cl.best_iteration},
                            {"iterations_run", cl.iterations_run},
-                           {"train_accuracy", cl.train_accuracy},
+                           {"classifier_train_accuracy", cl.train_accuracy},
+                           {"decision_rule_train_match", sc.train_match},
                            {"samples", sc.samples},
                            {"lstd", lstd_info_json(sc.expert_mu->info())}};
         write_text_atomically(out_dir / "reward_weights.json",

@@ -190,6 +190,12 @@ ScirlResult scirl(const Dataset& data, std::shared_ptr<const FeatureMap> phi,
   r.w = r.classifier.w;
   // wᵀμ(s,a) = wᵀξᵀψ(s,a) = (ξw)ᵀψ(s,a).
   r.policy = std::make_shared<LinearScorePolicy>(r.expert_mu->psi_ptr(), r.expert_mu->xi() * r.w);
+  RowMatrixF probs;
+  r.policy->probabilities(obs, probs);
+  int64_t match = 0;
+  for (std::size_t k = 0; k < actions.size(); ++k)
+    match += probs(static_cast<Eigen::Index>(k), actions[k]) == 1.0f;
+  r.train_match = static_cast<double>(match) / static_cast<double>(actions.size());
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return r;
 }

@@ -73,11 +73,13 @@ class LinearScorePolicy : public Policy {
 };
 
 struct ClassifierResult {
-  Eigen::VectorXd w;               // the kept iterate
-  double objective = 0;            // J(w)
-  int best_iteration = 0;          // 0 = the start w = 0
-  int iterations_run = 0;          // < iterations when the subgradient vanished
-  double train_accuracy = 0;       // share of samples whose unaugmented argmax is a_i
+  Eigen::VectorXd w;       // the kept iterate
+  double objective = 0;    // J(w)
+  int best_iteration = 0;  // 0 = the start w = 0
+  int iterations_run = 0;  // < iterations when the subgradient vanished
+  // Share of samples whose unaugmented argmax over the classifier's own features is a_i. With the
+  // heuristic that is 1 as soon as wᵀμ(s_i,a_i) > 0 — see ScirlResult::train_match instead.
+  double train_accuracy = 0;
   std::vector<double> objectives;  // J of every iterate, from w = 0
 };
 
@@ -98,6 +100,7 @@ struct ScirlResult {
   Eigen::VectorXd w;                                // reward weights: r(s,a) = wᵀφ(s,a)
   std::shared_ptr<const LinearScorePolicy> policy;  // the decision rule, v = ξw
   int64_t samples = 0;                              // classifier training samples used
+  double train_match = 0;  // the decision rule's top-1 match with a_i on those samples
   double seconds = 0;
 };
 

@@ -80,6 +80,7 @@ TEST(Scirl, SeparableLineTheClassifierReproducesTheExpert) {
     EXPECT_EQ(r.samples, data.num_transitions());
     EXPECT_DOUBLE_EQ(top_k_match(*r.policy, data, 1), 1.0) << to_string(mode);
     EXPECT_DOUBLE_EQ(top_k_match(*r.policy, test, 1), 1.0) << to_string(mode);
+    EXPECT_DOUBLE_EQ(r.train_match, 1.0);
     EXPECT_LT(r.classifier.objective, r.classifier.objectives[0]);
     EXPECT_DOUBLE_EQ(r.classifier.objectives[0], 1.0);  // J(0) = the margin
     // The decision rule's weights are ξw.
