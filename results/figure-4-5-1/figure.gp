@@ -139,7 +139,7 @@ set mxtics 10
 set xrange [0.5555555555555556:1800]
 set yrange [-0.08560175664280432:1.0868737482138378]
 set title 'CartPole-v0' font ',13'
-set key bottom right box opaque font ',10' spacing 1.1
+unset key
 plot 1 with lines dt 2 lc rgb '#888888' title 'expert', 0 with lines dt 3 lc rgb '#888888' title 'random policy', \
   $d_0_0 using ($1*0.8770580193070292):2:3 with yerrorlines lw 2 pt 7 ps 1.1 lc rgb '#0072B2' title 'tril+dsfn', \
   $d_0_1 using ($1*0.9243086009945788):2:3 with yerrorlines lw 2 pt 5 ps 1.1 lc rgb '#D55E00' title 'tril', \
@@ -148,7 +148,7 @@ plot 1 with lines dt 2 lc rgb '#888888' title 'expert', 0 with lines dt 3 lc rgb
   $d_0_4 using ($1*1.0818897486445278):2:3 with yerrorlines lw 2 pt 13 ps 1.1 lc rgb '#E69F00' title 'scirl', \
   $d_0_5 using ($1*1.140175425099138):2:3 with yerrorlines lw 2 pt 15 ps 1.1 lc rgb '#56B4E9' title 'random'
 set title 'MountainCar-v0' font ',13'
-unset key
+set key center right box opaque font ',10' spacing 1.1
 plot 1 with lines dt 2 lc rgb '#888888' title 'expert', 0 with lines dt 3 lc rgb '#888888' title 'random policy', \
   $d_1_0 using ($1*0.8770580193070292):2:3 with yerrorlines lw 2 pt 7 ps 1.1 lc rgb '#0072B2' title 'tril+dsfn', \
   $d_1_1 using ($1*0.9243086009945788):2:3 with yerrorlines lw 2 pt 5 ps 1.1 lc rgb '#D55E00' title 'tril', \
@@ -181,7 +181,7 @@ set mxtics 10
 set xrange [0.5555555555555556:1800]
 set yrange [-0.08560175664280432:1.0868737482138378]
 set title 'CartPole-v0' font ',13'
-set key bottom right box opaque font ',10' spacing 1.1
+unset key
 plot 1 with lines dt 2 lc rgb '#888888' title 'expert', 0 with lines dt 3 lc rgb '#888888' title 'random policy', \
   $d_0_0 using ($1*0.8770580193070292):2:3 with yerrorlines lw 2 pt 7 ps 1.1 lc rgb '#0072B2' title 'tril+dsfn', \
   $d_0_1 using ($1*0.9243086009945788):2:3 with yerrorlines lw 2 pt 5 ps 1.1 lc rgb '#D55E00' title 'tril', \
@@ -190,7 +190,7 @@ plot 1 with lines dt 2 lc rgb '#888888' title 'expert', 0 with lines dt 3 lc rgb
   $d_0_4 using ($1*1.0818897486445278):2:3 with yerrorlines lw 2 pt 13 ps 1.1 lc rgb '#E69F00' title 'scirl', \
   $d_0_5 using ($1*1.140175425099138):2:3 with yerrorlines lw 2 pt 15 ps 1.1 lc rgb '#56B4E9' title 'random'
 set title 'MountainCar-v0' font ',13'
-unset key
+set key center right box opaque font ',10' spacing 1.1
 plot 1 with lines dt 2 lc rgb '#888888' title 'expert', 0 with lines dt 3 lc rgb '#888888' title 'random policy', \
   $d_1_0 using ($1*0.8770580193070292):2:3 with yerrorlines lw 2 pt 7 ps 1.1 lc rgb '#0072B2' title 'tril+dsfn', \
   $d_1_1 using ($1*0.9243086009945788):2:3 with yerrorlines lw 2 pt 5 ps 1.1 lc rgb '#D55E00' title 'tril', \

@@ -268,8 +268,11 @@ std::string figure_script(const std::vector<ReportRow>& rows, const fs::path& pn
                       y_lo - pad, y_hi + pad);
   for (std::size_t e = 0; e < envs.size(); ++e) {
     body += fmt::format("set title {} font ',13'\n", gp_quote(envs[e]));
-    // One legend, in the first panel.
-    body += e == 0 ? "set key bottom right box opaque font ',10' spacing 1.1\n" : "unset key\n";
+    // One legend, in the second panel (the first when there is one), at mid height on the right:
+    // methods cluster near 1 (expert) or 0 (random), so that band is usually free.
+    const std::size_t key_panel = envs.size() > 1 ? 1 : 0;
+    body += e == key_panel ? "set key center right box opaque font ',10' spacing 1.1\n"
+                           : "unset key\n";
     body +=
         "plot 1 with lines dt 2 lc rgb '#888888' title 'expert', "
         "0 with lines dt 3 lc rgb '#888888' title 'random policy'";
