@@ -24,6 +24,7 @@ struct IrlOptions {
   std::string data, method, out, config;
   std::optional<uint64_t> seed;
   bool quiet = false;
+  bool resume = false;
 };
 
 void run_irl_command(const IrlOptions& opt) {
@@ -32,7 +33,7 @@ void run_irl_command(const IrlOptions& opt) {
   if (opt.seed) config.seed = *opt.seed;
   config.quiet = config.quiet || opt.quiet;
   Dataset data = load_dataset(opt.data);
-  IrlRunSummary s = run_irl(data, opt.data, config, opt.out);
+  IrlRunSummary s = run_irl(data, opt.data, config, opt.out, opt.resume);
   fmt::print(
       "method {}: {} IRL iterations, stop {}, chosen policy {}; validation top-1 {:.3f}, "
       "top-3 {:.3f}; {:.1f}s -> {}\n",
@@ -129,6 +130,9 @@ void add_irl_commands(CLI::App& app) {
   cmd->add_option("--seed", irl->seed, "seed of every stage");
   cmd->add_option("--out", irl->out, "run directory")->required();
   cmd->add_flag("--quiet", irl->quiet, "no progress lines");
+  cmd->add_flag("--resume", irl->resume,
+                "continue a killed run in --out (same configuration): reuse TRIL and finished "
+                "IRL iterations");
   cmd->callback([irl] { run_irl_command(*irl); });
 
   auto ev = std::make_shared<EvalOptions>();

@@ -367,7 +367,19 @@ struct RunContext {
   RunLog& log;
   std::shared_ptr<const Policy> pi0;  // also the DQN's behaviour model
   std::string pi0_file;               // relative to out_dir
+  bool resume = false;
 };
+
+// progress.json: the μ and policy file of every finished IRL iteration, for resume.
+json load_progress(const fs::path& out_dir) {
+  const fs::path p = out_dir / "progress.json";
+  if (!fs::exists(p)) return json{{"mu", json::object()}, {"dqn_iterations", json::object()}};
+  try {
+    return json::parse(read_text_file(p));
+  } catch (const json::exception& e) {
+    fail("{}: not valid JSON: {}", p.string(), e.what());
+  }
+}
 
 struct SolveResult {
   std::shared_ptr<const Policy> acting;
@@ -401,19 +413,44 @@ void run_al_loop(const RunContext& ctx, const FeatureMap& phi, const RowMatrixD*
   const IrlConfig& config = ctx.config;
   std::vector<std::string> policy_files{ctx.pi0_file};
   std::vector<int64_t> dqn_iterations{0};
+  json progress = ctx.resume ? load_progress(ctx.out_dir)
+                             : json{{"mu", json::object()}, {"dqn_iterations", json::object()}};
+  auto save_progress = [&] {
+    write_text_atomically(ctx.out_dir / "progress.json", progress.dump());
+  };
   BatchAlStages stages;
   stages.validation_accuracy = [&](const Policy& p) {
     return top_k_match(p, ctx.split.validation, 1);
   };
-  stages.estimate_mu = estimate_mu;
+  stages.estimate_mu = [&](const Policy& p, int i) -> Eigen::VectorXd {
+    const std::string key = std::to_string(i);
+    if (progress["mu"].contains(key)) {
+      std::vector<double> mu = progress["mu"][key].get<std::vector<double>>();
+      ctx.log("pi_{}: feature expectation reused from progress.json", i);
+      return Eigen::Map<const Eigen::VectorXd>(mu.data(), static_cast<Eigen::Index>(mu.size()));
+    }
+    Eigen::VectorXd mu = estimate_mu(p, i);
+    progress["mu"][key] = vector_json(mu);
+    save_progress();
+    return mu;
+  };
   stages.solve_mdp = [&](const Eigen::VectorXd& w, int i) -> std::shared_ptr<const Policy> {
     std::string file = fmt::format("policies/pi_{}.h5", i);
+    const std::string key = std::to_string(i);
+    if (progress["dqn_iterations"].contains(key) && fs::exists(ctx.out_dir / file)) {
+      ctx.log("{}: reused from an earlier run (resume)", file);
+      policy_files.push_back(file);
+      dqn_iterations.push_back(progress["dqn_iterations"][key].get<int64_t>());
+      return load_policy_file(ctx.out_dir / file);
+    }
     SolveResult r =
         solve_and_save(ctx, linear_reward(phi, w, ctx.split, phi_train, phi_val),
                        config.dqn.seed + 7919ULL * static_cast<uint64_t>(i) + config.seed, file,
                        json{{"kind", "dqn"}, {"iteration", i}});
     policy_files.push_back(file);
     dqn_iterations.push_back(r.iterations);
+    progress["dqn_iterations"][key] = r.iterations;
+    save_progress();
     return r.acting;
   };
   std::vector<json> history;
@@ -493,7 +530,7 @@ json lstd_info_json(const irl::LstdMuFitInfo& i) {
 }  // namespace
 
 IrlRunSummary run_irl(const Dataset& data, const std::string& data_path, const IrlConfig& config,
-                      const fs::path& out_dir) {
+                      const fs::path& out_dir, bool resume) {
   const auto t0 = std::chrono::steady_clock::now();
   require(data.num_transitions() > 0, "{}: the dataset is empty", data_path);
   require(data.action_kind == ActionKind::kDiscrete,
@@ -514,10 +551,17 @@ IrlRunSummary run_irl(const Dataset& data, const std::string& data_path, const I
   rl::DqnSettings dqn = config.dqn;
   dqn.validate();
 
-  fs::create_directories(out_dir / "policies");
-  RunLog log(out_dir / "log.txt", config.quiet);
   IrlConfig as_run = config;
   as_run.tril = tril;
+  if (resume && fs::exists(out_dir / "config.toml")) {
+    IrlConfig before = load_irl_config(out_dir / "config.toml");
+    before.quiet = as_run.quiet;  // progress output may differ between the runs
+    require(to_json(before) == to_json(as_run),
+            "{}: resume: the configuration differs from the one recorded there",
+            (out_dir / "config.toml").string());
+  }
+  fs::create_directories(out_dir / "policies");
+  RunLog log(out_dir / "log.txt", config.quiet);
   write_text_atomically(out_dir / "config.toml",
                         fmt::format("# batchirl irl: configuration as run\n# data = {}\n{}",
                                     data_path, json_to_toml(to_json(as_run))));
@@ -548,15 +592,18 @@ IrlRunSummary run_irl(const Dataset& data, const std::string& data_path, const I
     // Stage 1: π0 (TRIL or BC); for the baselines BC unless baseline.pi0 = "tril".
     const bool pi0_bc =
         config.method == IrlMethod::kBc || (baseline && config.baseline.pi0 == "bc");
-    il::TrilModel model = pi0_bc ? il::train_bc(data, tril) : il::train_tril(data, tril);
-    il::save_tril(out_dir / "tril.h5", model);
+    const bool reuse_pi0 = resume && fs::exists(out_dir / "tril.h5");
+    il::TrilModel model = reuse_pi0 ? il::load_tril(out_dir / "tril.h5")
+                          : pi0_bc  ? il::train_bc(data, tril)
+                                    : il::train_tril(data, tril);
+    if (!reuse_pi0) il::save_tril(out_dir / "tril.h5", model);
     auto pi0 = std::make_shared<il::TrilPolicy>(model);
     log("{}: {} iterations (best at {}), validation loss {:.4f}, {:.1f}s", pi0->name(),
         model.history.iterations_run, model.history.best_iteration, model.history.best_val_loss,
         seconds_since(t0));
     final_policy = pi0;
     result["final_policy"] = {{"kind", "file"}, {"path", "tril.h5"}};
-    RunContext ctx{data, split, config, dqn, out_dir, log, pi0, "tril.h5"};
+    RunContext ctx{data, split, config, dqn, out_dir, log, pi0, "tril.h5", resume};
 
     if (config.method == IrlMethod::kTrilDsfn) {
       // Stage 2: features, μ_E, and the batch apprenticeship-learning loop.

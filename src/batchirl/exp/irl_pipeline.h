@@ -87,8 +87,12 @@ struct IrlRunSummary {
 //   policies/scirl_dqn.h5 (offline DQN on the SCIRL reward), reward_weights.json; result.json
 //   records both policies under "policies" with their validation top-1.
 // random: config.toml, result.json, log.txt. No environment is created by any method.
+// resume = true continues a killed run in out_dir: the configuration must equal the one recorded
+// there; TRIL/BC is reloaded from tril.h5, and each IRL iteration whose μ and policy were recorded
+// in progress.json is reused instead of recomputed (the run is deterministic, so the result equals
+// an uninterrupted one).
 IrlRunSummary run_irl(const Dataset& data, const std::string& data_path, const IrlConfig& config,
-                      const std::filesystem::path& out_dir);
+                      const std::filesystem::path& out_dir, bool resume = false);
 
 // The policy a run directory returns (result.json's "final_policy"), loaded from its files.
 std::shared_ptr<const Policy> load_run_policy(const std::filesystem::path& run_dir);

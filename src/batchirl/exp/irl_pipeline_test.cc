@@ -336,3 +336,48 @@ TEST(IrlPipelineTest, CliEvaluatesBaselineRunDirectories) {
 
 }  // namespace
 }  // namespace batchirl
+
+namespace batchirl {
+namespace {
+
+TEST(IrlPipelineResumeTest, ResumedRunEqualsUninterruptedOne) {
+  namespace fs = std::filesystem;
+  using nlohmann::json;
+  Dataset data = collect_episodes(*make_env("CartPole-v0"), test_util::LeanCartPolePolicy(),
+                                  RolloutSettings{3, 7, false, true});
+  IrlConfig c;
+  c.quiet = true;
+  c.tril.max_iterations = 800;
+  c.dsfn.max_iterations = 600;
+  c.dqn.max_iterations = 400;
+  c.al.max_iterations = 2;
+  c.al.margin_tolerance = 0.0;
+  const fs::path a = fs::temp_directory_path() / "batchirl_resume_a";
+  const fs::path b = fs::temp_directory_path() / "batchirl_resume_b";
+  fs::remove_all(a);
+  fs::remove_all(b);
+  run_irl(data, "x", c, a);
+  // A run killed during its second IRL iteration: π_2 and its record are missing, no result yet.
+  fs::copy(a, b, fs::copy_options::recursive);
+  fs::remove(b / "result.json");
+  fs::remove(b / "policies" / "pi_2.h5");
+  json progress = json::parse(read_text_file(b / "progress.json"));
+  progress["dqn_iterations"].erase("2");
+  progress["mu"].erase("2");
+  write_text_atomically(b / "progress.json", progress.dump());
+  run_irl(data, "x", c, b, /*resume=*/true);
+  json ra = json::parse(read_text_file(a / "result.json"));
+  json rb = json::parse(read_text_file(b / "result.json"));
+  EXPECT_EQ(ra["history"], rb["history"]);
+  EXPECT_EQ(ra["validation_top1"], rb["validation_top1"]);
+  EXPECT_EQ(ra["final_policy"], rb["final_policy"]);
+  EXPECT_NE(read_text_file(b / "log.txt").find("reused from an earlier run"), std::string::npos);
+  // A different configuration cannot resume that directory.
+  c.dqn.max_iterations = 500;
+  EXPECT_THROW(run_irl(data, "x", c, b, true), Error);
+  fs::remove_all(a);
+  fs::remove_all(b);
+}
+
+}  // namespace
+}  // namespace batchirl
