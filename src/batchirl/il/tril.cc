@@ -44,14 +44,6 @@ void check_dataset(const Dataset& data) {
   batchirl::validate(data, "tril dataset");
 }
 
-nn::Normalizer to_nn(const Normalizer& n, double clip) {
-  nn::Normalizer out;
-  out.mean = Eigen::Map<const Eigen::VectorXd>(n.mean.data(), n.dim());
-  out.std = Eigen::Map<const Eigen::VectorXd>(n.std.data(), n.dim());
-  out.clip = clip;
-  return out;
-}
-
 RowMatrixF normalised(const nn::Normalizer& norm, const RowMatrixF& obs, int obs_dim,
                       const char* who) {
   require(obs.cols() == obs_dim, "{}: observations have {} columns, the model expects {}", who,
@@ -206,7 +198,8 @@ TrilModel train_tril(const Dataset& data, const TrilSettings& s) {
   model.settings = s;
   model.obs_dim = obs_dim;
   model.num_actions = num_actions;
-  model.normalizer = to_nn(Normalizer::fit(split.train), s.normalizer_clip);
+  const Normalizer fitted = Normalizer::fit(split.train);
+  model.normalizer = nn::make_normalizer(fitted.mean, fitted.std, s.normalizer_clip);
   const auto& norm = model.normalizer;
   TrilHistory& hist = model.history;
   hist.overlapping_split = split.overlapping;

@@ -247,9 +247,7 @@ DsfnModel Dsfn::fit(const Dataset& train, const Dataset& val, const FeatureMap& 
 
   // Standardise on the train split's states (thesis: "state normalizer Y").
   const Normalizer fitted = Normalizer::fit(train);
-  nn::Normalizer normalizer;
-  normalizer.mean = Eigen::Map<const Eigen::VectorXd>(fitted.mean.data(), fitted.dim());
-  normalizer.std = Eigen::Map<const Eigen::VectorXd>(fitted.std.data(), fitted.dim());
+  const nn::Normalizer normalizer = nn::make_normalizer(fitted.mean, fitted.std);
   const Prepared tr = prepare(train, "train", phi, pi, normalizer);
   const Prepared va = prepare(val, "validation", phi, pi, normalizer);
 

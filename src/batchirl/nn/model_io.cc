@@ -290,4 +290,15 @@ template void save_model<double>(const std::filesystem::path&, const Network<dou
 template LoadedModel<float> load_model<float>(const std::filesystem::path&);
 template LoadedModel<double> load_model<double>(const std::filesystem::path&);
 
+Normalizer make_normalizer(const std::vector<double>& mean, const std::vector<double>& std,
+                           double clip) {
+  require(mean.size() == std.size(), "normalizer: {} means but {} standard deviations", mean.size(),
+          std.size());
+  Normalizer n;
+  n.mean = Eigen::Map<const Eigen::VectorXd>(mean.data(), static_cast<Eigen::Index>(mean.size()));
+  n.std = Eigen::Map<const Eigen::VectorXd>(std.data(), static_cast<Eigen::Index>(std.size()));
+  n.clip = clip;
+  return n;
+}
+
 }  // namespace batchirl::nn

@@ -15,6 +15,7 @@
 #include <filesystem>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "batchirl/nn/network.h"
 
@@ -31,6 +32,10 @@ struct Normalizer {
   template <typename T>
   void apply(RowMatrix<T>& x) const;
 };
+
+// From per-dimension statistics (e.g. batchirl::Normalizer::fit on a train split).
+Normalizer make_normalizer(const std::vector<double>& mean, const std::vector<double>& std,
+                           double clip = 0.0);
 
 struct ModelExtras {
   std::optional<Normalizer> normalizer;

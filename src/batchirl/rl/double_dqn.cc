@@ -940,10 +940,7 @@ OfflineDqn::OfflineDqn(const Dataset& train, const Dataset& validation, const Re
   }
   if (s_.offline_normalize) {
     const Normalizer fit = Normalizer::fit(train);
-    nn::Normalizer n;
-    n.mean = Eigen::Map<const Eigen::VectorXd>(fit.mean.data(), fit.dim());
-    n.std = Eigen::Map<const Eigen::VectorXd>(fit.std.data(), fit.dim());
-    norm_ = n;
+    norm_ = nn::make_normalizer(fit.mean, fit.std);
   }
   std::vector<int64_t> idx(static_cast<std::size_t>(train.num_transitions()));
   std::iota(idx.begin(), idx.end(), 0);
