@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <string>
 
+#include "batchirl/cli/cli_test_util.h"
 #include "batchirl/core/atomic_file.h"
 
 namespace batchirl {
@@ -22,11 +23,9 @@ class EnvCliTest : public ::testing::Test {
 
   // Runs the CLI with args; returns the exit code and leaves stdout+stderr in output_.
   int run(const std::string& args) {
-    const std::string out = (dir_ / "out.txt").string();
-    const int status =
-        std::system((std::string(BATCHIRL_CLI) + " " + args + " > " + out + " 2>&1").c_str());
-    output_ = read_text_file(out);
-    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    test_util::CliRun r = test_util::run_cli(args, dir_);
+    output_ = std::move(r.output);
+    return r.code;
   }
 
   std::filesystem::path dir_;

@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "batchirl/cli/cli_test_util.h"
 #include "batchirl/core/atomic_file.h"
 #include "batchirl/data/io.h"
 #include "batchirl/env/env.h"
@@ -30,11 +31,9 @@ class ExpertCliTest : public ::testing::Test {
   void TearDown() override { std::filesystem::remove_all(dir_); }
 
   int run(const std::string& args) {
-    const std::string out = (dir_ / "out.txt").string();
-    const int status =
-        std::system((std::string(BATCHIRL_CLI) + " " + args + " > " + out + " 2>&1").c_str());
-    output_ = read_text_file(out);
-    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    test_util::CliRun r = test_util::run_cli(args, dir_);
+    output_ = std::move(r.output);
+    return r.code;
   }
 
   std::filesystem::path dir_;
