@@ -78,6 +78,11 @@ if(BATCHIRL_BUILD_TESTS)
     BATCHIRL_CLI="$<TARGET_FILE:batchirl_cli>")
   add_dependencies(batchirl_tests batchirl_cli)
   gtest_discover_tests(batchirl_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+  # Refactorings change no numbers: smoke grid summary and fixed-seed runs vs recorded outputs.
+  add_test(NAME golden_outputs
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tests/golden/check.sh $<TARGET_FILE:batchirl_cli>
+           WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
+  set_tests_properties(golden_outputs PROPERTIES TIMEOUT 600)
 endif()
 
 if(BATCHIRL_BUILD_BENCH)

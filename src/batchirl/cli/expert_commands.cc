@@ -16,7 +16,7 @@
 #include "batchirl/data/io.h"
 #include "batchirl/env/env.h"
 #include "batchirl/eval/collect.h"
-#include "batchirl/eval/rollout.h"
+#include "batchirl/rl/rollout.h"
 #include "batchirl/rl/double_dqn.h"
 
 namespace batchirl::cli {

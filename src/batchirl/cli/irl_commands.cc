@@ -12,7 +12,7 @@
 #include "batchirl/core/error.h"
 #include "batchirl/data/io.h"
 #include "batchirl/eval/action_match.h"
-#include "batchirl/eval/rollout.h"
+#include "batchirl/rl/rollout.h"
 #include "batchirl/exp/irl_pipeline.h"
 
 namespace batchirl::cli {

@@ -4,7 +4,7 @@
 
 #include "batchirl/data/dataset.h"
 #include "batchirl/env/env.h"
-#include "batchirl/eval/rollout.h"
+#include "batchirl/rl/rollout.h"
 #include "batchirl/rl/policy.h"
 
 namespace batchirl {

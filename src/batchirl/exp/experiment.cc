@@ -16,7 +16,7 @@
 #include "batchirl/env/env.h"
 #include "batchirl/eval/action_match.h"
 #include "batchirl/eval/collect.h"
-#include "batchirl/eval/rollout.h"
+#include "batchirl/rl/rollout.h"
 #include "batchirl/exp/process_pool.h"
 #include "batchirl/exp/report.h"
 

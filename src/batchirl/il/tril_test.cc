@@ -15,7 +15,7 @@
 #include "batchirl/env/env.h"
 #include "batchirl/eval/action_match.h"
 #include "batchirl/eval/collect.h"
-#include "batchirl/eval/rollout.h"
+#include "batchirl/rl/rollout.h"
 #include "batchirl/nn/gradcheck.h"
 #include "batchirl/nn/losses.h"
 

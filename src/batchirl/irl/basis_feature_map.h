@@ -8,7 +8,7 @@
 #include <string>
 
 #include "batchirl/irl/basis_features.h"
-#include "batchirl/irl/feature_map.h"
+#include "batchirl/rl/feature_map.h"
 
 namespace batchirl::irl {
 

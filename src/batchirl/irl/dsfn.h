@@ -17,7 +17,7 @@
 
 #include "batchirl/core/types.h"
 #include "batchirl/data/dataset.h"
-#include "batchirl/irl/feature_map.h"
+#include "batchirl/rl/feature_map.h"
 #include "batchirl/nn/adam.h"
 #include "batchirl/nn/model_io.h"
 #include "batchirl/nn/network.h"

@@ -12,7 +12,7 @@
 #include "batchirl/data/dataset.h"
 #include "batchirl/env/env.h"
 #include "batchirl/irl/dsfn.h"
-#include "batchirl/irl/feature_map.h"
+#include "batchirl/rl/feature_map.h"
 #include "batchirl/rl/policy.h"
 
 namespace batchirl::irl {

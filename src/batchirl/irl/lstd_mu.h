@@ -20,7 +20,7 @@
 #include "batchirl/core/types.h"
 #include "batchirl/data/dataset.h"
 #include "batchirl/irl/dsfn.h"
-#include "batchirl/irl/feature_map.h"
+#include "batchirl/rl/feature_map.h"
 #include "batchirl/rl/policy.h"
 
 namespace batchirl::irl {

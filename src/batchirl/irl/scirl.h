@@ -21,7 +21,7 @@
 
 #include "batchirl/core/types.h"
 #include "batchirl/data/dataset.h"
-#include "batchirl/irl/feature_map.h"
+#include "batchirl/rl/feature_map.h"
 #include "batchirl/irl/lstd_mu.h"
 #include "batchirl/rl/policy.h"
 

@@ -15,7 +15,7 @@
 #include "batchirl/core/progress.h"
 #include "batchirl/data/h5_util.h"
 #include "batchirl/data/normalizer.h"
-#include "batchirl/eval/rollout.h"
+#include "batchirl/rl/rollout.h"
 #include "batchirl/nn/losses.h"
 
 namespace batchirl::rl {

@@ -9,7 +9,7 @@
 
 #include "batchirl/core/atomic_file.h"
 #include "batchirl/core/error.h"
-#include "batchirl/eval/rollout.h"
+#include "batchirl/rl/rollout.h"
 #include "batchirl/nn/losses.h"
 
 namespace batchirl::rl {

@@ -49,7 +49,7 @@ class RandomPolicy : public Policy {
 
 // Abbeel & Ng's mixture of policies with weights λ. probabilities() is the per-state average
 // Σ_j λ_j π_j(·|s); an actor that follows the mixture in the apprenticeship-learning sense picks
-// one component per episode (see eval/rollout.h), whose feature expectation is Σ_j λ_j μ_j.
+// one component per episode (see rl/rollout.h), whose feature expectation is Σ_j λ_j μ_j.
 class MixturePolicy : public Policy {
  public:
   MixturePolicy(std::vector<std::shared_ptr<const Policy>> components, std::vector<double> weights);

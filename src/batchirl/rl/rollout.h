@@ -1,5 +1,6 @@
-// Rolling a policy out in a simulator: evaluation returns, and demonstration collection. The
-// simulator is used only here (and in expert training): every learning stage is batch-only.
+// Rolling a policy out in a simulator: the episode loop under evaluation (eval/), online expert
+// training and demonstration collection. It sits in rl/ so that online Double DQN can use it
+// without depending upward on eval/. Every batch learning stage is simulator-free.
 // Episode k of a run with seed S starts from reset(seed = S + k), so a Python run with
 // env.reset(seed=S+k) sees the same start states.
 #pragma once

@@ -1,4 +1,4 @@
-#include "batchirl/eval/rollout.h"
+#include "batchirl/rl/rollout.h"
 
 #include <cmath>
 

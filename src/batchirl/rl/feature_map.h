@@ -1,6 +1,7 @@
 // The reward feature map φ(s,a) ∈ R^d that the IRL stages share: TRIL's learned features, or the
 // hand-made bases of the baselines. The reward is r(s,a) = wᵀφ(s,a). Batched over raw
-// observations; implementations apply their own normalisation.
+// observations; implementations apply their own normalisation. It lives in rl/ (below il/ and
+// irl/) because TRIL (il/) implements it and the IRL stages and the offline solver's reward use it.
 #pragma once
 
 #include <cstdint>
