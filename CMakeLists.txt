@@ -62,9 +62,13 @@ file(GLOB BATCHIRL_ENV_SOURCES CONFIGURE_DEPENDS src/batchirl/env/*.cc)
 set_source_files_properties(${BATCHIRL_ENV_SOURCES} PROPERTIES
   COMPILE_OPTIONS "-fno-tree-slp-vectorize")
 
+# Methods register themselves from static initialisers in their own files (methods/method.h), so
+# every consumer links the whole archive: otherwise the linker drops a method nobody names.
+set(BATCHIRL_LINK "$<LINK_LIBRARY:WHOLE_ARCHIVE,batchirl>")
+
 add_executable(batchirl_cli src/batchirl/cli/main.cc)
 set_target_properties(batchirl_cli PROPERTIES OUTPUT_NAME batchirl)
-target_link_libraries(batchirl_cli PRIVATE batchirl)
+target_link_libraries(batchirl_cli PRIVATE ${BATCHIRL_LINK})
 
 if(BATCHIRL_BUILD_TESTS)
   enable_testing()
@@ -72,7 +76,7 @@ if(BATCHIRL_BUILD_TESTS)
   include(GoogleTest)
   file(GLOB_RECURSE BATCHIRL_TESTS CONFIGURE_DEPENDS src/batchirl/*_test.cc)
   add_executable(batchirl_tests ${BATCHIRL_TESTS})
-  target_link_libraries(batchirl_tests PRIVATE batchirl GTest::gtest GTest::gtest_main)
+  target_link_libraries(batchirl_tests PRIVATE ${BATCHIRL_LINK} GTest::gtest GTest::gtest_main)
   target_compile_definitions(batchirl_tests PRIVATE
     BATCHIRL_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/tests/data"
     BATCHIRL_CLI="$<TARGET_FILE:batchirl_cli>")
@@ -91,7 +95,7 @@ if(BATCHIRL_BUILD_BENCH)
   foreach(src ${BATCHIRL_BENCHES})
     get_filename_component(name ${src} NAME_WE)
     add_executable(${name} ${src})
-    target_link_libraries(${name} PRIVATE batchirl benchmark::benchmark benchmark::benchmark_main)
+    target_link_libraries(${name} PRIVATE ${BATCHIRL_LINK} benchmark::benchmark benchmark::benchmark_main)
   endforeach()
   # Optional LibTorch baseline inside nn_bench, only to measure against; never a dependency.
   option(BATCHIRL_BENCH_TORCH "Add LibTorch baselines to nn_bench if find_package(Torch) succeeds" ON)

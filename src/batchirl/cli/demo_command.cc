@@ -63,24 +63,25 @@ void run_demo(const DemoOptions& opt) {
              data.num_transitions(), data_path.string());
 
   // 2. Batch learning, no simulator.
-  IrlConfig base = opt.config.empty() ? IrlConfig{} : load_irl_config(opt.config);
+  IrlConfig base;
+  if (!opt.config.empty()) base = load_irl_config(opt.config);
   base.seed = opt.seed;
   const Split split = split_episodes(data, {base.train_fraction, base.seed});
   RolloutSettings eval;
   eval.episodes = opt.eval_episodes;
   eval.seed = opt.seed + 10000;  // evaluation starts differ from the demonstrations'
   std::vector<Row> rows;
-  for (IrlMethod m : {IrlMethod::kBc, IrlMethod::kTril, IrlMethod::kTrilDsfn}) {
+  for (const std::string m : {"bc", "tril", "tril+dsfn"}) {
     IrlConfig c = base;
     c.method = m;
     c.quiet = true;  // each run's log is in its run directory
-    const fs::path run = fs::path(opt.out) / to_string(m);
-    fmt::print("running {} ...\n", to_string(m));
+    const fs::path run = fs::path(opt.out) / m;
+    fmt::print("running {} ...\n", m);
     std::fflush(stdout);
     IrlRunSummary s = run_irl(data, data_path.string(), c, run);
     // 3. Evaluation in the simulator (the batch constraint is relaxed only here).
     auto policy = load_run_policy(run);
-    rows.push_back({to_string(m), rollout_returns(*env, *policy, eval), s.validation_top1,
+    rows.push_back({m, rollout_returns(*env, *policy, eval), s.validation_top1,
                     s.validation_top3, s.seconds});
   }
   Row expert_row{"expert", rollout_returns(*env, *expert, eval),

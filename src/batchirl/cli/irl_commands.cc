@@ -28,8 +28,12 @@ struct IrlOptions {
 };
 
 void run_irl_command(const IrlOptions& opt) {
-  IrlConfig config = opt.config.empty() ? IrlConfig{} : load_irl_config(opt.config);
-  if (!opt.method.empty()) config.method = parse_irl_method(opt.method);
+  IrlConfig config;
+  if (!opt.config.empty()) config = load_irl_config(opt.config);
+  if (!opt.method.empty()) {
+    find_method(opt.method);  // Error listing the registered methods
+    config.method = opt.method;
+  }
   if (opt.seed) config.seed = *opt.seed;
   config.quiet = config.quiet || opt.quiet;
   Dataset data = load_dataset(opt.data);
@@ -125,7 +129,7 @@ void add_irl_commands(CLI::App& app) {
   cmd->add_option("--data", irl->data, "demonstrations (.h5 D4RL, Minari directory or .csv)")
       ->required();
   cmd->add_option("--method", irl->method,
-                  "tril+dsfn (default), tril, bc, lstd-mu, scirl or random");
+                  fmt::format("{} (default tril+dsfn)", method_names_text()));
   cmd->add_option("--config", irl->config, "TOML settings (see experiments/)");
   cmd->add_option("--seed", irl->seed, "seed of every stage");
   cmd->add_option("--out", irl->out, "run directory")->required();

@@ -26,6 +26,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 #include <string_view>
+#include <type_traits>
 #include <utility>
 #include <vector>
 
@@ -51,22 +52,48 @@ class PathGuard {
 template <typename T>
 concept HasValidate = requires(const T& t) { validate(t); };
 
+template <typename T>
+struct IsVector : std::false_type {};
+template <typename T, typename A>
+struct IsVector<std::vector<T, A>> : std::true_type {};
+
 // JSON has no NaN: nlohmann writes NaN as null, so null reads back as NaN for floating fields.
+// Integers must be integral JSON numbers within the field's range (nlohmann would truncate 1.5
+// and wrap 2^32 + 64 silently); lists are read element by element with the same checks.
 template <typename T>
 void read_value(const nlohmann::json& j, T& out) {
-  if constexpr (std::floating_point<T>) {
+  if constexpr (IsVector<T>::value) {
+    if (!j.is_array()) fail("{}: wrong type ({}), expected a list", current_path(), j.dump());
+    T values(j.size());
+    for (std::size_t i = 0; i < j.size(); ++i) {
+      PathGuard guard(fmt::format("[{}]", i));
+      read_value(j[i], values[i]);
+    }
+    out = std::move(values);
+    return;
+  } else if constexpr (std::floating_point<T>) {
     if (j.is_null()) {
       out = std::numeric_limits<T>::quiet_NaN();
       return;
     }
     if (!j.is_number()) fail("{}: wrong type ({})", current_path(), j.dump());
   } else if constexpr (std::integral<T> && !std::same_as<T, bool>) {
-    // A float into an integer field would be truncated silently by nlohmann.
-    if (!j.is_number_integer() && !j.is_number_unsigned())
+    if (j.is_number_unsigned()) {
+      if (j.get<uint64_t>() > static_cast<uint64_t>(std::numeric_limits<T>::max()))
+        fail("{}: {} is out of range (at most {})", current_path(), j.dump(),
+             std::numeric_limits<T>::max());
+    } else if (j.is_number_integer()) {
+      const int64_t v = j.get<int64_t>();
+      if constexpr (std::unsigned_integral<T>) {
+        if (v < 0) fail("{}: must be >= 0, got {}", current_path(), j.dump());
+      } else {
+        if (v < static_cast<int64_t>(std::numeric_limits<T>::min()) ||
+            v > static_cast<int64_t>(std::numeric_limits<T>::max()))
+          fail("{}: {} is out of range ({} to {})", current_path(), j.dump(),
+               std::numeric_limits<T>::min(), std::numeric_limits<T>::max());
+      }
+    } else {
       fail("{}: wrong type ({}), expected an integer", current_path(), j.dump());
-    if constexpr (std::unsigned_integral<T>) {
-      if (j.is_number_integer() && j.get<int64_t>() < 0)
-        fail("{}: must be >= 0, got {}", current_path(), j.dump());
     }
   }
   try {
@@ -84,13 +111,18 @@ void read_field(const nlohmann::json& j, const char* key, T& out) {
   read_value(*it, out);
 }
 
+// Re-throws a validate() message with the path in front. A message naming its field first
+// ("lambda: must be >= 0", or the older "tril settings: lambda must be >= 0") puts the field on
+// the path: "run.toml: tril.lambda: must be >= 0".
+[[noreturn]] void fail_validation(const std::string& message);
+
 template <typename T>
 void run_validate(const T& value) {
   if constexpr (HasValidate<T>) {
     try {
       validate(value);
     } catch (const Error& e) {
-      fail("{}: {}", current_path(), e.what());
+      fail_validation(e.what());
     }
   }
 }

@@ -78,7 +78,13 @@ TEST(Settings, ErrorsNameThePath) {
   EXPECT_EQ(error_of({{"mode", "slow"}}),
             "f.toml: mode: unknown value 'slow' (expected fast or exact)");
   EXPECT_EQ(error_of({{"inner", 3}}), "f.toml: inner: must be a table, got 3");
-  EXPECT_EQ(error_of({{"hidden", {1, "a"}}}), "f.toml: hidden: wrong type ([1,\"a\"])");
+  EXPECT_EQ(error_of({{"hidden", {1, "a"}}}),
+            "f.toml: hidden[1]: wrong type (\"a\"), expected an integer");
+  EXPECT_EQ(error_of({{"hidden", {16.7}}}),
+            "f.toml: hidden[0]: wrong type (16.7), expected an integer");
+  EXPECT_EQ(error_of({{"hidden", 3}}), "f.toml: hidden: wrong type (3), expected a list");
+  EXPECT_EQ(error_of({{"inner", {{"batch", 4294967360LL}}}}),
+            "f.toml: inner.batch: 4294967360 is out of range (-2147483648 to 2147483647)");
   EXPECT_EQ(error_of({{"seed", 13}}), "f.toml: seed: 13 is unlucky");
   EXPECT_EQ(error_of({{"inner", {{"lr", 1}}}}, "grid.toml: irl"), "");
   EXPECT_EQ(error_of({{"inner", {{"lr", "x"}}}}, "grid.toml: irl"),

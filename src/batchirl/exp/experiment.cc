@@ -198,7 +198,7 @@ ExperimentConfig experiment_from_json(const json& j, const std::string& source) 
   c.methods = string_list(j, "methods", source);
   for (std::size_t i = 0; i < c.methods.size(); ++i) {
     try {
-      parse_irl_method(c.methods[i]);
+      find_method(c.methods[i]);
     } catch (const Error& e) {
       fail("{}: methods[{}]: {}", source, i, e.what());
     }
@@ -307,7 +307,7 @@ std::vector<Cell> expand_grid(const ExperimentConfig& config) {
 
 IrlConfig cell_irl_config(const ExperimentConfig& config, const Cell& cell) {
   IrlConfig c = irl_config_from_json(config.irl, config.source + ": irl");
-  c.method = parse_irl_method(cell.method);
+  c.method = cell.method;
   c.seed = cell.seed;
   c.quiet = true;  // each run's log is in its directory; the grid prints one progress line
   return c;

@@ -70,7 +70,7 @@ TEST(ExperimentGrid, ExpandsEnvSizeMethodSeedInOrder) {
   EXPECT_EQ(cells[23].relative_dir(), fs::path("Acrobot-v1/10/tril+dsfn/seed-4"));
 
   const IrlConfig irl = cell_irl_config(c, cells[5]);  // CartPole, 1, tril+dsfn, seed 4
-  EXPECT_EQ(irl.method, IrlMethod::kTrilDsfn);
+  EXPECT_EQ(irl.method, "tril+dsfn");
   EXPECT_EQ(irl.seed, 4u);
   EXPECT_EQ(irl.tril.max_iterations, 123);
   EXPECT_EQ(irl.al.max_iterations, 2);
@@ -89,7 +89,7 @@ TEST(ExperimentGrid, CommittedGridsParse) {
   bool all_known = true;
   for (const auto& m : fig["methods"]) {
     try {
-      parse_irl_method(m.get<std::string>());
+      find_method(m.get<std::string>());
     } catch (const Error&) {
       all_known = false;
     }

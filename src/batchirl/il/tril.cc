@@ -61,16 +61,6 @@ double number_from(const json& j, double if_null) {
 
 }  // namespace
 
-const char* transition_loss_name(TransitionLoss loss) {
-  return loss == TransitionLoss::kMse ? "mse" : "gaussian_nll";
-}
-
-TransitionLoss parse_transition_loss(const std::string& name) {
-  if (name == "mse") return TransitionLoss::kMse;
-  if (name == "gaussian_nll") return TransitionLoss::kGaussianNll;
-  fail("tril settings: transition_loss must be \"mse\" or \"gaussian_nll\", got \"{}\"", name);
-}
-
 void validate(const TrilSettings& s) {
   for (int h : s.hidden) require(h > 0, "tril settings: hidden widths must be > 0, got {}", h);
   require(s.feature_dim > 0, "tril settings: feature_dim must be > 0, got {}", s.feature_dim);
@@ -350,25 +340,6 @@ void TrilPolicy::probabilities(const RowMatrixF& obs, RowMatrixF& probs) const {
 
 // --- features -----------------------------------------------------------------------------------
 
-const char* feature_mode_name(TrilFeatureMode mode) {
-  switch (mode) {
-    case TrilFeatureMode::kTrunkOnehot:
-      return "trunk_onehot";
-    case TrilFeatureMode::kTrunkByAction:
-      return "trunk_by_action";
-    case TrilFeatureMode::kAuthors:
-      return "authors";
-  }
-  return "?";
-}
-
-TrilFeatureMode parse_feature_mode(const std::string& name) {
-  for (auto m :
-       {TrilFeatureMode::kTrunkOnehot, TrilFeatureMode::kTrunkByAction, TrilFeatureMode::kAuthors})
-    if (name == feature_mode_name(m)) return m;
-  fail("tril features: mode must be trunk_onehot, trunk_by_action or authors, got \"{}\"", name);
-}
-
 TrilFeatures::TrilFeatures(const TrilModel& model, TrilFeatureMode mode)
     : network_(model.network),
       normalizer_(model.normalizer),
@@ -383,7 +354,7 @@ int TrilFeatures::dim() const {
                                                   : feature_dim_ + num_actions_;
 }
 
-std::string TrilFeatures::name() const { return std::string("tril:") + feature_mode_name(mode_); }
+std::string TrilFeatures::name() const { return "tril:" + enum_name(mode_); }
 
 void TrilFeatures::features(const RowMatrixF& obs, std::span<const int32_t> actions,
                             RowMatrixD& out) const {
@@ -415,99 +386,6 @@ void TrilFeatures::features(const RowMatrixF& obs, std::span<const int32_t> acti
 }
 
 // --- settings JSON and model files --------------------------------------------------------------
-
-json to_json(const TrilSettings& s) {
-  return json{{"hidden", s.hidden},
-              {"feature_dim", s.feature_dim},
-              {"head_gain", s.head_gain},
-              {"lambda", s.lambda},
-              {"transition_loss", transition_loss_name(s.transition_loss)},
-              {"adam",
-               {{"lr", s.adam.lr},
-                {"beta1", s.adam.beta1},
-                {"beta2", s.adam.beta2},
-                {"eps", s.adam.eps},
-                {"tf_epsilon", s.adam.tf_epsilon}}},
-              {"batch_size", s.batch_size},
-              {"max_iterations", s.max_iterations},
-              {"eval_every", s.eval_every},
-              {"min_improvement", s.min_improvement},
-              {"patience", s.patience},
-              {"stop_below", s.stop_below},
-              {"train_fraction", s.train_fraction},
-              {"normalizer_clip", s.normalizer_clip},
-              {"seed", s.seed},
-              {"quiet", s.quiet}};
-}
-
-TrilSettings tril_settings_from_json(const json& j, const std::string& where) {
-  require(j.is_object(), "{}: settings must be a JSON object", where);
-  TrilSettings s;
-  for (const auto& [key, value] : j.items()) {
-    try {
-      if (key == "hidden") {
-        s.hidden = value.get<std::vector<int>>();
-      } else if (key == "feature_dim") {
-        s.feature_dim = value.get<int>();
-      } else if (key == "head_gain") {
-        s.head_gain = value.get<double>();
-      } else if (key == "lambda") {
-        s.lambda = value.get<double>();
-      } else if (key == "transition_loss") {
-        s.transition_loss = parse_transition_loss(value.get<std::string>());
-      } else if (key == "adam") {
-        require(value.is_object(), "must be an object");
-        for (const auto& [k, v] : value.items()) {
-          if (k == "lr") {
-            s.adam.lr = v.get<double>();
-          } else if (k == "beta1") {
-            s.adam.beta1 = v.get<double>();
-          } else if (k == "beta2") {
-            s.adam.beta2 = v.get<double>();
-          } else if (k == "eps") {
-            s.adam.eps = v.get<double>();
-          } else if (k == "tf_epsilon") {
-            s.adam.tf_epsilon = v.get<bool>();
-          } else {
-            fail("unknown field \"{}\"", k);
-          }
-        }
-      } else if (key == "batch_size") {
-        s.batch_size = value.get<int>();
-      } else if (key == "max_iterations") {
-        s.max_iterations = value.get<int64_t>();
-      } else if (key == "eval_every") {
-        s.eval_every = value.get<int64_t>();
-      } else if (key == "min_improvement") {
-        s.min_improvement = value.get<double>();
-      } else if (key == "patience") {
-        s.patience = value.get<int>();
-      } else if (key == "stop_below") {
-        s.stop_below = value.get<double>();
-      } else if (key == "train_fraction") {
-        s.train_fraction = value.get<double>();
-      } else if (key == "normalizer_clip") {
-        s.normalizer_clip = value.get<double>();
-      } else if (key == "seed") {
-        s.seed = value.get<uint64_t>();
-      } else if (key == "quiet") {
-        s.quiet = value.get<bool>();
-      } else {
-        fail("unknown field");
-      }
-    } catch (const json::exception& e) {
-      fail("{}: settings.{}: {}", where, key, e.what());
-    } catch (const Error& e) {
-      fail("{}: settings.{}: {}", where, key, e.what());
-    }
-  }
-  try {
-    validate(s);
-  } catch (const Error& e) {
-    fail("{}: {}", where, e.what());
-  }
-  return s;
-}
 
 namespace {
 
@@ -564,7 +442,7 @@ void save_tril(const std::filesystem::path& path, const TrilModel& model) {
   extras.metadata = json{{"kind", "tril"},
                          {"obs_dim", model.obs_dim},
                          {"num_actions", model.num_actions},
-                         {"settings", to_json(model.settings)},
+                         {"settings", settings_to_json(model.settings)},
                          {"history", history_to_json(model.history)}}
                         .dump();
   nn::save_model<float>(path, model.network, extras);
@@ -590,7 +468,7 @@ TrilModel load_tril(const std::filesystem::path& path) {
     fail("{}: metadata: {}", where, e.what());
   }
   require(meta.contains("settings"), "{}: metadata.settings: missing", where);
-  model.settings = tril_settings_from_json(meta.at("settings"), where);
+  model.settings = settings_from_json<TrilSettings>(meta.at("settings"), where + ": metadata.settings");
   nn::Architecture expected;
   try {
     expected = tril_architecture(model.settings, model.obs_dim, model.num_actions);

@@ -30,6 +30,7 @@
 #include <string>
 #include <vector>
 
+#include "batchirl/core/settings.h"
 #include "batchirl/data/dataset.h"
 #include "batchirl/rl/feature_map.h"
 #include "batchirl/nn/adam.h"
@@ -44,8 +45,8 @@ enum class TransitionLoss {
   kGaussianNll,  // N(μ(s,a), diag(exp(log_std))²) NLL, summed over dimensions, batch mean; also
                  // trains log_std. Its scale differs from the MSE (sum vs mean over dimensions).
 };
-const char* transition_loss_name(TransitionLoss loss);  // "mse" / "gaussian_nll"
-TransitionLoss parse_transition_loss(const std::string& name);
+BATCHIRL_ENUM(TransitionLoss, {TransitionLoss::kMse, "mse"},
+              {TransitionLoss::kGaussianNll, "gaussian_nll"})
 
 struct TrilSettings {
   // Architecture (thesis Table 4.5.3: 2 hidden layers of 128, tanh; authors' dim_phi = 64).
@@ -72,6 +73,10 @@ struct TrilSettings {
 
 // Throws Error naming the field (e.g. "tril settings: lambda must be >= 0, got -1").
 void validate(const TrilSettings& settings);
+// quiet is recorded too: it is part of a run's configuration file (it changes no number).
+BATCHIRL_SETTINGS(TrilSettings, hidden, feature_dim, head_gain, lambda, transition_loss, adam,
+                  batch_size, max_iterations, eval_every, min_improvement, patience, stop_below,
+                  train_fraction, normalizer_clip, seed, quiet)
 
 struct TrilHistory {
   std::vector<int64_t> iterations;  // iteration of each evaluation (0 = before training)
@@ -176,8 +181,9 @@ class TrilPolicy : public Policy {
 //   kTrunkByAction ("trunk_by_action"):      (h+1)/2 in block a of F·|A| dims, zeros elsewhere
 //   kAuthors ("authors"):                    [h, onehot(a)]  (not in [0,1])
 enum class TrilFeatureMode { kTrunkOnehot, kTrunkByAction, kAuthors };
-const char* feature_mode_name(TrilFeatureMode mode);
-TrilFeatureMode parse_feature_mode(const std::string& name);  // Error listing the valid names
+BATCHIRL_ENUM(TrilFeatureMode, {TrilFeatureMode::kTrunkOnehot, "trunk_onehot"},
+              {TrilFeatureMode::kTrunkByAction, "trunk_by_action"},
+              {TrilFeatureMode::kAuthors, "authors"})
 
 class TrilFeatures : public FeatureMap {
  public:
@@ -199,11 +205,6 @@ class TrilFeatures : public FeatureMap {
   TrilFeatureMode mode_;
   int trunk_part_ = 0, obs_dim_ = 0, num_actions_ = 0, feature_dim_ = 0;
 };
-
-// Settings as JSON (all fields), and back; from_json names the bad field, and the result is
-// validated. Missing fields keep their defaults.
-nlohmann::json to_json(const TrilSettings& settings);
-TrilSettings tril_settings_from_json(const nlohmann::json& j, const std::string& where = "tril");
 
 // A model file (nn/model_io.h, float32) whose metadata is JSON {"kind": "tril", "obs_dim",
 // "num_actions", "settings", "history"}; the normaliser travels as the file's normaliser.

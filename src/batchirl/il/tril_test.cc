@@ -97,7 +97,7 @@ void check_objective_gradient(double lambda, TransitionLoss loss) {
   }
   const nn::Vector<double> grads = net.grads();
   nn::testing::expect_gradient(f, net.params().data(), grads.data(), net.num_params(),
-                               std::string("tril dθ ") + transition_loss_name(loss));
+                               std::string("tril dθ ") + enum_name(loss));
   if (lambda > 0) {
     // Every part receives gradient: trunk from both heads, and the transition head itself.
     const int trans = net.part("transition");
@@ -192,7 +192,7 @@ TEST(TrilTest, TransitionLossFallsOnLinearDynamics) {
     s.transition_loss = loss;
     const TrilModel model = train_tril(data, s);
     const auto& h = model.history;
-    SCOPED_TRACE(transition_loss_name(loss));
+    SCOPED_TRACE(enum_name(loss));
     ASSERT_TRUE(model.has_transition_head());
     if (loss == TransitionLoss::kMse) {
       EXPECT_LT(h.val_transition.back(), 0.1 * h.val_transition.front());
@@ -245,7 +245,7 @@ TEST(TrilFeaturesTest, BoundsAndDimensionsOfEachMode) {
     for (int a = 0; a < na; ++a) EXPECT_EQ(out(i, f + a), a == actions[i] ? 1.0 : 0.0);
   }
 
-  TrilFeatures by_action(model, parse_feature_mode("trunk_by_action"));
+  TrilFeatures by_action(model, parse_enum<TrilFeatureMode>("trunk_by_action", "mode"));
   EXPECT_EQ(by_action.dim(), f * na);
   by_action.features(obs, actions, out);
   ASSERT_EQ(out.cols(), f * na);
@@ -268,7 +268,7 @@ TEST(TrilFeaturesTest, BoundsAndDimensionsOfEachMode) {
   EXPECT_THROW(onehot.features(obs, actions, out), Error);
   EXPECT_THROW(onehot.features(obs.leftCols(2), std::vector<int32_t>(40, 0), out), Error);
   EXPECT_THROW(onehot.features(obs, std::vector<int32_t>(39, 0), out), Error);
-  EXPECT_THROW(parse_feature_mode("sigmoid"), Error);
+  EXPECT_THROW(parse_enum<TrilFeatureMode>("sigmoid", "mode"), Error);
 }
 
 // --- early stopping -------------------------------------------------------------------------
@@ -381,7 +381,7 @@ TEST(TrilTest, SaveLoadGivesIdenticalOutputs) {
   const TrilModel back = load_tril(path);
   EXPECT_EQ(back.network.params(), model.network.params());
   EXPECT_EQ(back.network.architecture(), model.network.architecture());
-  EXPECT_EQ(to_json(back.settings), to_json(model.settings));
+  EXPECT_EQ(settings_to_json(back.settings), settings_to_json(model.settings));
   EXPECT_EQ(back.obs_dim, 3);
   EXPECT_EQ(back.num_actions, 3);
   EXPECT_EQ(back.normalizer.mean, model.normalizer.mean);
@@ -460,19 +460,19 @@ TEST(TrilTest, BadSettingsAndDataRaiseErrorsNamingTheField) {
   expect_error_naming(
       [&] { TrilPolicy(model).probabilities(data.observations.leftCols(2), probs); }, "columns");
 
-  nlohmann::json j = to_json(TrilSettings{});
-  EXPECT_EQ(to_json(tril_settings_from_json(j)), j);
+  nlohmann::json j = settings_to_json(TrilSettings{});
+  EXPECT_EQ(settings_to_json(settings_from_json<TrilSettings>(j, "tril")), j);
   j["lamda"] = 1.0;
-  expect_error_naming([&] { tril_settings_from_json(j); }, "lamda");
-  j = to_json(TrilSettings{});
+  expect_error_naming([&] { settings_from_json<TrilSettings>(j, "tril"); }, "lamda");
+  j = settings_to_json(TrilSettings{});
   j["batch_size"] = "64";
-  expect_error_naming([&] { tril_settings_from_json(j); }, "batch_size");
-  j = to_json(TrilSettings{});
+  expect_error_naming([&] { settings_from_json<TrilSettings>(j, "tril"); }, "batch_size");
+  j = settings_to_json(TrilSettings{});
   j["lambda"] = -2;
-  expect_error_naming([&] { tril_settings_from_json(j); }, "lambda");
-  j = to_json(TrilSettings{});
+  expect_error_naming([&] { settings_from_json<TrilSettings>(j, "tril"); }, "lambda");
+  j = settings_to_json(TrilSettings{});
   j["transition_loss"] = "huber";
-  expect_error_naming([&] { tril_settings_from_json(j); }, "transition_loss");
+  expect_error_naming([&] { settings_from_json<TrilSettings>(j, "tril"); }, "transition_loss");
 }
 
 // --- CartPole with a hand policy --------------------------------------------------------------

@@ -43,7 +43,7 @@ BatchAlResult run_batch_al(const Eigen::VectorXd& mu_expert, std::shared_ptr<con
     mus.push_back(row.mu);
     result.policies.push_back(current);
 
-    if (settings.method == MaxMarginMethod::kExact) {
+    if (settings.max_margin == MaxMarginMethod::kExact) {
       irl::MaxMarginResult mm = irl::max_margin(mu_expert, mus);
       row.margin = mm.margin;
       row.w = mm.w;
@@ -113,38 +113,6 @@ BatchAlResult run_batch_al(const Eigen::VectorXd& mu_expert, std::shared_ptr<con
   }
   result.final_policy = result.policies[result.chosen];
   return result;
-}
-
-const char* to_string(FinalPolicy f) {
-  switch (f) {
-    case FinalPolicy::kBestIrl:
-      return "best_irl";
-    case FinalPolicy::kBest:
-      return "best";
-    case FinalPolicy::kMixture:
-      return "mixture";
-    case FinalPolicy::kLast:
-      return "last";
-  }
-  return "?";
-}
-
-FinalPolicy parse_final_policy(const std::string& name) {
-  for (FinalPolicy f :
-       {FinalPolicy::kBestIrl, FinalPolicy::kBest, FinalPolicy::kMixture, FinalPolicy::kLast}) {
-    if (name == to_string(f)) return f;
-  }
-  fail("final_policy: unknown value '{}' (expected best_irl, best, mixture or last)", name);
-}
-
-const char* to_string(MaxMarginMethod m) {
-  return m == MaxMarginMethod::kExact ? "exact" : "projection";
-}
-
-MaxMarginMethod parse_max_margin_method(const std::string& name) {
-  if (name == "exact") return MaxMarginMethod::kExact;
-  if (name == "projection") return MaxMarginMethod::kProjection;
-  fail("max_margin: unknown method '{}' (expected exact or projection)", name);
 }
 
 }  // namespace batchirl

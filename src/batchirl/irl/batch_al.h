@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "batchirl/core/settings.h"
 #include "batchirl/rl/policy.h"
 
 namespace batchirl {
@@ -35,9 +36,15 @@ struct BatchAlSettings {
   // Stop when the validation top-1 action match fell by more than this (absolute) from one
   // iteration to the next, for two consecutive iterations (thesis §4.5.2's second condition).
   double accuracy_drop = 0.05;
-  MaxMarginMethod method = MaxMarginMethod::kExact;
+  MaxMarginMethod max_margin = MaxMarginMethod::kExact;
   FinalPolicy final_policy = FinalPolicy::kBestIrl;
 };
+BATCHIRL_ENUM(MaxMarginMethod, {MaxMarginMethod::kExact, "exact"},
+              {MaxMarginMethod::kProjection, "projection"})
+BATCHIRL_ENUM(FinalPolicy, {FinalPolicy::kBestIrl, "best_irl"}, {FinalPolicy::kBest, "best"},
+              {FinalPolicy::kMixture, "mixture"}, {FinalPolicy::kLast, "last"})
+BATCHIRL_SETTINGS(BatchAlSettings, max_iterations, margin_tolerance, accuracy_drop, max_margin,
+                  final_policy)
 
 struct BatchAlStages {
   // μ^π (d values) for a candidate policy, e.g. by DSFN on the batch.
@@ -73,9 +80,5 @@ struct BatchAlResult {
 BatchAlResult run_batch_al(const Eigen::VectorXd& mu_expert, std::shared_ptr<const Policy> pi0,
                            const BatchAlStages& stages, const BatchAlSettings& settings = {});
 
-const char* to_string(FinalPolicy f);
-FinalPolicy parse_final_policy(const std::string& name);
-const char* to_string(MaxMarginMethod m);
-MaxMarginMethod parse_max_margin_method(const std::string& name);
 
 }  // namespace batchirl

@@ -129,7 +129,7 @@ TEST(BatchAlTest, FinalPolicyChoices) {
 TEST(BatchAlTest, ProjectionVariantAlsoReducesTheMargin) {
   World world{{v2(0, 0), v2(1, 0), v2(0, 1), v2(1, 1)}, {0.5, 0.6, 0.7, 0.8}};
   BatchAlSettings s;
-  s.method = MaxMarginMethod::kProjection;
+  s.max_margin = MaxMarginMethod::kProjection;
   s.margin_tolerance = 0.05;
   BatchAlResult r =
       run_batch_al(v2(0.5, 1.0), std::make_shared<TaggedPolicy>(0), world.stages(), s);
@@ -151,8 +151,8 @@ TEST(BatchAlTest, RejectsBadInput) {
   BatchAlStages bad = world.stages();
   bad.estimate_mu = [](const Policy&, int) { return Eigen::VectorXd::Zero(3).eval(); };
   EXPECT_THROW(run_batch_al(v2(1, 0), pi0, bad), Error);
-  EXPECT_THROW(parse_final_policy("nope"), Error);
-  EXPECT_THROW(parse_max_margin_method("nope"), Error);
+  EXPECT_THROW(parse_enum<FinalPolicy>("nope", "final_policy"), Error);
+  EXPECT_THROW(parse_enum<MaxMarginMethod>("nope", "max_margin"), Error);
 }
 
 }  // namespace

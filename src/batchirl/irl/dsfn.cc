@@ -148,13 +148,6 @@ void dsfn_td_targets(const RowMatrixF& phi, const RowMatrixF& next_probs,
   }
 }
 
-RowMatrixF episode_initial_observations(const Dataset& data) {
-  RowMatrixF out(data.num_episodes(), data.obs_dim());
-  for (int e = 0; e < data.num_episodes(); ++e)
-    out.row(e) = data.observations.row(data.episode_begin(e));
-  return out;
-}
-
 // --- DsfnModel ------------------------------------------------------------------------------
 
 DsfnModel::DsfnModel(nn::Network<float> network, nn::Normalizer normalizer, int num_actions,
@@ -181,41 +174,6 @@ RowMatrixD DsfnModel::mu_all(const RowMatrixF& obs) const {
   RowMatrixD out = network_.predict(0, x).cast<double>();
   out *= output_scale_;
   return out;
-}
-
-RowMatrixD DsfnModel::mu(const RowMatrixF& obs, std::span<const int32_t> actions) const {
-  require(static_cast<Eigen::Index>(actions.size()) == obs.rows(),
-          "dsfn model: {} actions for {} observations", actions.size(), obs.rows());
-  RowMatrixD all = mu_all(obs);
-  RowMatrixD out(obs.rows(), dim_);
-  for (Eigen::Index i = 0; i < obs.rows(); ++i) {
-    require(actions[i] >= 0 && actions[i] < num_actions_,
-            "dsfn model: actions[{}] = {} outside [0, {})", i, actions[i], num_actions_);
-    out.row(i) = all.row(i).segment(static_cast<Eigen::Index>(actions[i]) * dim_, dim_);
-  }
-  return out;
-}
-
-RowMatrixD DsfnModel::mu_state(const RowMatrixF& obs, const Policy& pi) const {
-  require(pi.num_actions() == num_actions_ && pi.obs_dim() == obs_dim(),
-          "dsfn model: policy \"{}\" ({} obs, {} actions) does not fit the model ({} obs, {} "
-          "actions)",
-          pi.name(), pi.obs_dim(), pi.num_actions(), obs_dim(), num_actions_);
-  RowMatrixD all = mu_all(obs);
-  RowMatrixF probs;
-  pi.probabilities(obs, probs);
-  require(probs.rows() == obs.rows() && probs.cols() == num_actions_ && probs.allFinite(),
-          "dsfn model: policy \"{}\" gave malformed or non-finite probabilities", pi.name());
-  RowMatrixD out = RowMatrixD::Zero(obs.rows(), dim_);
-  for (Eigen::Index i = 0; i < obs.rows(); ++i)
-    for (int a = 0; a < num_actions_; ++a)
-      out.row(i) += static_cast<double>(probs(i, a)) * all.row(i).segment(a * dim_, dim_);
-  return out;
-}
-
-Eigen::VectorXd DsfnModel::mu_of_policy(const RowMatrixF& initial_obs, const Policy& pi) const {
-  require(initial_obs.rows() > 0, "dsfn model: no initial observations");
-  return mu_state(initial_obs, pi).colwise().mean().transpose();
 }
 
 double DsfnModel::td_loss(const Dataset& data, const FeatureMap& phi, const Policy& pi) const {
@@ -338,21 +296,14 @@ DsfnModel Dsfn::fit(const Dataset& train, const Dataset& val, const FeatureMap& 
 
 DsfnEstimator::DsfnEstimator(const Dataset& train, const Dataset& val, const FeatureMap& phi,
                              DsfnSettings settings)
-    : train_(train), val_(val), phi_(phi), settings_(std::move(settings)) {
+    : MuEstimator(train, val), phi_(phi), settings_(std::move(settings)) {
   require(train.num_episodes() > 0 && val.num_episodes() > 0,
           "dsfn estimator: train ({} episodes) and validation ({} episodes) must be non-empty",
           train.num_episodes(), val.num_episodes());
-  require(train.obs_dim() == val.obs_dim(),
-          "dsfn estimator: train obs_dim {} differs from validation obs_dim {}", train.obs_dim(),
-          val.obs_dim());
-  RowMatrixF a = episode_initial_observations(train), b = episode_initial_observations(val);
-  initial_obs_.resize(a.rows() + b.rows(), a.cols());
-  initial_obs_ << a, b;
 }
 
-Eigen::VectorXd DsfnEstimator::estimate(const Policy& pi) {
-  last_ = Dsfn::fit(train_, val_, phi_, pi, settings_);
-  return last_.mu_of_policy(initial_obs_, pi);
+std::shared_ptr<const MuModel> DsfnEstimator::fit(const Policy& pi) {
+  return std::make_shared<DsfnModel>(Dsfn::fit(train_, validation_, phi_, pi, settings_));
 }
 
 }  // namespace batchirl::irl

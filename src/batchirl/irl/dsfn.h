@@ -15,8 +15,10 @@
 #include <string>
 #include <vector>
 
+#include "batchirl/core/settings.h"
 #include "batchirl/core/types.h"
 #include "batchirl/data/dataset.h"
+#include "batchirl/irl/mu_model.h"
 #include "batchirl/rl/feature_map.h"
 #include "batchirl/nn/adam.h"
 #include "batchirl/nn/model_io.h"
@@ -52,8 +54,10 @@ struct DsfnSettings {
   bool scale_by_one_minus_gamma = false;
   double grad_clip = 0.0;  // global-norm clipping of each gradient; 0 = none (thesis: none)
   uint64_t seed = 0;       // network initialisation and batch draws
-  bool quiet = true;       // false: progress line on stderr
+  bool quiet = true;       // false: progress line on stderr (set by the run, not recorded)
 };
+BATCHIRL_SETTINGS(DsfnSettings, hidden, head_gain, adam, batch_size, gamma, tau, max_iterations,
+                  delta, eval_every, scale_by_one_minus_gamma, grad_clip, seed)
 
 struct DsfnCheck {
   int64_t iteration = 0;
@@ -70,7 +74,7 @@ struct DsfnFitInfo {
 };
 
 // A fitted estimator μθ(s,·) for one policy π (inference only; const and thread-safe).
-class DsfnModel {
+class DsfnModel : public MuModel {
  public:
   DsfnModel() = default;
   // network: input obs_dim, one part of output num_actions·dim (the d-vector of action a in
@@ -79,10 +83,10 @@ class DsfnModel {
   DsfnModel(nn::Network<float> network, nn::Normalizer normalizer, int num_actions, int dim,
             double gamma, double output_scale);
 
-  int obs_dim() const { return network_.architecture().input_dim; }
-  int num_actions() const { return num_actions_; }
-  int dim() const { return dim_; }
-  double gamma() const { return gamma_; }
+  int obs_dim() const override { return network_.architecture().input_dim; }
+  int num_actions() const override { return num_actions_; }
+  int dim() const override { return dim_; }
+  double gamma() const override { return gamma_; }
   double output_scale() const { return output_scale_; }
   const nn::Network<float>& network() const { return network_; }
   const nn::Normalizer& normalizer() const { return normalizer_; }
@@ -90,13 +94,8 @@ class DsfnModel {
   void set_info(DsfnFitInfo info) { info_ = std::move(info); }
 
   // n × (num_actions·dim): μθ(s_i, a) for every action a, blocks as in the network's output.
-  RowMatrixD mu_all(const RowMatrixF& obs) const;
-  // n × dim: μθ(s_i, a_i). Error if an action is out of range or sizes disagree.
-  RowMatrixD mu(const RowMatrixF& obs, std::span<const int32_t> actions) const;
-  // n × dim: Σ_a π(a|s_i)·μθ(s_i, a).
-  RowMatrixD mu_state(const RowMatrixF& obs, const Policy& pi) const;
-  // μ^π: the mean over the rows of initial_obs (uniform weights) of Σ_a π(a|s0)·μθ(s0, a).
-  Eigen::VectorXd mu_of_policy(const RowMatrixF& initial_obs, const Policy& pi) const;
+  // mu, mu_state and mu_of_policy come from MuModel.
+  RowMatrixD mu_all(const RowMatrixF& obs) const override;
   // The TD loss of this model on a dataset, targets from the model itself (θ′ = θ): the
   // mean over transitions of ‖μθ(s,a) − φ(s,a) − γ(1−terminated)Σ_a′ π(a′|s′)μθ(s′,a′)‖².
   double td_loss(const Dataset& data, const FeatureMap& phi, const Policy& pi) const;
@@ -108,10 +107,6 @@ class DsfnModel {
   double gamma_ = 0.0, output_scale_ = 1.0;
   DsfnFitInfo info_;
 };
-
-// Every episode's first observation (E × obs_dim), the empirical start states for μ^π. For a
-// dataset of fragments these are the fragments' first states, which is all the data offers.
-RowMatrixF episode_initial_observations(const Dataset& data);
 
 // The TD targets of a batch in the network's head units (eq. 4.1, scaled by c):
 // y_b = phi_scale·φ_b + γ·(1 − terminated_b)·Σ_a′ next_probs(b,a′)·next_head(b, a′·d..a′·d+d).
@@ -130,31 +125,21 @@ class Dsfn {
                        const Policy& pi, const DsfnSettings& settings = {});
 };
 
-// The interface batch apprenticeship learning needs: μ^π of any policy from the fixed batch.
-class FeatureExpectationEstimator {
- public:
-  virtual ~FeatureExpectationEstimator() = default;
-  virtual Eigen::VectorXd estimate(const Policy& pi) = 0;
-};
-
-// DSFN behind that interface: one fit per call, read out over the first observations of every
-// train and validation episode. The last model fitted is kept for inspection.
-class DsfnEstimator : public FeatureExpectationEstimator {
+// DSFN behind the μ-model interface: one fit per call, read out over the first observations of
+// every train and validation episode (MuEstimator).
+class DsfnEstimator : public MuEstimator {
  public:
   // Keeps references: train, val and phi must outlive the estimator.
   DsfnEstimator(const Dataset& train, const Dataset& val, const FeatureMap& phi,
                 DsfnSettings settings = {});
-  Eigen::VectorXd estimate(const Policy& pi) override;
-  const DsfnModel& last_model() const { return last_; }
-  const RowMatrixF& initial_observations() const { return initial_obs_; }
+  std::shared_ptr<const MuModel> fit(const Policy& pi) override;
+  // The seed of the next fits (network initialisation and batches).
+  void set_seed(uint64_t seed) { settings_.seed = seed; }
+  const DsfnSettings& settings() const { return settings_; }
 
  private:
-  const Dataset& train_;
-  const Dataset& val_;
   const FeatureMap& phi_;
   DsfnSettings settings_;
-  RowMatrixF initial_obs_;
-  DsfnModel last_;
 };
 
 }  // namespace batchirl::irl

@@ -64,7 +64,7 @@ Eigen::VectorXd rollout_sum(Env& env, const Policy& pi, const FeatureMap& phi, i
 }  // namespace
 
 RowMatrixD episode_feature_sums(const Dataset& data, const FeatureMap& phi,
-                                const ExpertMuSettings& settings, const DsfnModel* model,
+                                const ExpertMuSettings& settings, const MuModel* model,
                                 const Policy* policy) {
   check_gamma(settings.gamma, "expert mu");
   require(data.num_episodes() > 0 && data.num_transitions() > 0, "expert mu: data is empty");
@@ -77,15 +77,15 @@ RowMatrixD episode_feature_sums(const Dataset& data, const FeatureMap& phi,
   const bool bootstrap = settings.mode == ExpertMuMode::kEmpiricalBootstrapped;
   if (bootstrap) {
     require(model != nullptr && policy != nullptr,
-            "expert mu: mode kEmpiricalBootstrapped needs a DSFN model and a policy");
+            "expert mu: mode kEmpiricalBootstrapped needs a mu model and a policy");
     require(model->dim() == phi.dim() && model->obs_dim() == data.obs_dim() &&
                 model->num_actions() == data.num_actions,
-            "expert mu: DSFN model ({} obs, {} actions, dim {}) does not fit the data/feature map "
+            "expert mu: mu model ({} obs, {} actions, dim {}) does not fit the data/feature map "
             "({} obs, {} actions, dim {})",
             model->obs_dim(), model->num_actions(), model->dim(), data.obs_dim(), data.num_actions,
             phi.dim());
     require(std::abs(model->gamma() - settings.gamma) < 1e-12,
-            "expert mu: DSFN model gamma {} differs from settings.gamma {}", model->gamma(),
+            "expert mu: mu model gamma {} differs from settings.gamma {}", model->gamma(),
             settings.gamma);
   }
   RowMatrixD features;
@@ -123,7 +123,7 @@ RowMatrixD episode_feature_sums(const Dataset& data, const FeatureMap& phi,
 
 Eigen::VectorXd expert_feature_expectations(const Dataset& data, const FeatureMap& phi,
                                             const ExpertMuSettings& settings,
-                                            const DsfnModel* model, const Policy* policy) {
+                                            const MuModel* model, const Policy* policy) {
   return episode_feature_sums(data, phi, settings, model, policy).colwise().mean().transpose();
 }
 

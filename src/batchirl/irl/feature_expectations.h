@@ -11,7 +11,8 @@
 #include "batchirl/core/types.h"
 #include "batchirl/data/dataset.h"
 #include "batchirl/env/env.h"
-#include "batchirl/irl/dsfn.h"
+#include "batchirl/core/settings.h"
+#include "batchirl/irl/mu_model.h"
 #include "batchirl/rl/feature_map.h"
 #include "batchirl/rl/policy.h"
 
@@ -23,11 +24,15 @@ enum class ExpertMuMode {
   // so for π ≈ π_E the two differ by ≈ γ^T·μ(s_T) (γ^200 ≈ 0.13 on CartPole-v0): a bias that
   // max-margin reads as a feature-expectation gap.
   kEmpirical,
-  // Adds γ^T·Σ_a π̂(a|s_T)·μθ(s_T,a) for every truncated (and not terminated) episode, from a
-  // DSFN model fitted for an estimate π̂ of the expert (e.g. TRIL's π0): μ_E then has the same
-  // infinite-horizon meaning as every DSFN μ^π. Terminated episodes are unchanged.
+  // Adds γ^T·Σ_a π̂(a|s_T)·μ(s_T,a) for every truncated (and not terminated) episode, from a
+  // μ-model (DSFN or LSTD-μ) fitted for an estimate π̂ of the expert (e.g. TRIL's π0): μ_E then
+  // has the same infinite-horizon meaning as every μ^π of that estimator. Terminated episodes are
+  // unchanged.
   kEmpiricalBootstrapped,
 };
+
+BATCHIRL_ENUM(ExpertMuMode, {ExpertMuMode::kEmpirical, "empirical"},
+              {ExpertMuMode::kEmpiricalBootstrapped, "empirical_bootstrapped"})
 
 struct ExpertMuSettings {
   double gamma = 0.99;
@@ -40,11 +45,11 @@ struct ExpertMuSettings {
 // disagree between data, phi, model and policy, gamma ∉ [0,1).
 RowMatrixD episode_feature_sums(const Dataset& data, const FeatureMap& phi,
                                 const ExpertMuSettings& settings = {},
-                                const DsfnModel* model = nullptr, const Policy* policy = nullptr);
+                                const MuModel* model = nullptr, const Policy* policy = nullptr);
 // μ_E: the mean of those rows, every episode weighted equally.
 Eigen::VectorXd expert_feature_expectations(const Dataset& data, const FeatureMap& phi,
                                             const ExpertMuSettings& settings = {},
-                                            const DsfnModel* model = nullptr,
+                                            const MuModel* model = nullptr,
                                             const Policy* policy = nullptr);
 
 struct MonteCarloSettings {

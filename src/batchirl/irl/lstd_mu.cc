@@ -11,16 +11,6 @@
 namespace batchirl::irl {
 namespace {
 
-void check_settings(const LstdMuSettings& s) {
-  require(s.gamma >= 0.0 && s.gamma < 1.0, "lstd-mu settings: gamma must be in [0, 1), got {}",
-          s.gamma);
-  require(std::isfinite(s.ridge) && s.ridge >= 0.0,
-          "lstd-mu settings: ridge must be finite and >= 0, got {}", s.ridge);
-  require(s.rank_tolerance > 0.0 && s.rank_tolerance < 1.0,
-          "lstd-mu settings: rank_tolerance must be in (0, 1), got {}", s.rank_tolerance);
-  require(s.chunk_rows >= 1, "lstd-mu settings: chunk_rows must be >= 1, got {}", s.chunk_rows);
-}
-
 void check_map(const FeatureMap& m, const Dataset& data, const char* which) {
   require(m.obs_dim() == data.obs_dim(),
           "lstd-mu: {} '{}' takes {} observation values, data has {}", which, m.name(), m.obs_dim(),
@@ -59,6 +49,17 @@ void expected_features(const FeatureMap& psi, const RowMatrixF& obs, const RowMa
 
 }  // namespace
 
+void validate(const LstdMuSettings& s) {
+  require(s.gamma >= 0.0 && s.gamma < 1.0, "lstd-mu settings: gamma must be in [0, 1), got {}",
+          s.gamma);
+  require(std::isfinite(s.ridge) && s.ridge >= 0.0,
+          "lstd-mu settings: ridge must be finite and >= 0, got {}", s.ridge);
+  require(s.rank_tolerance > 0.0 && s.rank_tolerance < 1.0,
+          "lstd-mu settings: rank_tolerance must be in (0, 1), got {}", s.rank_tolerance);
+  require(s.chunk_rows >= 1, "lstd-mu settings: chunk_rows must be >= 1, got {}", s.chunk_rows);
+}
+
+
 LstdMuModel::LstdMuModel(std::shared_ptr<const FeatureMap> psi, Eigen::MatrixXd xi, double gamma,
                          LstdMuFitInfo info)
     : psi_(std::move(psi)), xi_(std::move(xi)), gamma_(gamma), info_(info) {
@@ -84,24 +85,21 @@ RowMatrixD LstdMuModel::mu_all(const RowMatrixF& obs) const {
   return out;
 }
 
-Eigen::VectorXd LstdMuModel::mu_of_policy(const RowMatrixF& initial_obs, const Policy& pi) const {
-  require(initial_obs.rows() > 0, "lstd-mu: no initial observations to read mu out over");
-  require(pi.obs_dim() == obs_dim() && pi.num_actions() == num_actions(),
-          "lstd-mu: policy '{}' ({} obs, {} actions) does not fit the model ({} obs, {} actions)",
-          pi.name(), pi.obs_dim(), pi.num_actions(), obs_dim(), num_actions());
+RowMatrixD LstdMuModel::mu_state(const RowMatrixF& obs, const Policy& pi) const {
+  check_policy(pi, "lstd-mu");
   RowMatrixF probs;
-  pi.probabilities(initial_obs, probs);
-  require(probs.rows() == initial_obs.rows() && probs.cols() == num_actions() && probs.allFinite(),
+  pi.probabilities(obs, probs);
+  require(probs.rows() == obs.rows() && probs.cols() == num_actions() && probs.allFinite(),
           "lstd-mu: policy '{}' gave malformed probabilities", pi.name());
   RowMatrixD phi_bar;
-  expected_features(*psi_, initial_obs, probs, phi_bar);
-  return (phi_bar * xi_).colwise().mean().transpose();
+  expected_features(*psi_, obs, probs, phi_bar);
+  return phi_bar * xi_;
 }
 
 LstdMu::LstdMu(const Dataset& data, std::shared_ptr<const FeatureMap> phi,
                std::shared_ptr<const FeatureMap> psi, const LstdMuSettings& settings)
     : data_(data), phi_(std::move(phi)), psi_(psi ? std::move(psi) : phi_), settings_(settings) {
-  check_settings(settings_);
+  validate(settings_);
   require(phi_ != nullptr, "lstd-mu: no feature map phi");
   require(data_.num_transitions() > 0, "lstd-mu: the dataset is empty");
   require(data_.action_kind == ActionKind::kDiscrete,
@@ -229,66 +227,18 @@ RowMatrixF expert_next_action_probs(const Dataset& data, const Policy* fallback)
   return p;
 }
 
-Eigen::VectorXd expert_feature_expectations_lstd(const Dataset& data, const FeatureMap& phi,
-                                                 const LstdMuModel& model, const Policy& pi) {
-  require(model.dim() == phi.dim(), "expert mu (lstd): model has {} dimensions, phi has {}",
-          model.dim(), phi.dim());
-  ExpertMuSettings s{model.gamma(), ExpertMuMode::kEmpirical};
-  RowMatrixD sums = episode_feature_sums(data, phi, s);
-  std::vector<int> cut;
-  for (int e = 0; e < data.num_episodes(); ++e)
-    if (!data.terminated[static_cast<std::size_t>(data.episode_end(e) - 1)]) cut.push_back(e);
-  if (!cut.empty()) {
-    RowMatrixF last(static_cast<Eigen::Index>(cut.size()), data.obs_dim());
-    for (std::size_t k = 0; k < cut.size(); ++k)
-      last.row(static_cast<Eigen::Index>(k)) =
-          data.next_observations.row(data.episode_end(cut[k]) - 1);
-    RowMatrixF probs;
-    pi.probabilities(last, probs);
-    require(probs.rows() == last.rows() && probs.cols() == model.num_actions(),
-            "expert mu (lstd): policy '{}' gave malformed probabilities", pi.name());
-    const RowMatrixD all = model.mu_all(last);
-    const int d = model.dim();
-    for (std::size_t k = 0; k < cut.size(); ++k) {
-      const auto r = static_cast<Eigen::Index>(k);
-      Eigen::VectorXd tail = Eigen::VectorXd::Zero(d);
-      for (int a = 0; a < model.num_actions(); ++a)
-        tail += probs(r, a) * all.row(r).segment(static_cast<Eigen::Index>(a) * d, d).transpose();
-      const double discount =
-          std::pow(model.gamma(), static_cast<double>(data.episode_length(cut[k])));
-      sums.row(cut[k]) += discount * tail.transpose();
-    }
-  }
-  return sums.colwise().mean().transpose();
-}
-
 LstdMuEstimator::LstdMuEstimator(const Dataset& train, const Dataset& val,
                                  std::shared_ptr<const FeatureMap> phi,
                                  std::shared_ptr<const FeatureMap> psi,
                                  const LstdMuSettings& settings)
-    : lstd_(train, std::move(phi), std::move(psi), settings) {
-  const RowMatrixF a = episode_initial_observations(train);
-  if (val.num_transitions() == 0) {
-    initial_obs_ = a;
-  } else {
-    require(val.obs_dim() == train.obs_dim(),
-            "lstd-mu: validation data has {} observation values, "
-            "train has {}",
-            val.obs_dim(), train.obs_dim());
-    const RowMatrixF b = episode_initial_observations(val);
-    initial_obs_.resize(a.rows() + b.rows(), a.cols());
-    initial_obs_ << a, b;
-  }
-}
+    : MuEstimator(train, val), lstd_(train, std::move(phi), std::move(psi), settings) {}
 
-Eigen::VectorXd LstdMuEstimator::estimate(const Policy& pi) {
-  last_ = std::make_unique<LstdMuModel>(lstd_.fit(pi));
-  return last_->mu_of_policy(initial_obs_, pi);
+std::shared_ptr<const MuModel> LstdMuEstimator::fit(const Policy& pi) {
+  return std::make_shared<LstdMuModel>(lstd_.fit(pi));
 }
 
 const LstdMuModel& LstdMuEstimator::last_model() const {
-  require(last_ != nullptr, "lstd-mu estimator: no model fitted yet");
-  return *last_;
+  return static_cast<const LstdMuModel&>(MuEstimator::last_model());
 }
 
 }  // namespace batchirl::irl

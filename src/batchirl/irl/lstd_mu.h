@@ -17,9 +17,10 @@
 #include <memory>
 #include <span>
 
+#include "batchirl/core/settings.h"
 #include "batchirl/core/types.h"
 #include "batchirl/data/dataset.h"
-#include "batchirl/irl/dsfn.h"
+#include "batchirl/irl/mu_model.h"
 #include "batchirl/rl/feature_map.h"
 #include "batchirl/rl/policy.h"
 
@@ -32,6 +33,9 @@ struct LstdMuSettings {
   double rank_tolerance = 1e-10;
   int64_t chunk_rows = 4096;  // transitions per pass when accumulating the sums (bounds memory)
 };
+// Throws Error naming the field (gamma ∉ [0,1), ridge < 0, rank_tolerance ∉ (0,1), chunk_rows < 1).
+void validate(const LstdMuSettings& s);
+BATCHIRL_SETTINGS(LstdMuSettings, gamma, ridge, rank_tolerance, chunk_rows)
 
 struct LstdMuFitInfo {
   int64_t transitions = 0;
@@ -43,25 +47,25 @@ struct LstdMuFitInfo {
 };
 
 // μ(s,a) = ξᵀψ(s,a). Holds its basis ψ, so it is self-contained (const, thread-safe).
-class LstdMuModel {
+class LstdMuModel : public MuModel {
  public:
   LstdMuModel(std::shared_ptr<const FeatureMap> psi, Eigen::MatrixXd xi, double gamma,
               LstdMuFitInfo info);
-  int num_actions() const { return psi_->num_actions(); }
-  int obs_dim() const { return psi_->obs_dim(); }
-  int dim() const { return static_cast<int>(xi_.cols()); }  // d of φ
-  double gamma() const { return gamma_; }
+  int num_actions() const override { return psi_->num_actions(); }
+  int obs_dim() const override { return psi_->obs_dim(); }
+  int dim() const override { return static_cast<int>(xi_.cols()); }  // d of φ
+  double gamma() const override { return gamma_; }
   const Eigen::MatrixXd& xi() const { return xi_; }  // dim_psi × dim_phi
   const FeatureMap& psi() const { return *psi_; }
   const std::shared_ptr<const FeatureMap>& psi_ptr() const { return psi_; }
   const LstdMuFitInfo& info() const { return info_; }
 
-  // n × dim: μ(s_i, a_i).
-  RowMatrixD mu(const RowMatrixF& obs, std::span<const int32_t> actions) const;
-  // n × (num_actions·dim): μ(s_i, a) in block a (the DsfnModel::mu_all layout).
-  RowMatrixD mu_all(const RowMatrixF& obs) const;
-  // μ^π = mean over rows of initial_obs of Σ_a π(a|s0)·μ(s0,a).
-  Eigen::VectorXd mu_of_policy(const RowMatrixF& initial_obs, const Policy& pi) const;
+  // n × dim: μ(s_i, a_i) = ξᵀψ(s_i, a_i), straight from the basis.
+  RowMatrixD mu(const RowMatrixF& obs, std::span<const int32_t> actions) const override;
+  // n × (num_actions·dim): μ(s_i, a) in block a.
+  RowMatrixD mu_all(const RowMatrixF& obs) const override;
+  // (Σ_a π(a|s)ψ(s,a))ᵀξ: linear in ψ, so one product instead of |A|.
+  RowMatrixD mu_state(const RowMatrixF& obs, const Policy& pi) const override;
 
  private:
   std::shared_ptr<const FeatureMap> psi_;
@@ -104,30 +108,21 @@ class LstdMu {
 // episode is truncated and fallback is null, or on dimension mismatches.
 RowMatrixF expert_next_action_probs(const Dataset& data, const Policy* fallback);
 
-// μ_E with the infinite-horizon meaning of LSTD-μ's μ^π: the per-episode discounted sums from
-// each episode's own t = 0, plus γ^T·Σ_a π(a|s_T)μ(s_T,a) for every episode cut by truncation
-// (and not terminated), averaged over episodes. The LSTD-μ counterpart of
-// ExpertMuMode::kEmpiricalBootstrapped. model.gamma() is the γ used.
-Eigen::VectorXd expert_feature_expectations_lstd(const Dataset& data, const FeatureMap& phi,
-                                                 const LstdMuModel& model, const Policy& pi);
-
-// LSTD-μ behind the batch-AL interface, with the same data roles as DsfnEstimator: fitted on
+// LSTD-μ behind the μ-model interface, with the same data roles as DsfnEstimator: fitted on
 // `train`, read out over the first observations of every train and validation episode.
-class LstdMuEstimator : public FeatureExpectationEstimator {
+class LstdMuEstimator : public MuEstimator {
  public:
   // Keeps references to train and val.
   LstdMuEstimator(const Dataset& train, const Dataset& val, std::shared_ptr<const FeatureMap> phi,
                   std::shared_ptr<const FeatureMap> psi = nullptr,
                   const LstdMuSettings& settings = {});
-  Eigen::VectorXd estimate(const Policy& pi) override;
-  const LstdMuModel& last_model() const;  // Error before the first estimate
-  const RowMatrixF& initial_observations() const { return initial_obs_; }
+  std::shared_ptr<const MuModel> fit(const Policy& pi) override;
+  // The last model as an LSTD-μ model (its fit info); Error before the first estimate.
+  const LstdMuModel& last_model() const;
   const LstdMu& lstd() const { return lstd_; }
 
  private:
   LstdMu lstd_;
-  RowMatrixF initial_obs_;
-  std::unique_ptr<LstdMuModel> last_;
 };
 
 }  // namespace batchirl::irl

@@ -225,7 +225,11 @@ TEST(LstdMu, ExpertNextActionsRankDeficiencyFallbackAndBootstrappedExpertMu) {
   // μ_E with the LSTD tail equals the exact μ of (s0, right) averaged over the five starts.
   Eigen::VectorXd want = Eigen::VectorXd::Zero(10);
   for (int st = 0; st < 5; ++st) want += exact.row(2 * st + 1).transpose() / 5.0;
-  EXPECT_LT((expert_feature_expectations_lstd(data, *phi, m, right) - want).cwiseAbs().maxCoeff(),
+  EXPECT_LT((expert_feature_expectations(data, *phi, {0.9, ExpertMuMode::kEmpiricalBootstrapped}, &m,
+                                         &right) -
+             want)
+                .cwiseAbs()
+                .maxCoeff(),
             1e-9);
   // The plain empirical μ_E stops at the time limit and is short.
   const Eigen::VectorXd plain = expert_feature_expectations(data, *phi, {0.9});

@@ -11,16 +11,6 @@
 
 namespace batchirl::irl {
 
-const char* to_string(ScirlNonExpertMu m) {
-  return m == ScirlNonExpertMu::kHeuristic ? "heuristic" : "lstd";
-}
-
-ScirlNonExpertMu parse_scirl_non_expert_mu(const std::string& name) {
-  if (name == "heuristic") return ScirlNonExpertMu::kHeuristic;
-  if (name == "lstd") return ScirlNonExpertMu::kLstd;
-  fail("scirl: non_expert_mu: unknown value '{}' (expected heuristic or lstd)", name);
-}
-
 void validate(const ScirlSettings& s) {
   require(s.lstd.gamma >= 0.0 && s.lstd.gamma < 1.0,
           "scirl settings: lstd.gamma must be in [0, 1), got {}", s.lstd.gamma);
@@ -138,10 +128,10 @@ ClassifierResult train_structured_classifier(const RowMatrixD& mu_all,
   return r;
 }
 
-RowMatrixD scirl_training_mu(const LstdMuModel& model, const RowMatrixF& obs,
+RowMatrixD scirl_training_mu(const MuModel& model, const RowMatrixF& obs,
                              std::span<const int32_t> actions, const ScirlSettings& settings) {
   const int na = model.num_actions(), d = model.dim();
-  if (settings.non_expert == ScirlNonExpertMu::kLstd) return model.mu_all(obs);
+  if (settings.non_expert_mu == ScirlNonExpertMu::kLstd) return model.mu_all(obs);
   const RowMatrixD expert = model.mu(obs, actions);
   const double gamma = settings.lstd.gamma;
   RowMatrixD out(obs.rows(), static_cast<Eigen::Index>(na) * d);

@@ -32,12 +32,12 @@ enum class ScirlNonExpertMu {
   kHeuristic,  // γ·μ(s_i,a_i) (Klein; the thesis's SCIRL)
   kLstd,       // the LSTD-μ model's ξᵀψ(s_i,a), the same μ the decision rule uses
 };
-const char* to_string(ScirlNonExpertMu m);  // "heuristic" / "lstd"
-ScirlNonExpertMu parse_scirl_non_expert_mu(const std::string& name);
+BATCHIRL_ENUM(ScirlNonExpertMu, {ScirlNonExpertMu::kHeuristic, "heuristic"},
+              {ScirlNonExpertMu::kLstd, "lstd"})
 
 struct ScirlSettings {
   LstdMuSettings lstd;  // γ (also the heuristic's factor), ridge ε = 0.01
-  ScirlNonExpertMu non_expert = ScirlNonExpertMu::kHeuristic;
+  ScirlNonExpertMu non_expert_mu = ScirlNonExpertMu::kHeuristic;
   double margin = 1.0;   // L(a_i, a) for a ≠ a_i
   int iterations = 100;  // subgradient steps (Klein: 40 with a stop at ‖g‖ < 0.1; J is cheap)
   double step = 3.0;     // α_t = step / (t + 1), t = 1, 2, ... (Klein)
@@ -51,6 +51,8 @@ struct ScirlSettings {
 
 // Throws Error naming the field.
 void validate(const ScirlSettings& s);
+// lstd and seed are not read from a settings table: the run sets them (its LSTD-μ, its seed).
+BATCHIRL_SETTINGS(ScirlSettings, non_expert_mu, margin, iterations, step, l2, max_samples)
 
 // The decision rule argmax_a vᵀψ(s,a) (v = ξw), one-hot probabilities (ties to the lowest action);
 // action_scores are the scores vᵀψ(s,a).
@@ -90,8 +92,8 @@ ClassifierResult train_structured_classifier(const RowMatrixD& mu_all,
                                              const ScirlSettings& settings);
 
 // The classifier's training features: block a of row i = μ(s_i,a) — model's μ(s_i,a_i) for the
-// label, and the heuristic or the model for the others (settings.non_expert).
-RowMatrixD scirl_training_mu(const LstdMuModel& model, const RowMatrixF& obs,
+// label, and the heuristic or the model for the others (settings.non_expert_mu).
+RowMatrixD scirl_training_mu(const MuModel& model, const RowMatrixF& obs,
                              std::span<const int32_t> actions, const ScirlSettings& settings);
 
 struct ScirlResult {

@@ -75,11 +75,11 @@ TEST(Scirl, SeparableLineTheClassifierReproducesTheExpert) {
   for (ScirlNonExpertMu mode : {ScirlNonExpertMu::kHeuristic, ScirlNonExpertMu::kLstd}) {
     ScirlSettings s;
     s.lstd.gamma = 0.9;
-    s.non_expert = mode;
+    s.non_expert_mu = mode;
     ScirlResult r = scirl(data, phi, nullptr, nullptr, s);  // every episode terminates
     EXPECT_EQ(r.samples, data.num_transitions());
-    EXPECT_DOUBLE_EQ(top_k_match(*r.policy, data, 1), 1.0) << to_string(mode);
-    EXPECT_DOUBLE_EQ(top_k_match(*r.policy, test, 1), 1.0) << to_string(mode);
+    EXPECT_DOUBLE_EQ(top_k_match(*r.policy, data, 1), 1.0) << enum_name(mode);
+    EXPECT_DOUBLE_EQ(top_k_match(*r.policy, test, 1), 1.0) << enum_name(mode);
     EXPECT_DOUBLE_EQ(r.train_match, 1.0);
     EXPECT_LT(r.classifier.objective, r.classifier.objectives[0]);
     EXPECT_DOUBLE_EQ(r.classifier.objectives[0], 1.0);  // J(0) = the margin
@@ -123,7 +123,7 @@ TEST(Scirl, HeuristicTrainingFeatures) {
     EXPECT_LT((heur.row(i).segment(4 * (1 - a), 4) - 0.8 * expert.row(i)).cwiseAbs().maxCoeff(),
               1e-15);
   }
-  s.non_expert = ScirlNonExpertMu::kLstd;
+  s.non_expert_mu = ScirlNonExpertMu::kLstd;
   EXPECT_EQ(scirl_training_mu(m, data.observations, data.actions, s), m.mu_all(data.observations));
 }
 
@@ -177,9 +177,9 @@ TEST(Scirl, ChainExpertGoingRightIsReproducedAndSubsampled) {
   auto phi = std::make_shared<TabularFeatures>(c.n, 2);
   for (ScirlNonExpertMu mode : {ScirlNonExpertMu::kHeuristic, ScirlNonExpertMu::kLstd}) {
     ScirlSettings s;
-    s.non_expert = mode;
+    s.non_expert_mu = mode;
     ScirlResult r = scirl(data, phi, nullptr, nullptr, s);
-    EXPECT_DOUBLE_EQ(top_k_match(*r.policy, data, 1), 1.0) << to_string(mode);
+    EXPECT_DOUBLE_EQ(top_k_match(*r.policy, data, 1), 1.0) << enum_name(mode);
   }
   ScirlSettings s;
   s.max_samples = 7;
@@ -204,8 +204,8 @@ TEST(Scirl, BadInputGetsErrors) {
   s = {};
   s.max_samples = 0;
   EXPECT_THROW(validate(s), Error);
-  EXPECT_THROW(parse_scirl_non_expert_mu("guess"), Error);
-  EXPECT_EQ(parse_scirl_non_expert_mu("lstd"), ScirlNonExpertMu::kLstd);
+  EXPECT_THROW(parse_enum<ScirlNonExpertMu>("guess", "non_expert_mu"), Error);
+  EXPECT_EQ(parse_enum<ScirlNonExpertMu>("lstd", "non_expert_mu"), ScirlNonExpertMu::kLstd);
   // Truncated episodes need a fallback policy for the missing next action.
   Dataset cut = data;
   cut.terminated.back() = 0;

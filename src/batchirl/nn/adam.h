@@ -4,6 +4,7 @@
 
 #include <cstdint>
 
+#include "batchirl/core/settings.h"
 #include "batchirl/nn/tensor.h"
 
 namespace batchirl::nn {
@@ -19,6 +20,7 @@ struct AdamSettings {
   // v/(1−β2^t). They differ only by where eps sits (eps_tf = eps_paper·sqrt(1−β2^t)).
   bool tf_epsilon = true;
 };
+BATCHIRL_SETTINGS(AdamSettings, lr, beta1, beta2, eps, tf_epsilon)
 
 template <typename T>
 class Adam {

@@ -1,0 +1,25 @@
+#include "batchirl/methods/bc_method.h"
+
+#include "batchirl/methods/stages.h"
+
+namespace batchirl {
+
+MethodResult run_bc(const MethodContext& ctx) {
+  Pi0 pi0 = pi0_stage(ctx, /*bc=*/true);
+  MethodResult r;
+  r.final_policy = pi0.policy;
+  r.final_policy_record = {{"kind", "file"}, {"path", pi0.file}};
+  return r;
+}
+
+namespace {
+const bool registered = register_method({
+    .name = kBcMethod,
+    .summary = "behaviour cloning (the TRIL network with λ = 0)",
+    // config.toml records the λ that ran.
+    .configure = [](IrlConfig& c) { c.tril.lambda = 0.0; },
+    .run = run_bc,
+});
+}  // namespace
+
+}  // namespace batchirl

@@ -1,0 +1,40 @@
+#include "batchirl/methods/bc_method.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+#include "batchirl/core/atomic_file.h"
+#include "batchirl/core/error.h"
+#include "batchirl/data/split.h"
+#include "batchirl/eval/action_match.h"
+#include "batchirl/exp/irl_pipeline.h"
+#include "batchirl/methods/test_util.h"
+
+namespace batchirl {
+namespace {
+namespace fs = std::filesystem;
+using nlohmann::json;
+using test_util::baseline_config;
+using test_util::fresh_dir;
+using test_util::json_vector;
+using test_util::small_config;
+Dataset demos(int n) { return test_util::lean_demos(n); }
+
+TEST(BcMethod, IsTrilWithoutTransitionHeadAndRecordsLambdaZero) {
+  Dataset data = demos(3);
+  IrlConfig c = small_config();
+  c.method = "bc";
+  fs::path b = fresh_dir("bc");
+  run_irl(data, "x", c, b);
+  il::TrilModel bc = il::load_tril(b / "tril.h5");
+  EXPECT_FALSE(bc.has_transition_head());
+  EXPECT_EQ(load_irl_config(b / "config.toml").tril.lambda, 0.0);
+  json result = json::parse(read_text_file(b / "result.json"));
+  EXPECT_EQ(result["final_policy"]["path"], "tril.h5");
+  EXPECT_EQ(result["stop_reason"], "n/a");
+  fs::remove_all(b);
+}
+
+}  // namespace
+}  // namespace batchirl

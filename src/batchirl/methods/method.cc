@@ -1,0 +1,161 @@
+#include "batchirl/methods/method.h"
+
+#include <algorithm>
+
+#include "batchirl/core/atomic_file.h"
+#include "batchirl/core/error.h"
+#include "batchirl/il/tril.h"
+#include "batchirl/nn/model_io.h"
+#include "batchirl/rl/double_dqn.h"
+
+namespace batchirl {
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+// Function-local so that registration from other translation units' static initialisers is
+// safe whatever their order.
+std::vector<MethodSpec>& table() {
+  static std::vector<MethodSpec> methods;
+  return methods;
+}
+
+json parse_json_file(const fs::path& path) {
+  try {
+    return json::parse(read_text_file(path));
+  } catch (const json::exception& e) {
+    fail("{}: not valid JSON: {}", path.string(), e.what());
+  }
+}
+
+}  // namespace
+
+void RunLog::write(const std::string& line) {
+  out_ << line << "\n";
+  out_.flush();
+  if (!quiet_) fmt::print(stderr, "{}\n", line);
+}
+
+double MethodContext::elapsed_seconds() const {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+}
+
+const json& MethodContext::own_table() const {
+  static const json empty = json::object();
+  const MethodSpec& spec = find_method(config.method);
+  if (!spec.settings || !config.method_tables.contains(spec.settings->table)) return empty;
+  return config.method_tables.at(spec.settings->table);
+}
+
+bool register_method(MethodSpec spec) {
+  require(!spec.name.empty() && spec.run, "register_method: a method needs a name and a run");
+  for (const MethodSpec& m : table())
+    require(m.name != spec.name, "register_method: '{}' is registered twice", spec.name);
+  table().push_back(std::move(spec));
+  return true;
+}
+
+const MethodSpec& find_method(const std::string& name) {
+  for (const MethodSpec& m : table())
+    if (m.name == name) return m;
+  fail("method: unknown method '{}' (expected {})", name, method_names_text());
+}
+
+std::vector<std::string> method_names() {
+  std::vector<std::string> names;
+  for (const MethodSpec& m : table()) names.push_back(m.name);
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
+std::string method_names_text() {
+  const std::vector<std::string> names = method_names();
+  std::string out;
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    if (i > 0) out += i + 1 == names.size() ? " or " : ", ";
+    out += names[i];
+  }
+  return out;
+}
+
+json default_method_tables() {
+  json tables = json::object();
+  for (const MethodSpec& m : table())
+    if (m.settings) tables[m.settings->table] = m.settings->defaults();
+  return tables;
+}
+
+json bind_method_table(const std::string& name, const json& value, const std::string& where) {
+  for (const MethodSpec& m : table())
+    if (m.settings && m.settings->table == name)
+      return m.settings->bind(value, where + (where.find(':') == std::string::npos ? ": " : ".") +
+                                         name);
+  fail("{}: unknown key '{}'", where, name);
+}
+
+std::shared_ptr<const Policy> load_policy_file(const fs::path& path) {
+  if (path.extension() == ".json") {
+    const json j = parse_json_file(path);
+    const std::string kind = j.is_object() ? j.value("kind", "") : "";
+    for (const MethodSpec& m : table()) {
+      auto it = m.policy_files.find(kind);
+      if (it != m.policy_files.end()) return it->second(j, path);
+    }
+    fail("{}: kind: unknown policy kind '{}'", path.string(), kind);
+  }
+  nn::LoadedModel<float> loaded = nn::load_model<float>(path);
+  std::string kind;
+  json meta;
+  try {
+    meta = json::parse(loaded.extras.metadata);
+    if (meta.is_object()) kind = meta.value("kind", "");
+  } catch (const json::exception&) {
+  }
+  if (kind == "tril") return std::make_shared<il::TrilPolicy>(il::load_tril(path));
+  if (kind == "dqn" && meta.contains("behavior")) {
+    // An offline-DQN policy restricted to its behaviour model's support.
+    require(meta["behavior"].is_string() && meta.value("bcq_threshold", 0.0) > 0,
+            "{}: metadata: behavior / bcq_threshold malformed", path.string());
+    auto behavior = load_policy_file(path.parent_path() / meta["behavior"].get<std::string>());
+    return std::make_shared<rl::SupportConstrainedPolicy>(rl::QPolicy::load(path), behavior,
+                                                          meta.value("bcq_threshold", 0.0));
+  }
+  // Q-networks (experts, IRL policies) carry kind "dqn" or no kind at all.
+  return rl::QPolicy::load(path);
+}
+
+std::shared_ptr<const Policy> load_run_policy(const fs::path& run_dir) {
+  const fs::path result_path = run_dir / "result.json";
+  require(fs::exists(result_path), "{}: no result.json (not a finished batchirl irl run)",
+          run_dir.string());
+  const json result = parse_json_file(result_path);
+  const std::string where = result_path.string();
+  require(result.contains("final_policy") && result["final_policy"].is_object(),
+          "{}: final_policy: missing", where);
+  const json& fp = result["final_policy"];
+  const std::string kind = fp.value("kind", "");
+  if (kind == "file") {
+    require(fp.contains("path") && fp["path"].is_string(), "{}: final_policy.path: missing",
+            where);
+    return load_policy_file(run_dir / fp["path"].get<std::string>());
+  }
+  if (kind == "mixture") {
+    std::vector<std::shared_ptr<const Policy>> components;
+    try {
+      for (const auto& p : fp.at("paths"))
+        components.push_back(load_policy_file(run_dir / p.get<std::string>()));
+      return std::make_shared<MixturePolicy>(components,
+                                             fp.at("weights").get<std::vector<double>>());
+    } catch (const json::exception&) {
+      fail("{}: final_policy: paths / weights malformed", where);
+    }
+  }
+  for (const MethodSpec& m : table()) {
+    auto it = m.policy_records.find(kind);
+    if (it != m.policy_records.end()) return it->second(fp, run_dir, where);
+  }
+  fail("{}: final_policy.kind: unknown '{}'", where, kind);
+}
+
+}  // namespace batchirl

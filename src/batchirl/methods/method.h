@@ -1,0 +1,132 @@
+// The method registry: every batch method (bc, tril, tril+dsfn, lstd-mu, scirl, random, and each
+// later one) is one header/source/test trio in methods/ that registers itself here with its name,
+// its settings and its run function. The pipeline (exp/irl_pipeline.h), the CLI's --method, the
+// experiment grids and load_policy_file all read this one table, so adding a method touches no
+// other file (docs/adding-a-method.md).
+//
+// A method sees the run through MethodContext (the dataset, its train/validation split, the run's
+// settings, the run directory and log) and returns a MethodResult (the final policy, how a run
+// directory names it, and what it adds to result.json). It must not create an environment.
+#pragma once
+
+#include <fmt/format.h>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <map>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "batchirl/core/settings.h"
+#include "batchirl/data/dataset.h"
+#include "batchirl/data/split.h"
+#include "batchirl/methods/run_settings.h"
+#include "batchirl/rl/policy.h"
+
+namespace batchirl {
+
+// Appends one line to the run's log.txt and, unless quiet, to stderr.
+class RunLog {
+ public:
+  RunLog(const std::filesystem::path& path, bool quiet) : out_(path, std::ios::app), quiet_(quiet) {}
+  template <typename... Args>
+  void operator()(fmt::format_string<Args...> format, Args&&... args) {
+    write(fmt::format(format, std::forward<Args>(args)...));
+  }
+  void write(const std::string& line);
+
+ private:
+  std::ofstream out_;
+  bool quiet_;
+};
+
+struct MethodContext {
+  const Dataset& data;              // the whole dataset
+  const std::string& data_path;     // as given, for messages
+  const Split& split;               // train / validation episodes (the run's split)
+  const IrlConfig& config;          // the run's settings, as recorded in config.toml
+  const std::filesystem::path& out_dir;  // the run directory (policies/ exists)
+  RunLog& log;
+  bool resume = false;  // reuse what a killed run in out_dir finished (see methods/stages.h)
+  std::chrono::steady_clock::time_point started = std::chrono::steady_clock::now();
+
+  double elapsed_seconds() const;  // since the run started
+  // The method's own settings table (MethodSpec::settings), complete with defaults.
+  const nlohmann::json& own_table() const;
+};
+
+struct MethodResult {
+  std::shared_ptr<const Policy> final_policy;
+  // result.json's "final_policy": {"kind": "file", "path": ...}, {"kind": "mixture", ...} or a
+  // kind the method registers (MethodSpec::policy_records).
+  nlohmann::json final_policy_record;
+  std::string stop_reason = "n/a";  // the IRL loop's, or n/a for a method without a loop
+  int chosen = 0;                   // index of the returned policy (-1 = mixture)
+  int iterations = 0;               // IRL policies found (π_1..π_n)
+  nlohmann::json extra = nlohmann::json::object();  // merged into result.json
+};
+
+// A method's own settings table, type-erased: its defaults and a binder that checks a table
+// (unknown keys, types, validate) and returns it complete. Build it with method_settings<T>().
+struct MethodSettingsTable {
+  std::string table;  // TOML table name, e.g. "iq_learn"
+  std::function<nlohmann::json()> defaults;
+  std::function<nlohmann::json(const nlohmann::json&, const std::string& where)> bind;
+};
+
+template <typename T>
+MethodSettingsTable method_settings(std::string table) {
+  return {std::move(table), [] { return settings_to_json(T{}); },
+          [](const nlohmann::json& j, const std::string& where) {
+            return settings_to_json(settings_from_json<T>(j, where));
+          }};
+}
+
+// Reads a policy back from a run directory, for a final_policy record kind a method writes.
+using PolicyRecordLoader = std::function<std::shared_ptr<const Policy>(
+    const nlohmann::json& record, const std::filesystem::path& run_dir, const std::string& where)>;
+// Reads a policy file of a kind a method writes as JSON ({"kind": ...} at its top).
+using PolicyFileLoader = std::function<std::shared_ptr<const Policy>(
+    const nlohmann::json& file, const std::filesystem::path& path)>;
+
+struct MethodSpec {
+  std::string name{};     // --method value, e.g. "tril+dsfn"
+  std::string summary{};  // one line for --help and docs
+  // Discrete-action methods reject a Box dataset with a one-line error before any work.
+  bool discrete_only = true;
+  std::optional<MethodSettingsTable> settings{};  // the method's own table, if any
+  // Adjusts the settings as run (what config.toml records), e.g. bc records λ = 0; may be empty.
+  std::function<void(IrlConfig&)> configure{};
+  // Checks that need the dataset but no training (e.g. an env id a basis must know); may be empty.
+  std::function<void(const IrlConfig&, const Dataset&, const std::string& data_path)> check{};
+  std::function<MethodResult(const MethodContext&)> run{};
+  std::map<std::string, PolicyRecordLoader> policy_records{};  // final_policy kinds
+  std::map<std::string, PolicyFileLoader> policy_files{};      // JSON policy file kinds
+};
+
+// Adds a method to the table (from a static initializer in the method's .cc); Error if the name
+// is taken. Returns true so it can initialise a namespace-scope constant.
+bool register_method(MethodSpec spec);
+// The method of that name; Error naming the known methods otherwise.
+const MethodSpec& find_method(const std::string& name);
+// Every registered name, sorted.
+std::vector<std::string> method_names();
+// "a, b or c", for messages and --help.
+std::string method_names_text();
+
+// Binds table `table` of a run configuration through the method that declared it.
+nlohmann::json bind_method_table(const std::string& table, const nlohmann::json& value,
+                                 const std::string& where);
+
+// Any policy file batchirl writes: a model file (TRIL/BC, or a Q-network, support-constrained
+// when its metadata names a behaviour model), or a JSON policy of a kind a method registered.
+std::shared_ptr<const Policy> load_policy_file(const std::filesystem::path& path);
+// The policy a finished run directory returns (result.json's "final_policy").
+std::shared_ptr<const Policy> load_run_policy(const std::filesystem::path& run_dir);
+
+}  // namespace batchirl

@@ -1,0 +1,38 @@
+#include "batchirl/methods/random_method.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+#include "batchirl/core/atomic_file.h"
+#include "batchirl/core/error.h"
+#include "batchirl/data/split.h"
+#include "batchirl/eval/action_match.h"
+#include "batchirl/exp/irl_pipeline.h"
+#include "batchirl/methods/test_util.h"
+
+namespace batchirl {
+namespace {
+namespace fs = std::filesystem;
+using nlohmann::json;
+using test_util::baseline_config;
+using test_util::fresh_dir;
+using test_util::json_vector;
+using test_util::small_config;
+Dataset demos(int n) { return test_util::lean_demos(n); }
+
+TEST(RandomMethod, RandomBaselineTrainsNothing) {
+  Dataset data = demos(3);
+  fs::path out = fresh_dir("random");
+  IrlRunSummary s = run_irl(data, "lean-3", baseline_config("random"), out);
+  EXPECT_FALSE(fs::exists(out / "tril.h5"));
+  EXPECT_TRUE(fs::exists(out / "result.json"));
+  auto policy = load_run_policy(out);
+  EXPECT_EQ(policy->name(), "random");
+  Split split = split_episodes(data, {0.7, 0});
+  EXPECT_DOUBLE_EQ(top_k_match(*policy, split.validation, 1), s.validation_top1);
+  fs::remove_all(out);
+}
+
+}  // namespace
+}  // namespace batchirl

@@ -1,0 +1,80 @@
+#include "batchirl/methods/run_settings.h"
+
+#include "batchirl/core/error.h"
+#include "batchirl/core/toml_json.h"
+#include "batchirl/methods/method.h"
+
+namespace batchirl {
+namespace {
+
+// The top-level keys of the run table (the stage tables included), for the unknown-key check;
+// method tables are checked against the registry.
+constexpr const char* kRunKeys[] = {"method",   "seed", "train_fraction", "features",
+                                    "expert_mu", "quiet", "tril",          "dsfn",
+                                    "dqn",       "al",    "baseline"};
+
+}  // namespace
+
+void validate(const BaselineConfig& b) {
+  require(b.features == "basis" || b.features == "tril",
+          "features: unknown value '{}' (expected basis or tril)", b.features);
+  require(b.pi0 == "bc" || b.pi0 == "tril", "pi0: unknown value '{}' (expected bc or tril)",
+          b.pi0);
+}
+
+rl::DqnSettings IrlConfig::default_offline_dqn() {
+  rl::DqnSettings s;
+  s.quiet = true;
+  // Support constraint on TRIL's π0 (discrete BCQ's threshold 0.3): see DqnSettings::bcq_threshold.
+  s.bcq_threshold = 0.3;
+  return s;
+}
+
+void validate(const IrlConfig& c) {
+  find_method(c.method);  // Error listing the registered methods
+  require(c.train_fraction > 0 && c.train_fraction < 1,
+          "train_fraction: must be in (0, 1), got {}", c.train_fraction);
+  require(c.tril.lambda >= 0, "tril.lambda: must be >= 0, got {}", c.tril.lambda);
+}
+
+nlohmann::json to_json_value(const IrlConfig& c) {
+  nlohmann::json j = {{"method", c.method},
+                      {"seed", c.seed},
+                      {"train_fraction", c.train_fraction},
+                      {"features", c.features},
+                      {"expert_mu", c.expert_mu},
+                      {"quiet", c.quiet},
+                      {"tril", c.tril},
+                      {"dsfn", c.dsfn},
+                      {"dqn", c.dqn},
+                      {"al", c.al},
+                      {"baseline", c.baseline}};
+  for (const auto& [table, value] : c.method_tables.items()) j[table] = value;
+  return j;
+}
+
+IrlConfig irl_config_from_json(const nlohmann::json& j, const std::string& where) {
+  require(j.is_object(), "{}: must be a table", where);
+  IrlConfig c;
+  nlohmann::json stage = nlohmann::json::object();
+  for (const auto& [key, value] : j.items()) {
+    bool run_key = false;
+    for (const char* k : kRunKeys) run_key = run_key || key == k;
+    if (run_key) {
+      stage[key] = value;
+    } else if (c.method_tables.contains(key)) {
+      c.method_tables[key] = bind_method_table(key, value, where);
+    } else {
+      fail("{}: unknown key '{}'", where, key);
+    }
+  }
+  // The stage tables bind themselves (core/settings.h): each names the bad key and its path.
+  c = settings_from_json<IrlConfig>(stage, where, std::move(c));
+  return c;
+}
+
+IrlConfig load_irl_config(const std::filesystem::path& toml_path) {
+  return irl_config_from_json(load_toml_as_json(toml_path), toml_path.string());
+}
+
+}  // namespace batchirl

@@ -1,0 +1,89 @@
+// The settings of one batch-IRL run (`batchirl irl`, one grid cell): which method, the run's seed
+// and split, and one table per stage. The tables are by stage, not by method, so that one grid
+// [irl] table serves every method of the grid and a run directory's config.toml reads the same
+// whatever the method: [tril] TRIL/BC (π0 and φ), [dsfn] DSFN, [dqn] the offline solver, [al]
+// the apprenticeship loop, [baseline] LSTD-μ and SCIRL. A method that needs settings of its own
+// declares its own table in the method registry (methods/method.h) instead of adding one here.
+#pragma once
+
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "batchirl/core/settings.h"
+#include "batchirl/il/tril.h"
+#include "batchirl/irl/batch_al.h"
+#include "batchirl/irl/dsfn.h"
+#include "batchirl/irl/feature_expectations.h"
+#include "batchirl/irl/lstd_mu.h"
+#include "batchirl/irl/scirl.h"
+#include "batchirl/rl/double_dqn.h"
+
+namespace batchirl {
+
+// Every registered method's own table with its defaults, by table name (methods/method.cc).
+nlohmann::json default_method_tables();
+
+namespace rl {
+// Bridge until DqnSettings declares BATCHIRL_SETTINGS itself (the Double DQN split).
+inline void to_json(nlohmann::json& j, const DqnSettings& s) { j = to_json(s); }
+inline void from_json(const nlohmann::json& j, DqnSettings& s) {
+  s = dqn_settings_from_json(j, s, settings_detail::current_path());
+}
+}  // namespace rl
+
+// Settings of the lstd-mu and scirl baselines (the [baseline] table).
+struct BaselineConfig {
+  // "basis" (default): the hand-made basis of irl/basis_feature_map.h for the dataset's env_id,
+  // fitted on states drawn uniformly from its observation box with the run's seed, as the thesis
+  // ran the control tasks (no TRIL warm start). "tril": TRIL's φ (IrlConfig::features mode), the
+  // thesis's warm start for the sepsis study.
+  std::string features = "basis";
+  // π0 of the loop, which is also the offline DQN's behaviour model (support constraint) and
+  // SCIRL's stand-in for the expert's next action at truncated episode ends: "bc" (default;
+  // behaviour cloning, so the baselines use nothing of TRIL) or "tril" (the authors' code).
+  std::string pi0 = "bc";
+  irl::LstdMuSettings lstd;  // γ 0.99, ε 0.01; also SCIRL's LSTD-μ (scirl.lstd is ignored)
+  irl::ScirlSettings scirl;  // classifier settings; seed set from the run's seed
+};
+void validate(const BaselineConfig& b);
+BATCHIRL_SETTINGS(BaselineConfig, features, pi0, lstd, scirl)
+
+struct IrlConfig {
+  std::string method = "tril+dsfn";  // a name in the method registry (methods/method.h)
+  uint64_t seed = 0;                 // every stage's seed derives from it (see the methods)
+  double train_fraction = 0.7;       // thesis: 70/30 split by whole episodes
+  il::TrilFeatureMode features = il::TrilFeatureMode::kTrunkOnehot;
+  // kEmpiricalBootstrapped by default: the per-episode discounted sum from each episode's t = 0,
+  // plus γ^T·μ̂(s_T) (the μ-model of π0) for episodes cut by the time limit, so μ_E has the same
+  // infinite horizon as the estimator's μ^π (plain empirical μ_E is 13–14% short on CartPole-v0,
+  // where every expert episode is truncated at 200 steps; γ^200 ≈ 0.13). Terminated episodes are
+  // unchanged.
+  irl::ExpertMuMode expert_mu = irl::ExpertMuMode::kEmpiricalBootstrapped;
+  il::TrilSettings tril;
+  irl::DsfnSettings dsfn;
+  rl::DqnSettings dqn = default_offline_dqn();
+  BatchAlSettings al;
+  BaselineConfig baseline;
+  bool quiet = false;  // progress lines on stderr
+  // Tables of methods that declare their own (MethodSpec::settings), by table name, starting
+  // from each such method's defaults, so config.toml records them.
+  nlohmann::json method_tables = default_method_tables();
+
+  // Offline-DQN defaults for the IRL loop: Table 4.5.3 (30 000 iterations, stop at validation
+  // TD loss 1e-2), support constraint 0.3 on π0, no progress line per solve.
+  static rl::DqnSettings default_offline_dqn();
+};
+// Known method, train_fraction in (0, 1), λ ≥ 0.
+void validate(const IrlConfig& c);
+// The stage tables (method_tables are bound through the registry, see irl_config_from_json).
+BATCHIRL_SETTINGS(IrlConfig, method, seed, train_fraction, features, expert_mu, quiet, tril, dsfn,
+                  dqn, al, baseline)
+
+// Every field as JSON (the run directory's config.toml) and back. Unknown keys, wrong types and
+// unknown names are errors naming `where` and the TOML path; missing keys keep their defaults.
+nlohmann::json to_json_value(const IrlConfig& c);
+IrlConfig irl_config_from_json(const nlohmann::json& j, const std::string& where);
+IrlConfig load_irl_config(const std::filesystem::path& toml_path);
+
+}  // namespace batchirl

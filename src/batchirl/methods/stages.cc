@@ -1,0 +1,199 @@
+#include "batchirl/methods/stages.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <vector>
+
+#include "batchirl/core/atomic_file.h"
+#include "batchirl/core/error.h"
+#include "batchirl/eval/action_match.h"
+#include "batchirl/irl/batch_al.h"
+
+namespace batchirl {
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+json vector_json(const Eigen::VectorXd& v) {
+  return std::vector<double>(v.data(), v.data() + v.size());
+}
+
+Pi0 pi0_stage(const MethodContext& ctx, bool bc, const std::string& file) {
+  const bool reuse = ctx.resume && fs::exists(ctx.out_dir / file);
+  Pi0 p;
+  p.file = file;
+  p.model = reuse ? il::load_tril(ctx.out_dir / file)
+            : bc  ? il::train_bc(ctx.data, ctx.config.tril)
+                  : il::train_tril(ctx.data, ctx.config.tril);
+  if (!reuse) il::save_tril(ctx.out_dir / file, p.model);
+  p.policy = std::make_shared<il::TrilPolicy>(p.model);
+  ctx.log("{}: {} iterations (best at {}), validation loss {:.4f}, {:.1f}s", p.policy->name(),
+          p.model.history.iterations_run, p.model.history.best_iteration,
+          p.model.history.best_val_loss, ctx.elapsed_seconds());
+  return p;
+}
+
+il::TrilModel tril_features_stage(const MethodContext& ctx, const std::string& file) {
+  il::TrilModel m = il::train_tril(ctx.data, ctx.config.tril);
+  il::save_tril(ctx.out_dir / file, m);
+  ctx.log("tril (features): {} iterations, {:.1f}s", m.history.iterations_run,
+          ctx.elapsed_seconds());
+  return m;
+}
+
+rl::RewardFn linear_reward(const FeatureMap& phi, const Eigen::VectorXd& w, const Split& split,
+                           const RowMatrixD* phi_train, const RowMatrixD* phi_val) {
+  return [&phi, w, &split, phi_train, phi_val](const Dataset& d, std::span<const int64_t> idx,
+                                               std::span<double> out) {
+    require(&d == &split.train || &d == &split.validation,
+            "irl: the DQN asked for rewards of an unknown dataset");
+    const RowMatrixD* pre = &d == &split.train ? phi_train : phi_val;
+    if (pre != nullptr) {
+      for (std::size_t k = 0; k < idx.size(); ++k) out[k] = pre->row(idx[k]).dot(w);
+      return;
+    }
+    // Each row is computed independently, so chunking (to bound memory) changes no value.
+    constexpr std::size_t kChunk = 4096;
+    RowMatrixF obs;
+    std::vector<int32_t> act;
+    RowMatrixD f;
+    for (std::size_t b = 0; b < idx.size(); b += kChunk) {
+      const std::size_t e = std::min(idx.size(), b + kChunk);
+      obs.resize(static_cast<Eigen::Index>(e - b), d.obs_dim());
+      act.resize(e - b);
+      for (std::size_t k = b; k < e; ++k) {
+        obs.row(static_cast<Eigen::Index>(k - b)) = d.observations.row(idx[k]);
+        act[k - b] = d.actions[static_cast<std::size_t>(idx[k])];
+      }
+      phi.features(obs, act, f);
+      const Eigen::VectorXd r = f * w;
+      for (std::size_t k = b; k < e; ++k) out[k] = r[static_cast<Eigen::Index>(k - b)];
+    }
+  };
+}
+
+SolveResult solve_stage(const MethodContext& ctx, const Pi0& pi0, const rl::RewardFn& reward,
+                        uint64_t seed, const std::string& file, json meta) {
+  rl::DqnSettings s = ctx.config.dqn;
+  s.seed = seed;
+  rl::OfflineResult r =
+      rl::train_offline(ctx.split.train, ctx.split.validation, reward, s, pi0.policy);
+  if (s.bcq_threshold > 0) {
+    meta["behavior"] = "../" + pi0.file;  // relative to the policy file
+    meta["bcq_threshold"] = s.bcq_threshold;
+  }
+  r.policy->save(ctx.out_dir / file, meta.dump());
+  ctx.log("{}: offline DQN {} iterations, validation TD loss {:.4g}{}", file, r.iterations,
+          r.final_val_loss, r.converged ? " (converged)" : "");
+  return {r.acting, r.iterations};
+}
+
+namespace {
+
+// progress.json: the μ and policy file of every finished IRL iteration, for resume.
+json load_progress(const fs::path& out_dir) {
+  const fs::path p = out_dir / "progress.json";
+  if (!fs::exists(p)) return json{{"mu", json::object()}, {"dqn_iterations", json::object()}};
+  try {
+    return json::parse(read_text_file(p));
+  } catch (const json::exception& e) {
+    fail("{}: not valid JSON: {}", p.string(), e.what());
+  }
+}
+
+}  // namespace
+
+MethodResult apprenticeship_stage(const MethodContext& ctx, const Pi0& pi0, const FeatureMap& phi,
+                                  const RowMatrixD* phi_train, const RowMatrixD* phi_val,
+                                  const Eigen::VectorXd& mu_expert, const MuOfPolicy& mu_of) {
+  const IrlConfig& config = ctx.config;
+  std::vector<std::string> policy_files{pi0.file};
+  std::vector<int64_t> dqn_iterations{0};
+  json progress = ctx.resume ? load_progress(ctx.out_dir)
+                             : json{{"mu", json::object()}, {"dqn_iterations", json::object()}};
+  auto save_progress = [&] {
+    write_text_atomically(ctx.out_dir / "progress.json", progress.dump());
+  };
+
+  BatchAlStages stages;
+  stages.validation_accuracy = [&](const Policy& p) {
+    return top_k_match(p, ctx.split.validation, 1);
+  };
+  // Resume wraps the two expensive stages: a recorded μ or policy is reused, not recomputed.
+  stages.estimate_mu = [&](const Policy& p, int i) -> Eigen::VectorXd {
+    const std::string key = std::to_string(i);
+    if (progress["mu"].contains(key)) {
+      std::vector<double> mu = progress["mu"][key].get<std::vector<double>>();
+      ctx.log("pi_{}: feature expectation reused from progress.json", i);
+      return Eigen::Map<const Eigen::VectorXd>(mu.data(), static_cast<Eigen::Index>(mu.size()));
+    }
+    Eigen::VectorXd mu = mu_of(p, i);
+    progress["mu"][key] = vector_json(mu);
+    save_progress();
+    return mu;
+  };
+  stages.solve_mdp = [&](const Eigen::VectorXd& w, int i) -> std::shared_ptr<const Policy> {
+    const std::string file = fmt::format("policies/pi_{}.h5", i);
+    const std::string key = std::to_string(i);
+    if (progress["dqn_iterations"].contains(key) && fs::exists(ctx.out_dir / file)) {
+      ctx.log("{}: reused from an earlier run (resume)", file);
+      policy_files.push_back(file);
+      dqn_iterations.push_back(progress["dqn_iterations"][key].get<int64_t>());
+      return load_policy_file(ctx.out_dir / file);
+    }
+    SolveResult r = solve_stage(ctx, pi0, linear_reward(phi, w, ctx.split, phi_train, phi_val),
+                                config.dqn.seed + 7919ULL * static_cast<uint64_t>(i) + config.seed,
+                                file, json{{"kind", "dqn"}, {"iteration", i}});
+    policy_files.push_back(file);
+    dqn_iterations.push_back(r.iterations);
+    progress["dqn_iterations"][key] = r.iterations;
+    save_progress();
+    return r.acting;
+  };
+
+  const BatchAlResult al = run_batch_al(mu_expert, pi0.policy, stages, config.al);
+
+  std::vector<json> history;
+  for (const BatchAlIteration& row : al.history) {
+    ctx.log("pi_{}: validation top-1 {:.4f}, margin {:.4f}", row.iteration, row.validation_top1,
+            row.margin);
+    history.push_back({{"iteration", row.iteration},
+                       {"policy", policy_files[row.iteration]},
+                       {"validation_top1", row.validation_top1},
+                       {"margin", row.margin},
+                       {"dqn_iterations", dqn_iterations[row.iteration]},
+                       {"mu", vector_json(row.mu)},
+                       {"w", vector_json(row.w)}});
+  }
+  MethodResult out;
+  out.final_policy = al.final_policy;
+  out.stop_reason = al.stop_reason;
+  out.chosen = al.chosen;
+  out.iterations = static_cast<int>(al.policies.size()) - 1;
+  if (al.chosen >= 0) {
+    out.final_policy_record = {{"kind", "file"}, {"path", policy_files[al.chosen]}};
+  } else {
+    out.final_policy_record = {
+        {"kind", "mixture"}, {"paths", policy_files}, {"weights", vector_json(al.mixture)}};
+  }
+  out.extra["chosen"] = al.chosen;
+  out.extra["mu_expert"] = vector_json(mu_expert);
+  out.extra["history"] = history;
+
+  write_text_atomically(ctx.out_dir / "reward_weights.json",
+                        json{{"features", phi.name()},
+                             {"dim", phi.dim()},
+                             {"w", vector_json(al.w)},
+                             {"mixture", vector_json(al.mixture)}}
+                            .dump(2));
+  std::string csv = "iteration,policy,validation_top1,margin,dqn_iterations\n";
+  for (const auto& h : history) {
+    csv += fmt::format("{},{},{},{},{}\n", h["iteration"].get<int>(),
+                       h["policy"].get<std::string>(), h["validation_top1"].get<double>(),
+                       h["margin"].get<double>(), h["dqn_iterations"].get<int64_t>());
+  }
+  write_text_atomically(ctx.out_dir / "history.csv", csv);
+  return out;
+}
+
+}  // namespace batchirl

@@ -1,0 +1,59 @@
+// The stages the methods share, each a plain call: π0 (TRIL or BC), the linear reward wᵀφ, one
+// offline-solver call, and batch apprenticeship learning (Algorithm 3). Resume wraps the stages
+// here — a stage whose output a killed run already wrote to the run directory is reloaded instead
+// of recomputed — so the methods read as their data path and nothing else.
+#pragma once
+
+#include <Eigen/Core>
+#include <functional>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "batchirl/il/tril.h"
+#include "batchirl/methods/method.h"
+#include "batchirl/rl/double_dqn.h"
+#include "batchirl/rl/feature_map.h"
+
+namespace batchirl {
+
+// π0: TRIL, or BC (TRIL with λ = 0), on the dataset with the run's TRIL settings. Written to
+// <run>/<file>; on resume an existing file is loaded instead of training again.
+struct Pi0 {
+  il::TrilModel model;
+  std::shared_ptr<const il::TrilPolicy> policy;
+  std::string file;  // relative to the run directory
+};
+Pi0 pi0_stage(const MethodContext& ctx, bool bc, const std::string& file = "tril.h5");
+
+// A TRIL model trained next to a BC π0 for its φ (the baselines with features = "tril").
+il::TrilModel tril_features_stage(const MethodContext& ctx, const std::string& file);
+
+// r(s,a) = wᵀφ(s,a) over the run's two splits, for the offline solver: from φ precomputed for every
+// transition (phi_train / phi_val), or computed chunk by chunk when they are null (large bases).
+rl::RewardFn linear_reward(const FeatureMap& phi, const Eigen::VectorXd& w, const Split& split,
+                           const RowMatrixD* phi_train, const RowMatrixD* phi_val);
+
+struct SolveResult {
+  std::shared_ptr<const Policy> acting;  // support-constrained by π0 when bcq_threshold > 0
+  int64_t iterations = 0;
+};
+// One offline Double DQN solve on `reward` with behaviour model π0, saved to <run>/<file>.
+SolveResult solve_stage(const MethodContext& ctx, const Pi0& pi0, const rl::RewardFn& reward,
+                        uint64_t seed, const std::string& file, nlohmann::json meta);
+
+// μ^π of a candidate (already scaled by 1 − γ); iteration i = 0 is π0.
+using MuOfPolicy = std::function<Eigen::VectorXd(const Policy&, int iteration)>;
+
+// Batch apprenticeship learning from π0 against mu_expert: each iteration's μ and policy are
+// recorded in progress.json as they finish (resume reuses them); writes history.csv and
+// reward_weights.json and returns the final policy with its result.json fields (stop_reason,
+// chosen, mu_expert, history, final_policy).
+MethodResult apprenticeship_stage(const MethodContext& ctx, const Pi0& pi0, const FeatureMap& phi,
+                                  const RowMatrixD* phi_train, const RowMatrixD* phi_val,
+                                  const Eigen::VectorXd& mu_expert, const MuOfPolicy& mu_of);
+
+// A vector as a JSON list of numbers.
+nlohmann::json vector_json(const Eigen::VectorXd& v);
+
+}  // namespace batchirl

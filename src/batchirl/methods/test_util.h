@@ -1,0 +1,57 @@
+// Shared fixtures of the method tests (header-only; not part of the library): recorded CartPole-v0
+// demonstrations of a hand-written balancing policy and settings small enough for seconds.
+#pragma once
+
+#include <Eigen/Core>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "batchirl/env/env.h"
+#include "batchirl/eval/collect.h"
+#include "batchirl/eval/test_policies.h"
+#include "batchirl/methods/run_settings.h"
+
+namespace batchirl::test_util {
+
+inline Dataset lean_demos(int episodes) {
+  auto env = make_env("CartPole-v0");
+  RolloutSettings s;
+  s.episodes = episodes;
+  s.seed = 7;
+  return collect_episodes(*env, LeanCartPolePolicy(), s);
+}
+
+// Small iteration counts keep the tests fast; the code path is the full one.
+inline IrlConfig small_config() {
+  IrlConfig c;
+  c.quiet = true;
+  c.tril.max_iterations = 1500;
+  c.dsfn.max_iterations = 1000;
+  c.dqn.max_iterations = 1000;
+  c.al.max_iterations = 2;
+  c.al.margin_tolerance = 0.0;  // force the IRL iterations to run
+  return c;
+}
+
+// The baselines: a smaller TRIL/BC (π0) and at most two IRL iterations keep these fast.
+inline IrlConfig baseline_config(const std::string& method) {
+  IrlConfig c = small_config();
+  c.method = method;
+  c.tril.max_iterations = 500;
+  return c;
+}
+
+inline std::filesystem::path fresh_dir(const std::string& name) {
+  std::filesystem::path d = std::filesystem::temp_directory_path() / ("batchirl_method_" + name);
+  std::filesystem::remove_all(d);
+  return d;
+}
+
+inline Eigen::VectorXd json_vector(const nlohmann::json& j) {
+  std::vector<double> v = j.get<std::vector<double>>();
+  return Eigen::Map<const Eigen::VectorXd>(v.data(), static_cast<Eigen::Index>(v.size()));
+}
+
+}  // namespace batchirl::test_util

@@ -1,0 +1,41 @@
+#include "batchirl/methods/tril_method.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+#include "batchirl/core/atomic_file.h"
+#include "batchirl/core/error.h"
+#include "batchirl/data/split.h"
+#include "batchirl/eval/action_match.h"
+#include "batchirl/exp/irl_pipeline.h"
+#include "batchirl/methods/test_util.h"
+
+namespace batchirl {
+namespace {
+namespace fs = std::filesystem;
+using nlohmann::json;
+using test_util::baseline_config;
+using test_util::fresh_dir;
+using test_util::json_vector;
+using test_util::small_config;
+Dataset demos(int n) { return test_util::lean_demos(n); }
+
+TEST(TrilMethod, SameSeedSameRunAndPiZeroIsTheFinalPolicy) {
+  Dataset data = demos(3);
+  IrlConfig c = small_config();
+  c.method = "tril";
+  fs::path a = fresh_dir("a"), b = fresh_dir("b");
+  IrlRunSummary ra = run_irl(data, "x", c, a);
+  IrlRunSummary rb = run_irl(data, "x", c, b);
+  EXPECT_EQ(ra.validation_top1, rb.validation_top1);
+  json ja = json::parse(read_text_file(a / "result.json"));
+  EXPECT_EQ(ja["final_policy"]["path"], "tril.h5");
+  EXPECT_FALSE(fs::exists(a / "history.csv"));
+  EXPECT_TRUE(il::load_tril(a / "tril.h5").has_transition_head());
+  fs::remove_all(a);
+  fs::remove_all(b);
+}
+
+}  // namespace
+}  // namespace batchirl
