@@ -9,7 +9,7 @@
 
 #include "batchirl/core/rng.h"
 #include "batchirl/env/env.h"
-#include "batchirl/rl/double_dqn.h"
+#include "batchirl/rl/q_policy.h"
 
 namespace {
 

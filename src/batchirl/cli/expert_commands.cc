@@ -13,19 +13,22 @@
 #include "batchirl/cli/commands.h"
 #include "batchirl/core/atomic_file.h"
 #include "batchirl/core/error.h"
+#include "batchirl/core/settings.h"
+#include "batchirl/core/toml_json.h"
 #include "batchirl/data/io.h"
 #include "batchirl/env/env.h"
 #include "batchirl/eval/collect.h"
+#include "batchirl/rl/online_dqn.h"
+#include "batchirl/rl/q_policy.h"
 #include "batchirl/rl/rollout.h"
-#include "batchirl/rl/double_dqn.h"
 
 namespace batchirl::cli {
 namespace {
 
 // Per-environment settings for expert training (the thesis gives none for its experts; these
 // are what trains each to its Gymnasium threshold within minutes on one core).
-rl::DqnSettings expert_preset(const std::string& env_id) {
-  rl::DqnSettings s;
+rl::OnlineDqnSettings expert_preset(const std::string& env_id) {
+  rl::OnlineDqnSettings s;
   s.checkpoint_every = 10000;
   if (env_id == "CartPole-v0" || env_id == "CartPole-v1") {
     s.max_steps = env_id == "CartPole-v0" ? 60000 : 150000;
@@ -76,8 +79,8 @@ struct TrainOptions {
 
 void run_train(const TrainOptions& opt) {
   std::unique_ptr<Env> env = make_env(opt.env_id);
-  rl::DqnSettings s = expert_preset(opt.env_id);
-  if (!opt.config.empty()) s = rl::load_dqn_settings_toml(opt.config, s);
+  rl::OnlineDqnSettings s = expert_preset(opt.env_id);
+  if (!opt.config.empty()) s = rl::load_online_dqn_settings_toml(opt.config, s);
   s.seed = opt.seed;
   if (opt.max_steps > 0) s.max_steps = opt.max_steps;
   if (std::isnan(s.target_return)) s.target_return = env->spec().reward_threshold;
@@ -88,8 +91,8 @@ void run_train(const TrainOptions& opt) {
   require(!ec && std::filesystem::is_directory(dir), "{}: cannot create output directory: {}",
           opt.out, ec.message());
   s.checkpoint_path = dir / "checkpoint.h5";
-  s.validate();
-  write_text_atomically(dir / "config.toml", rl::dqn_settings_to_toml(s));
+  rl::validate(s);
+  write_text_atomically(dir / "config.toml", json_to_toml(settings_to_json(s)));
 
   std::unique_ptr<rl::OnlineDqn> dqn;
   if (opt.resume) {
@@ -126,7 +129,7 @@ void run_train(const TrainOptions& opt) {
         {"mean_return", final_eval.mean},
         {"std_return", final_eval.std}}},
       {"passed", final_eval.mean >= dqn->target_return()},
-      {"settings", rl::to_json(s)},
+      {"settings", settings_to_json(s)},
       {"training_evaluations", evals},
   };
   best->save(dir / "model.h5", summary.dump());

@@ -12,7 +12,8 @@
 #include "batchirl/core/atomic_file.h"
 #include "batchirl/data/io.h"
 #include "batchirl/env/env.h"
-#include "batchirl/rl/double_dqn.h"
+#include "batchirl/rl/dqn_settings.h"
+#include "batchirl/rl/q_policy.h"
 
 namespace batchirl {
 namespace {
@@ -123,7 +124,7 @@ TEST_F(ExpertCliTest, TrainWritesModelSummaryAndConfig) {
   EXPECT_EQ(summary["eval"]["episodes"], 100);
   EXPECT_EQ(summary["settings"]["hidden"], nlohmann::json::array({16}));
   EXPECT_FALSE(std::filesystem::exists(out + "/checkpoint.h5"));  // removed once finished
-  const rl::DqnSettings s = rl::load_dqn_settings_toml(out + "/config.toml");
+  const rl::OnlineDqnSettings s = rl::load_online_dqn_settings_toml(out + "/config.toml");
   EXPECT_EQ(s.max_steps, 500);
   EXPECT_EQ(s.target_return, 195.0);
   // The model file evaluates to the summary's numbers.

@@ -9,11 +9,14 @@
 
 #include "batchirl/core/atomic_file.h"
 #include "batchirl/core/error.h"
+#include "batchirl/core/settings.h"
 #include "batchirl/core/toml_json.h"
 #include "batchirl/data/split.h"
 #include "batchirl/eval/action_match.h"
 #include "batchirl/irl/basis_feature_map.h"
 #include "batchirl/nn/model_io.h"
+#include "batchirl/rl/offline_dqn.h"
+#include "batchirl/rl/q_policy.h"
 
 namespace batchirl {
 namespace fs = std::filesystem;
@@ -261,10 +264,11 @@ IrlMethod parse_irl_method(const std::string& name) {
        name);
 }
 
-rl::DqnSettings IrlConfig::default_offline_dqn() {
-  rl::DqnSettings s;
+rl::OfflineDqnSettings IrlConfig::default_offline_dqn() {
+  rl::OfflineDqnSettings s;
   s.quiet = true;
-  // Support constraint on TRIL's π0 (discrete BCQ's threshold 0.3): see DqnSettings::bcq_threshold.
+  // Support constraint on TRIL's π0 (discrete BCQ's threshold 0.3): see
+  // OfflineDqnSettings::bcq_threshold.
   s.bcq_threshold = 0.3;
   return s;
 }
@@ -278,7 +282,7 @@ json to_json(const IrlConfig& c) {
           {"quiet", c.quiet},
           {"tril", il::to_json(c.tril)},
           {"dsfn", dsfn_to_json(c.dsfn)},
-          {"dqn", rl::to_json(c.dqn)},
+          {"dqn", settings_to_json(c.dqn)},
           {"al", al_to_json(c.al)},
           {"baseline", baseline_to_json(c.baseline)}};
 }
@@ -307,7 +311,7 @@ IrlConfig irl_config_from_json(const json& j, const std::string& where) {
   read_field(j, "quiet", c.quiet, where);
   if (j.contains("tril")) c.tril = il::tril_settings_from_json(j.at("tril"), where + ".tril");
   if (j.contains("dsfn")) c.dsfn = dsfn_from_json(j.at("dsfn"), where + ".dsfn");
-  if (j.contains("dqn")) c.dqn = rl::dqn_settings_from_json(j.at("dqn"), c.dqn, where + ".dqn");
+  if (j.contains("dqn")) c.dqn = settings_from_json(j.at("dqn"), where + ".dqn", c.dqn);
   if (j.contains("al")) c.al = al_from_json(j.at("al"), where + ".al");
   if (j.contains("baseline"))
     c.baseline = baseline_from_json(j.at("baseline"), where + ".baseline");
@@ -362,7 +366,7 @@ struct RunContext {
   const Dataset& data;
   const Split& split;
   const IrlConfig& config;
-  const rl::DqnSettings& dqn;
+  const rl::OfflineDqnSettings& dqn;
   const fs::path& out_dir;
   RunLog& log;
   std::shared_ptr<const Policy> pi0;  // also the DQN's behaviour model
@@ -389,7 +393,7 @@ struct SolveResult {
 // One offline Double DQN solve on r = wᵀφ, saved to out_dir/file (a policies/ path).
 SolveResult solve_and_save(const RunContext& ctx, const rl::RewardFn& reward, uint64_t seed,
                            const std::string& file, json meta) {
-  rl::DqnSettings s = ctx.dqn;
+  rl::OfflineDqnSettings s = ctx.dqn;
   s.seed = seed;
   rl::OfflineResult r =
       rl::train_offline(ctx.split.train, ctx.split.validation, reward, s, ctx.pi0);
@@ -548,8 +552,8 @@ IrlRunSummary run_irl(const Dataset& data, const std::string& data_path, const I
   tril.quiet = config.quiet;
   if (config.method == IrlMethod::kBc) tril.lambda = 0.0;
   il::validate(tril);
-  rl::DqnSettings dqn = config.dqn;
-  dqn.validate();
+  rl::OfflineDqnSettings dqn = config.dqn;
+  rl::validate(dqn);
 
   IrlConfig as_run = config;
   as_run.tril = tril;

@@ -18,7 +18,7 @@
 #include "batchirl/irl/feature_expectations.h"
 #include "batchirl/irl/lstd_mu.h"
 #include "batchirl/irl/scirl.h"
-#include "batchirl/rl/double_dqn.h"
+#include "batchirl/rl/dqn_settings.h"
 
 namespace batchirl {
 
@@ -53,14 +53,14 @@ struct IrlConfig {
   irl::ExpertMuMode expert_mu = irl::ExpertMuMode::kEmpiricalBootstrapped;
   il::TrilSettings tril;
   irl::DsfnSettings dsfn;
-  rl::DqnSettings dqn = default_offline_dqn();
+  rl::OfflineDqnSettings dqn = default_offline_dqn();
   BatchAlSettings al;
   BaselineConfig baseline;
   bool quiet = false;  // progress lines on stderr
 
   // Offline-DQN defaults for the IRL loop: Table 4.5.3 (30 000 iterations, stop at validation
   // TD loss 1e-2), no progress line per solve.
-  static rl::DqnSettings default_offline_dqn();
+  static rl::OfflineDqnSettings default_offline_dqn();
 };
 
 // Every field, as JSON / TOML (the run directory's config.toml), and back. Unknown keys are
