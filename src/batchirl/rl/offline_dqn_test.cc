@@ -12,11 +12,12 @@ namespace batchirl::rl {
 namespace {
 
 using test_util::same_bits;
+using test_util::TablePolicy;
 using test_util::temp_path;
 
-// A one-state self-loop with reward 1 for both actions, each transition its own episode. If the
-// episodes end by truncation, Q = 1 / (1 − γ) = 2 (γ = 0.5); if they terminate, Q = 1.
-Dataset self_loop(bool terminated) {
+// A one-state self-loop, each transition its own episode; action k of episode i is i % 2 with
+// reward rewards[k]. Episodes end by truncation (they bootstrap) or termination.
+Dataset self_loop(bool terminated, std::vector<double> rewards = {1.0, 1.0}, float state = 0.3f) {
   Dataset d;
   d.env_id = "";
   d.num_actions = 2;
@@ -24,10 +25,10 @@ Dataset self_loop(bool terminated) {
   d.next_observations.resize(0, 1);
   for (int i = 0; i < 8; ++i) {
     Episode e;
-    e.observations = RowMatrixF::Constant(1, 1, 0.3f);
-    e.next_observations = RowMatrixF::Constant(1, 1, 0.3f);
+    e.observations = RowMatrixF::Constant(1, 1, state);
+    e.next_observations = RowMatrixF::Constant(1, 1, state);
     e.actions = {i % 2};
-    e.rewards = {1.0};
+    e.rewards = {rewards[i % 2]};
     e.terminated = terminated;
     e.truncated = !terminated;
     d.append_episode(e);
@@ -46,6 +47,8 @@ OfflineDqnSettings small_offline() {
 }
 
 TEST(OfflineDqn, TruncationBootstrapsTerminationDoesNot) {
+  // Reward 1 for both actions: Q = 1 / (1 − γ) = 2 (γ = 0.5) if the episodes are truncated, 1 if
+  // they terminate.
   OfflineDqnSettings s = small_offline();
   s.gamma = 0.5;
   s.max_iterations = 3000;
@@ -59,6 +62,46 @@ TEST(OfflineDqn, TruncationBootstrapsTerminationDoesNot) {
     EXPECT_NEAR(q(0, 0), expected, 0.05) << "terminated=" << terminated;
     EXPECT_NEAR(q(0, 1), expected, 0.05) << "terminated=" << terminated;
   }
+}
+
+TEST(OfflineDqn, SupportConstraintKeepsTheBootstrapInsideTheSupport) {
+  // One state; action 0 pays 0, action 1 pays 2, γ = 0.5, every transition bootstraps. The
+  // behaviour model (π_b = 0.9 / 0.1, threshold 0.3) supports action 0 only.
+  //   plain Double DQN: Q(1) = 2 + γ·Q(1) = 4 and Q(0) = 0 + γ·Q(1) = 2 (bootstraps from 1);
+  //   constrained:      Q(0) = 0 + γ·Q(0) = 0 and Q(1) = 2 + γ·Q(0) = 2.
+  const Dataset d = self_loop(false, {0.0, 2.0}, 0.0f);
+  RowMatrixF table(1, 2);
+  table << 0.9f, 0.1f;
+  const auto behavior = std::make_shared<TablePolicy>(table);
+  OfflineDqnSettings s = small_offline();
+  s.gamma = 0.5;
+  s.max_iterations = 4000;
+  s.val_loss_target = 0.0;
+  const RowMatrixF state = RowMatrixF::Zero(1, 1);
+  RowMatrixF q;
+
+  const OfflineResult plain = train_offline(d, d, dataset_rewards(), s, behavior);
+  EXPECT_EQ(plain.acting, plain.policy);  // bcq_threshold 0: the behaviour model is ignored
+  plain.policy->q_values(state, q);
+  EXPECT_NEAR(q(0, 0), 2.0f, 0.1f);
+  EXPECT_NEAR(q(0, 1), 4.0f, 0.1f);
+
+  s.bcq_threshold = 0.3;
+  EXPECT_THROW(train_offline(d, d, dataset_rewards(), s), Error);  // needs a behaviour model
+  const OfflineResult constrained = train_offline(d, d, dataset_rewards(), s, behavior);
+  constrained.policy->q_values(state, q);
+  EXPECT_NEAR(q(0, 0), 0.0f, 0.1f);
+  EXPECT_NEAR(q(0, 1), 2.0f, 0.1f);
+  // The trained Q-network alone prefers the unsupported action; the policy to act with does not.
+  RowMatrixF probs;
+  constrained.policy->probabilities(state, probs);
+  EXPECT_EQ(probs(0, 1), 1.0f);
+  ASSERT_NE(constrained.acting, nullptr);
+  EXPECT_EQ(constrained.acting->name(), "dqn+support");
+  constrained.acting->probabilities(state, probs);
+  EXPECT_EQ(probs(0, 0), 1.0f);
+  // The validation loss uses the constrained targets too, so it is small for the constrained fit.
+  EXPECT_LT(constrained.final_val_loss, 1e-3);
 }
 
 // Contextual bandit-like chain: s ∈ U(−1, 1)², s' independent of a, reward 1 for the action
