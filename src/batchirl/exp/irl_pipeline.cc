@@ -23,7 +23,7 @@ IrlConfig settings_as_run(const IrlConfig& config, const MethodSpec& method) {
   c.tril.quiet = config.quiet;
   if (method.configure) method.configure(c);
   il::validate(c.tril);
-  c.dqn.validate();
+  rl::validate(c.dqn);
   return c;
 }
 

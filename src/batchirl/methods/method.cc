@@ -6,7 +6,8 @@
 #include "batchirl/core/error.h"
 #include "batchirl/il/tril.h"
 #include "batchirl/nn/model_io.h"
-#include "batchirl/rl/double_dqn.h"
+#include "batchirl/rl/offline_dqn.h"
+#include "batchirl/rl/q_policy.h"
 
 namespace batchirl {
 namespace fs = std::filesystem;

@@ -22,10 +22,11 @@ void validate(const BaselineConfig& b) {
           b.pi0);
 }
 
-rl::DqnSettings IrlConfig::default_offline_dqn() {
-  rl::DqnSettings s;
+rl::OfflineDqnSettings IrlConfig::default_offline_dqn() {
+  rl::OfflineDqnSettings s;
   s.quiet = true;
-  // Support constraint on TRIL's π0 (discrete BCQ's threshold 0.3): see DqnSettings::bcq_threshold.
+  // Support constraint on TRIL's π0 (discrete BCQ's threshold 0.3): see
+  // OfflineDqnSettings::bcq_threshold.
   s.bcq_threshold = 0.3;
   return s;
 }

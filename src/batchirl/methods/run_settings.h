@@ -17,20 +17,12 @@
 #include "batchirl/irl/feature_expectations.h"
 #include "batchirl/irl/lstd_mu.h"
 #include "batchirl/irl/scirl.h"
-#include "batchirl/rl/double_dqn.h"
+#include "batchirl/rl/dqn_settings.h"
 
 namespace batchirl {
 
 // Every registered method's own table with its defaults, by table name (methods/method.cc).
 nlohmann::json default_method_tables();
-
-namespace rl {
-// Bridge until DqnSettings declares BATCHIRL_SETTINGS itself (the Double DQN split).
-inline void to_json(nlohmann::json& j, const DqnSettings& s) { j = to_json(s); }
-inline void from_json(const nlohmann::json& j, DqnSettings& s) {
-  s = dqn_settings_from_json(j, s, settings_detail::current_path());
-}
-}  // namespace rl
 
 // Settings of the lstd-mu and scirl baselines (the [baseline] table).
 struct BaselineConfig {
@@ -62,7 +54,7 @@ struct IrlConfig {
   irl::ExpertMuMode expert_mu = irl::ExpertMuMode::kEmpiricalBootstrapped;
   il::TrilSettings tril;
   irl::DsfnSettings dsfn;
-  rl::DqnSettings dqn = default_offline_dqn();
+  rl::OfflineDqnSettings dqn = default_offline_dqn();
   BatchAlSettings al;
   BaselineConfig baseline;
   bool quiet = false;  // progress lines on stderr
@@ -72,7 +64,7 @@ struct IrlConfig {
 
   // Offline-DQN defaults for the IRL loop: Table 4.5.3 (30 000 iterations, stop at validation
   // TD loss 1e-2), support constraint 0.3 on π0, no progress line per solve.
-  static rl::DqnSettings default_offline_dqn();
+  static rl::OfflineDqnSettings default_offline_dqn();
 };
 // Known method, train_fraction in (0, 1), λ ≥ 0.
 void validate(const IrlConfig& c);

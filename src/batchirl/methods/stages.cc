@@ -74,7 +74,7 @@ rl::RewardFn linear_reward(const FeatureMap& phi, const Eigen::VectorXd& w, cons
 
 SolveResult solve_stage(const MethodContext& ctx, const Pi0& pi0, const rl::RewardFn& reward,
                         uint64_t seed, const std::string& file, json meta) {
-  rl::DqnSettings s = ctx.config.dqn;
+  rl::OfflineDqnSettings s = ctx.config.dqn;
   s.seed = seed;
   rl::OfflineResult r =
       rl::train_offline(ctx.split.train, ctx.split.validation, reward, s, pi0.policy);

@@ -12,7 +12,8 @@
 
 #include "batchirl/il/tril.h"
 #include "batchirl/methods/method.h"
-#include "batchirl/rl/double_dqn.h"
+#include "batchirl/rl/offline_dqn.h"
+#include "batchirl/rl/q_policy.h"
 #include "batchirl/rl/feature_map.h"
 
 namespace batchirl {
