@@ -1,4 +1,4 @@
-// `batchirl env verify|list` through the real binary: exit codes and messages.
+// `batchirl env verify|list|rollout` through the real binary: exit codes, messages and files.
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
@@ -8,6 +8,7 @@
 
 #include "batchirl/cli/cli_test_util.h"
 #include "batchirl/core/atomic_file.h"
+#include "batchirl/data/io.h"
 
 namespace batchirl {
 namespace {
@@ -73,6 +74,20 @@ TEST_F(EnvCliTest, ListPrintsEveryEnv) {
   EXPECT_NE(output_.find("CartPole-v0"), std::string::npos);
   EXPECT_NE(output_.find("Acrobot-v1"), std::string::npos);
   EXPECT_NE(output_.find("-110"), std::string::npos) << output_;
+}
+
+TEST_F(EnvCliTest, RolloutWritesDatasetAndRejectsBadInput) {
+  const std::string out = (dir_ / "r.h5").string();
+  ASSERT_EQ(run("env rollout --env Acrobot-v1 --episodes 2 --seed 3 --out " + out), 0) << output_;
+  Dataset d = load_dataset(out);
+  EXPECT_EQ(d.num_episodes(), 2);
+  EXPECT_EQ(d.env_id, "Acrobot-v1");
+  EXPECT_EQ(d.obs_dim(), 6);
+  const std::string bad = (dir_ / "x.h5").string();
+  EXPECT_EQ(run("env rollout --env Nope-v0 --out " + bad), 2);
+  EXPECT_EQ(run("env rollout --env CartPole-v0 --policy missing.h5 --out " + bad), 2);
+  EXPECT_EQ(run("env rollout --env CartPole-v0 --episodes 0 --out " + bad), 2);
+  EXPECT_FALSE(std::filesystem::exists(bad));
 }
 
 }  // namespace

@@ -12,7 +12,7 @@
 #include "batchirl/data/split.h"
 #include "batchirl/eval/action_match.h"
 #include "batchirl/eval/collect.h"
-#include "batchirl/eval/test_policies.h"
+#include "batchirl/rl/test_policies.h"
 
 namespace batchirl {
 namespace {

@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "batchirl/core/error.h"
-#include "batchirl/eval/test_policies.h"
+#include "batchirl/rl/test_policies.h"
 #include "batchirl/data/split.h"
 #include "batchirl/data/test_util.h"
 #include "batchirl/env/env.h"

@@ -1,0 +1,48 @@
+// `batchirl demo` (the main job) through the real binary, on a small configuration (the default
+// one is what scripts/main runs).
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "batchirl/cli/cli_test_util.h"
+#include "batchirl/core/atomic_file.h"
+
+namespace batchirl {
+namespace {
+namespace fs = std::filesystem;
+
+TEST(DemoCliTest, RunsSmallConfigurationAndRejectsMissingExpert) {
+  const fs::path dir =
+      fs::temp_directory_path() / ("batchirl_demo_cli_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  write_text_atomically(dir / "small.toml",
+                        "quiet = true\n[tril]\nmax_iterations = 500\n[dsfn]\nmax_iterations = "
+                        "500\n[dqn]\nmax_iterations = 300\n[al]\nmax_iterations = 1\n");
+  const std::string expert =
+      std::string(BATCHIRL_TEST_DATA) + "/../../models/experts/CartPole-v0/model.h5";
+  test_util::CliRun r =
+      test_util::run_cli("demo --episodes 3 --eval-episodes 5 --expert " + expert + " --config " +
+                             (dir / "small.toml").string() + " --out " + (dir / "demo").string(),
+                         dir);
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_TRUE(fs::exists(dir / "demo" / "tril+dsfn" / "result.json"));
+  EXPECT_TRUE(fs::exists(dir / "demo" / "results.csv"));
+  // Rows expert, random, then the methods; the expert normalises to 1 and random to 0.
+  const auto results = nlohmann::json::parse(read_text_file(dir / "demo" / "results.json"));
+  ASSERT_EQ(results["results"].size(), 5u);
+  EXPECT_EQ(results["results"][0]["method"], "expert");
+  EXPECT_EQ(results["results"][0]["normalized_return"], 1.0);
+  EXPECT_EQ(results["results"][1]["method"], "random");
+  EXPECT_EQ(results["results"][1]["normalized_return"], 0.0);
+  EXPECT_EQ(
+      test_util::run_cli("demo --expert missing.h5 --out " + (dir / "demo2").string(), dir).code,
+      2);
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace batchirl
