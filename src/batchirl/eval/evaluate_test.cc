@@ -1,0 +1,226 @@
+#include "batchirl/eval/evaluate.h"
+
+#include <gtest/gtest.h>
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "batchirl/core/error.h"
+#include "batchirl/eval/action_match.h"
+#include "batchirl/eval/collect.h"
+#include "batchirl/rl/test_policies.h"
+
+namespace batchirl {
+namespace {
+
+using test_util::ConstantPolicy;
+using test_util::LeanCartPolePolicy;
+using test_util::RecordingPolicy;
+
+EvalSettings settings(int episodes, uint64_t seed) {
+  EvalSettings s;
+  s.episodes = episodes;
+  s.seed = seed;
+  return s;
+}
+
+// rollout_returns with explicit settings, to compare evaluate() against.
+ReturnStats direct(Env& env, const Policy& policy, int episodes, uint64_t seed, bool stochastic) {
+  RolloutSettings r;
+  r.episodes = episodes;
+  r.seed = seed;
+  r.stochastic = stochastic;
+  return rollout_returns(env, policy, r);
+}
+
+TEST(EvaluateTest, ExpertAndRandomStartWhereThePolicyStarts) {
+  auto env = make_env("CartPole-v0");
+  // A policy that falls quickly and an expert that balances: different lengths, so the start rows
+  // are only right if each rollout restarted from reset(seed + k).
+  const ConstantPolicy push_left(4, 2, 0);
+  const LeanCartPolePolicy lean;
+  RecordingPolicy policy(push_left), expert(lean);
+  const EvalResult r = evaluate(*env, policy, &expert, nullptr, settings(6, 321));
+  ASSERT_TRUE(r.expert.has_value());
+  const auto policy_starts = policy.starts(r.policy.lengths);
+  const auto expert_starts = expert.starts(r.expert->lengths);
+  ASSERT_EQ(policy_starts.size(), 6u);
+  for (int k = 0; k < 6; ++k) {
+    env->reset(321 + k);
+    const auto o = env->observation();
+    const std::vector<float> start(o.begin(), o.end());
+    EXPECT_EQ(policy_starts[k], start) << k;
+    EXPECT_EQ(expert_starts[k], start) << k;
+  }
+  // The random reference: the uniform policy sampled on the same starts with the same seed.
+  EXPECT_EQ(r.random.returns, direct(*env, RandomPolicy(4, 2), 6, 321, true).returns);
+  EXPECT_EQ(r.expert->returns, direct(*env, lean, 6, 321, false).returns);
+  EXPECT_EQ(r.policy.returns, direct(*env, push_left, 6, 321, false).returns);
+}
+
+TEST(EvaluateTest, UniformRandomPolicySamplesEveryOtherPolicyIsGreedy) {
+  auto env = make_env("CartPole-v0");
+  const RandomPolicy random(4, 2);
+  EXPECT_TRUE(is_uniform_random(random));
+  EXPECT_FALSE(is_uniform_random(LeanCartPolePolicy()));
+  const EvalSettings s = settings(20, 5);
+  EXPECT_TRUE(eval_rollout_settings(random, s).stochastic);
+  EXPECT_FALSE(eval_rollout_settings(LeanCartPolePolicy(), s).stochastic);
+
+  // The random policy as the evaluated policy: sampled, exactly as the random reference; greedy
+  // on its uniform π would be "always action 0".
+  const EvalResult r = evaluate(*env, random, nullptr, nullptr, s);
+  EXPECT_EQ(r.policy.returns, r.random.returns);
+  EXPECT_EQ(r.policy.returns, direct(*env, random, 20, 5, true).returns);
+  const ReturnStats always_left = direct(*env, ConstantPolicy(4, 2, 0), 20, 5, false);
+  EXPECT_EQ(direct(*env, random, 20, 5, false).returns, always_left.returns);
+  EXPECT_NE(r.policy.returns, always_left.returns);
+  EXPECT_GT(r.random.mean, always_left.mean);
+
+  // A one-hot policy that pushes right is greedy whatever the rule: same as a direct rollout.
+  const ConstantPolicy right(4, 2, 1);
+  EXPECT_EQ(evaluate(*env, right, nullptr, nullptr, s).policy.returns,
+            direct(*env, right, 20, 5, false).returns);
+}
+
+TEST(EvaluateTest, MixtureActsGreedilyWithOneComponentPerEpisode) {
+  auto env = make_env("CartPole-v0");
+  auto lean = std::make_shared<LeanCartPolePolicy>();
+  auto left = std::make_shared<ConstantPolicy>(4, 2, 0);
+  const MixturePolicy mix({lean, left}, {0.5, 0.5});
+  EXPECT_FALSE(is_uniform_random(mix));
+  const EvalResult r = evaluate(*env, mix, nullptr, nullptr, settings(30, 8));
+  EXPECT_EQ(r.policy.returns, direct(*env, mix, 30, 8, false).returns);
+  int full = 0;
+  for (double x : r.policy.returns) full += x == 200.0;
+  EXPECT_GT(full, 5);
+  EXPECT_LT(full, 25);
+}
+
+TEST(EvaluateTest, NormalisesByExpertAndRandom) {
+  auto env = make_env("CartPole-v0");
+  const LeanCartPolePolicy lean;
+  const ConstantPolicy left(4, 2, 0);
+  const EvalSettings s = settings(10, 77);
+  const EvalResult r = evaluate(*env, left, &lean, nullptr, s);
+  const double policy = direct(*env, left, 10, 77, false).mean;
+  const double random = direct(*env, RandomPolicy(4, 2), 10, 77, true).mean;
+  EXPECT_DOUBLE_EQ(r.expert->mean, 200.0);
+  EXPECT_DOUBLE_EQ(r.random.mean, random);
+  ASSERT_TRUE(r.normalized_return.has_value());
+  EXPECT_DOUBLE_EQ(*r.normalized_return, (policy - random) / (200.0 - random));
+  EXPECT_LT(*r.normalized_return, 0.0);  // always-left is worse than random on CartPole
+  EXPECT_DOUBLE_EQ(*evaluate(*env, lean, &lean, nullptr, s).normalized_return, 1.0);
+
+  // An "expert" that does not beat random: its return is reported, no normalised return.
+  const EvalResult weak = evaluate(*env, lean, &left, nullptr, s);
+  ASSERT_TRUE(weak.expert.has_value());
+  EXPECT_LT(weak.expert->mean, weak.random.mean);
+  EXPECT_FALSE(weak.normalized_return.has_value());
+  // No expert at all: neither.
+  const EvalResult none = evaluate(*env, lean, nullptr, nullptr, s);
+  EXPECT_FALSE(none.expert.has_value());
+  EXPECT_FALSE(none.normalized_return.has_value());
+}
+
+TEST(EvaluateTest, TopKOnTheGivenEpisodes) {
+  auto env = make_env("CartPole-v0");
+  const LeanCartPolePolicy lean;
+  RolloutSettings record;
+  record.episodes = 3;
+  record.seed = 1000;
+  const Dataset heldout = collect_episodes(*env, lean, record);
+  const RandomPolicy random(4, 2);
+  const EvalResult r = evaluate(*env, random, nullptr, &heldout, settings(3, 0));
+  ASSERT_EQ(r.top_k.size(), 2u);
+  EXPECT_EQ(r.top_k[0].k, 1);
+  EXPECT_EQ(r.top_k[1].k, 3);
+  // Uniform scores: top-1 is the share of action 0 (low-index ties); top-3 is min(3, 2) = 2.
+  int64_t zeros = 0;
+  for (int a : heldout.actions) zeros += a == 0;
+  ASSERT_TRUE(r.top(1).has_value());
+  EXPECT_DOUBLE_EQ(*r.top(1), static_cast<double>(zeros) / heldout.num_transitions());
+  EXPECT_LT(*r.top(1), 1.0);
+  EXPECT_DOUBLE_EQ(*r.top(3), top_k_match(random, heldout, 2));
+  EXPECT_DOUBLE_EQ(*r.top(3), 1.0);
+  EXPECT_FALSE(r.top(2).has_value());  // not requested
+  EXPECT_DOUBLE_EQ(*evaluate(*env, lean, nullptr, &heldout, settings(1, 0)).top(1), 1.0);
+
+  // Other data gives other numbers: the match is on the episodes given, not on some fixed set.
+  const ConstantPolicy right(4, 2, 1);
+  const Dataset all_right = collect_episodes(*env, right, record);
+  EXPECT_DOUBLE_EQ(*evaluate(*env, random, nullptr, &all_right, settings(1, 0)).top(1), 0.0);
+
+  // Which k to report; without held-out episodes the requested k have no value.
+  EvalSettings s = settings(1, 0);
+  s.top_k = {2};
+  const EvalResult two = evaluate(*env, lean, nullptr, nullptr, s);
+  ASSERT_EQ(two.top_k.size(), 1u);
+  EXPECT_EQ(two.top_k[0].k, 2);
+  EXPECT_FALSE(two.top(2).has_value());
+}
+
+TEST(EvaluateTest, JsonHasTheKeysEvalAndTheGridWrite) {
+  auto env = make_env("CartPole-v0");
+  const LeanCartPolePolicy lean;
+  RolloutSettings record;
+  record.episodes = 2;
+  const Dataset heldout = collect_episodes(*env, lean, record);
+  const RandomPolicy random(4, 2);
+  const EvalResult r = evaluate(*env, random, &lean, &heldout, settings(4, 9));
+  const nlohmann::json j = to_json(r);
+  EXPECT_EQ(j.size(), 7u) << j.dump();
+  EXPECT_EQ(j["mean_return"], r.policy.mean);
+  EXPECT_EQ(j["std_return"], r.policy.std);
+  EXPECT_EQ(j["expert_return"], 200.0);
+  EXPECT_EQ(j["random_return"], r.random.mean);
+  EXPECT_EQ(j["normalized_return"], 0.0);
+  EXPECT_EQ(j["top1"], *r.top(1));
+  EXPECT_EQ(j["top3"], 1.0);
+  // Missing values are null, not absent.
+  const nlohmann::json none = to_json(evaluate(*env, random, nullptr, nullptr, settings(4, 9)));
+  EXPECT_EQ(none.size(), 7u) << none.dump();
+  for (const char* key : {"expert_return", "normalized_return", "top1", "top3"}) {
+    EXPECT_TRUE(none.at(key).is_null()) << key;
+  }
+}
+
+// Runs f, expecting a batchirl::Error whose message is one line containing `part`.
+template <typename F>
+void expect_error(F f, const std::string& part) {
+  try {
+    f();
+    ADD_FAILURE() << "no error; expected one containing '" << part << "'";
+  } catch (const Error& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find(part), std::string::npos) << what;
+    EXPECT_EQ(what.find('\n'), std::string::npos) << what;
+  }
+}
+
+TEST(EvaluateTest, RejectsWhatDoesNotFit) {
+  auto cart = make_env("CartPole-v0");
+  auto car = make_env("MountainCar-v0");
+  const LeanCartPolePolicy lean;
+  const RandomPolicy car_random(2, 3);
+  expect_error([&] { evaluate(*car, lean, nullptr, nullptr, settings(1, 0)); },
+               "evaluate: the policy 'lean' (4 obs, 2 actions) does not fit MountainCar-v0 "
+               "(2 obs, 3 actions)");
+  expect_error([&] { evaluate(*car, car_random, &lean, nullptr, settings(1, 0)); },
+               "evaluate: the expert 'lean' (4 obs, 2 actions) does not fit MountainCar-v0");
+  RolloutSettings record;
+  record.episodes = 1;
+  const Dataset cart_data = collect_episodes(*cart, lean, record);
+  expect_error([&] { evaluate(*car, car_random, nullptr, &cart_data, settings(1, 0)); },
+               "evaluate: the held-out episodes (4 obs, 2 actions) do not fit MountainCar-v0");
+  expect_error([&] { evaluate(*cart, lean, nullptr, nullptr, settings(0, 0)); },
+               "evaluate: episodes must be positive, got 0");
+  EvalSettings bad_k = settings(1, 0);
+  bad_k.top_k = {1, 0};
+  expect_error([&] { evaluate(*cart, lean, nullptr, nullptr, bad_k); },
+               "evaluate: top-k: k must be at least 1, got 0");
+}
+
+}  // namespace
+}  // namespace batchirl
