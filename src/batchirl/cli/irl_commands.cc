@@ -11,8 +11,7 @@
 #include "batchirl/core/atomic_file.h"
 #include "batchirl/core/error.h"
 #include "batchirl/data/io.h"
-#include "batchirl/eval/action_match.h"
-#include "batchirl/rl/rollout.h"
+#include "batchirl/eval/evaluate.h"
 #include "batchirl/exp/irl_pipeline.h"
 
 namespace batchirl::cli {
@@ -67,42 +66,24 @@ void run_eval_command(const EvalOptions& opt) {
   const EnvSpec& spec = env->spec();
   std::shared_ptr<const Policy> policy =
       opt.run.empty() ? load_policy_file(opt.model) : load_run_policy(opt.run);
-  require(policy->obs_dim() == spec.obs_dim && policy->num_actions() == spec.num_actions,
-          "eval: the policy ({} obs, {} actions) does not fit {} ({} obs, {} actions)",
-          policy->obs_dim(), policy->num_actions(), spec.id, spec.obs_dim, spec.num_actions);
-  RolloutSettings settings;
-  settings.episodes = opt.episodes;
-  settings.seed = opt.seed;
-  // Greedy rollouts, except for the random baseline: argmax of a uniform π is always action 0.
-  settings.stochastic = dynamic_cast<const RandomPolicy*>(policy.get()) != nullptr;
-  ReturnStats r = rollout_returns(*env, *policy, settings);
-
-  // Normalisation peers, on the same start states: the random policy and the expert.
-  RolloutSettings random_settings = settings;
-  random_settings.stochastic = true;
-  ReturnStats random =
-      rollout_returns(*env, RandomPolicy(spec.obs_dim, spec.num_actions), random_settings);
   std::string expert_path = opt.expert.empty()
                                 ? (fs::path("models/experts") / spec.id / "model.h5").string()
                                 : opt.expert;
-  json out = {{"env", spec.id},           {"episodes", opt.episodes},
-              {"seed", opt.seed},         {"mean_return", r.mean},
-              {"std_return", r.std},      {"random_return", random.mean},
-              {"expert_return", nullptr}, {"normalized_return", nullptr},
-              {"top1", nullptr},          {"top3", nullptr}};
+  std::shared_ptr<const Policy> expert;
   if (fs::exists(expert_path)) {
-    ReturnStats expert = rollout_returns(*env, *load_policy_file(expert_path), settings);
-    out["expert_return"] = expert.mean;
-    if (expert.mean > random.mean) {
-      out["normalized_return"] = normalized_return(r.mean, random.mean, expert.mean);
-    }
+    expert = load_policy_file(expert_path);
   } else {
     require(opt.expert.empty(), "eval: --expert {}: no such file", opt.expert);
   }
-  if (auto demos = held_out_demos(opt)) {
-    out["top1"] = top_k_match(*policy, *demos, 1);
-    out["top3"] = top_k_match(*policy, *demos, std::min(3, spec.num_actions));
-  }
+  const std::optional<Dataset> demos = held_out_demos(opt);
+  EvalSettings settings;
+  settings.episodes = opt.episodes;
+  settings.seed = opt.seed;
+  const EvalResult r = evaluate(*env, *policy, expert.get(), demos ? &*demos : nullptr, settings);
+  json out = to_json(r);
+  out["env"] = spec.id;
+  out["episodes"] = opt.episodes;
+  out["seed"] = opt.seed;
   if (opt.json_output) {
     fmt::print("{}\n", out.dump());
     return;
@@ -111,8 +92,8 @@ void run_eval_command(const EvalOptions& opt) {
     return out[key].is_null() ? std::string("n/a") : fmt::format("{:.3f}", out[key].get<double>());
   };
   fmt::print("{}: {} episodes from seed {}: return {:.2f} ± {:.2f}\n", spec.id, opt.episodes,
-             opt.seed, r.mean, r.std);
-  fmt::print("  random {:.2f}, expert {}, normalised {}\n", random.mean, num("expert_return"),
+             opt.seed, r.policy.mean, r.policy.std);
+  fmt::print("  random {:.2f}, expert {}, normalised {}\n", r.random.mean, num("expert_return"),
              num("normalized_return"));
   fmt::print("  held-out action match: top-1 {}, top-3 {}\n", num("top1"), num("top3"));
 }
