@@ -15,8 +15,8 @@
 #include "batchirl/data/io.h"
 #include "batchirl/data/split.h"
 #include "batchirl/env/env.h"
-#include "batchirl/eval/action_match.h"
 #include "batchirl/eval/collect.h"
+#include "batchirl/eval/evaluate.h"
 #include "batchirl/exp/irl_pipeline.h"
 
 namespace batchirl::cli {
@@ -36,8 +36,8 @@ struct DemoOptions {
 
 struct Row {
   std::string name;
-  ReturnStats returns;
-  double top1 = -1, top3 = -1, seconds = 0;
+  EvalResult eval;
+  double seconds = 0;
 };
 
 void run_demo(const DemoOptions& opt) {
@@ -66,10 +66,15 @@ void run_demo(const DemoOptions& opt) {
   IrlConfig base = opt.config.empty() ? IrlConfig{} : load_irl_config(opt.config);
   base.seed = opt.seed;
   const Split split = split_episodes(data, {base.train_fraction, base.seed});
-  RolloutSettings eval;
+  // 3. Evaluation in the simulator (the batch constraint is relaxed only here): every row on the
+  // same start states, top-1/top-3 on the held-out validation episodes.
+  EvalSettings eval;
   eval.episodes = opt.eval_episodes;
   eval.seed = opt.seed + 10000;  // evaluation starts differ from the demonstrations'
   std::vector<Row> rows;
+  rows.push_back({"expert", evaluate(*env, *expert, expert.get(), &split.validation, eval), 0});
+  const RandomPolicy random(spec.obs_dim, spec.num_actions);
+  rows.push_back({"random", evaluate(*env, random, expert.get(), &split.validation, eval), 0});
   for (IrlMethod m : {IrlMethod::kBc, IrlMethod::kTril, IrlMethod::kTrilDsfn}) {
     IrlConfig c = base;
     c.method = m;
@@ -78,23 +83,11 @@ void run_demo(const DemoOptions& opt) {
     fmt::print("running {} ...\n", to_string(m));
     std::fflush(stdout);
     IrlRunSummary s = run_irl(data, data_path.string(), c, run);
-    // 3. Evaluation in the simulator (the batch constraint is relaxed only here).
     auto policy = load_run_policy(run);
-    rows.push_back({to_string(m), rollout_returns(*env, *policy, eval), s.validation_top1,
-                    s.validation_top3, s.seconds});
+    rows.push_back(
+        {to_string(m), evaluate(*env, *policy, expert.get(), &split.validation, eval), s.seconds});
   }
-  Row expert_row{"expert", rollout_returns(*env, *expert, eval),
-                 top_k_match(*expert, split.validation, 1),
-                 top_k_match(*expert, split.validation, std::min(3, spec.num_actions)), 0};
-  RolloutSettings random_eval = eval;
-  random_eval.stochastic = true;
-  RandomPolicy random(spec.obs_dim, spec.num_actions);
-  Row random_row{"random", rollout_returns(*env, random, random_eval),
-                 top_k_match(random, split.validation, 1),
-                 top_k_match(random, split.validation, std::min(3, spec.num_actions)), 0};
-  rows.insert(rows.begin(), {expert_row, random_row});
 
-  const double r_expert = expert_row.returns.mean, r_random = random_row.returns.mean;
   fmt::print("\n{} — {} demonstration episodes, {} evaluation episodes (seed {})\n", spec.id,
              opt.episodes, opt.eval_episodes, eval.seed);
   fmt::print("{:<10} {:>17} {:>11} {:>7} {:>7} {:>8}\n", "method", "return", "normalised", "top-1",
@@ -102,19 +95,21 @@ void run_demo(const DemoOptions& opt) {
   json results = json::array();
   std::string csv = "method,mean_return,std_return,normalized_return,top1,top3,seconds\n";
   for (const Row& r : rows) {
-    const double norm =
-        r_expert > r_random ? normalized_return(r.returns.mean, r_random, r_expert) : 0.0;
+    const ReturnStats& ret = r.eval.policy;
+    // The demo's table shows 0 where the expert does not beat random (eval and the grid: null).
+    const double norm = r.eval.normalized_return.value_or(0.0);
+    const double top1 = *r.eval.top(1), top3 = *r.eval.top(3);
     fmt::print("{:<10} {:>8.2f} ± {:<6.2f} {:>11.3f} {:>7.3f} {:>7.3f} {:>7.1f}s\n", r.name,
-               r.returns.mean, r.returns.std, norm, r.top1, r.top3, r.seconds);
+               ret.mean, ret.std, norm, top1, top3, r.seconds);
     results.push_back({{"method", r.name},
-                       {"mean_return", r.returns.mean},
-                       {"std_return", r.returns.std},
+                       {"mean_return", ret.mean},
+                       {"std_return", ret.std},
                        {"normalized_return", norm},
-                       {"top1", r.top1},
-                       {"top3", r.top3},
+                       {"top1", top1},
+                       {"top3", top3},
                        {"seconds", r.seconds}});
-    csv += fmt::format("{},{},{},{},{},{},{}\n", r.name, r.returns.mean, r.returns.std, norm,
-                       r.top1, r.top3, r.seconds);
+    csv += fmt::format("{},{},{},{},{},{},{}\n", r.name, ret.mean, ret.std, norm, top1, top3,
+                       r.seconds);
   }
   write_text_atomically(fs::path(opt.out) / "results.json",
                         json{{"env", spec.id},
