@@ -14,8 +14,8 @@
 #include "batchirl/core/toml_json.h"
 #include "batchirl/data/io.h"
 #include "batchirl/env/env.h"
-#include "batchirl/eval/action_match.h"
 #include "batchirl/eval/collect.h"
+#include "batchirl/eval/evaluate.h"
 #include "batchirl/rl/rollout.h"
 #include "batchirl/exp/process_pool.h"
 #include "batchirl/exp/report.h"
@@ -379,49 +379,32 @@ json run_cell(const ExperimentConfig& config, const fs::path& out, const Cell& c
 
     // Simulator evaluation: the policy, the expert and a random policy on the same starts.
     auto sim = make_env(cell.env);
-    const EnvSpec& spec = sim->spec();
     auto policy = load_run_policy(tmp);
-    RolloutSettings eval;
+    EvalSettings eval;
     eval.episodes = config.eval.episodes;
     eval.seed = block_seed(cell.seed) + config.eval.seed;
-    RolloutSettings sampled = eval;
-    sampled.stochastic = true;
-    // The random baseline acts by sampling (greedy on a uniform π would always pick action 0);
-    // every learned policy acts greedily, as in the thesis's evaluation.
-    const ReturnStats r = rollout_returns(*sim, *policy, cell.method == "random" ? sampled : eval);
-    const ReturnStats expert =
-        rollout_returns(*sim, *load_policy_file(config.expert_path(cell.env)), eval);
-    const ReturnStats random =
-        rollout_returns(*sim, RandomPolicy(spec.obs_dim, spec.num_actions), sampled);
     const Dataset heldout = load_dataset(heldout_path(out, cell.env, cell.seed));
+    auto expert = load_policy_file(config.expert_path(cell.env));
+    const EvalResult r = evaluate(*sim, *policy, expert.get(), &heldout, eval);
 
-    json e = {{"env", cell.env},
-              {"n", cell.n},
-              {"method", cell.method},
-              {"seed", cell.seed},
-              {"demos", demo_file.string()},
-              {"demo_episodes", data.num_episodes()},
-              {"demo_transitions", data.num_transitions()},
-              {"eval_episodes", eval.episodes},
-              {"eval_seed", eval.seed},
-              {"mean_return", r.mean},
-              {"std_return", r.std},
-              {"expert_return", expert.mean},
-              {"random_return", random.mean},
-              {"normalized_return", nullptr},
-              {"heldout_episodes", heldout.num_episodes()},
-              {"top1", top_k_match(*policy, heldout, 1)},
-              {"top3", top_k_match(*policy, heldout, std::min(3, spec.num_actions))},
-              {"irl",
-               {{"stop_reason", s.stop_reason},
-                {"iterations", s.iterations},
-                {"chosen", s.chosen},
-                {"validation_top1", s.validation_top1},
-                {"validation_top3", s.validation_top3}}},
-              {"train_seconds", train_seconds}};
-    if (expert.mean > random.mean) {
-      e["normalized_return"] = normalized_return(r.mean, random.mean, expert.mean);
-    }
+    json e = to_json(r);
+    e.update(json{{"env", cell.env},
+                  {"n", cell.n},
+                  {"method", cell.method},
+                  {"seed", cell.seed},
+                  {"demos", demo_file.string()},
+                  {"demo_episodes", data.num_episodes()},
+                  {"demo_transitions", data.num_transitions()},
+                  {"eval_episodes", eval.episodes},
+                  {"eval_seed", eval.seed},
+                  {"heldout_episodes", heldout.num_episodes()},
+                  {"irl",
+                   {{"stop_reason", s.stop_reason},
+                    {"iterations", s.iterations},
+                    {"chosen", s.chosen},
+                    {"validation_top1", s.validation_top1},
+                    {"validation_top3", s.validation_top3}}},
+                  {"train_seconds", train_seconds}});
     e["seconds"] = seconds_since(t0);
     write_text_atomically(tmp / "eval.json", e.dump(2));
     // Replace any leftover (a cell directory whose eval.json was deleted) in one rename.
