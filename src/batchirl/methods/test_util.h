@@ -10,7 +10,7 @@
 
 #include "batchirl/env/env.h"
 #include "batchirl/eval/collect.h"
-#include "batchirl/eval/test_policies.h"
+#include "batchirl/rl/test_policies.h"
 #include "batchirl/methods/run_settings.h"
 
 namespace batchirl::test_util {

@@ -10,7 +10,7 @@
 #include "batchirl/eval/action_match.h"
 #include "batchirl/exp/irl_pipeline.h"
 #include "batchirl/methods/test_util.h"
-#include "batchirl/eval/test_policies.h"
+#include "batchirl/rl/test_policies.h"
 #include "batchirl/nn/model_io.h"
 
 namespace batchirl {
