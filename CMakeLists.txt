@@ -87,6 +87,8 @@ if(BATCHIRL_BUILD_TESTS)
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tests/golden/check.sh $<TARGET_FILE:batchirl_cli>
            WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
   set_tests_properties(golden_outputs PROPERTIES TIMEOUT 600)
+  # Library code depends only downward (core → nn/data/env → rl → il/irl → methods/eval → exp → cli).
+  add_test(NAME layering COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tests/layering/check.sh)
 endif()
 
 if(BATCHIRL_BUILD_BENCH)

@@ -3,7 +3,7 @@
 #include <algorithm>
 
 #include "batchirl/core/error.h"
-#include "batchirl/eval/action_match.h"
+#include "batchirl/rl/action_match.h"
 
 namespace batchirl {
 namespace {

@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "batchirl/core/error.h"
-#include "batchirl/eval/action_match.h"
+#include "batchirl/rl/action_match.h"
 #include "batchirl/eval/collect.h"
 #include "batchirl/rl/test_policies.h"
 

@@ -6,7 +6,7 @@
 #include "batchirl/core/error.h"
 #include "batchirl/core/toml_json.h"
 #include "batchirl/data/split.h"
-#include "batchirl/eval/action_match.h"
+#include "batchirl/rl/action_match.h"
 
 namespace batchirl {
 namespace fs = std::filesystem;

@@ -9,7 +9,7 @@
 #include "batchirl/data/normalizer.h"
 #include "batchirl/data/split.h"
 #include "batchirl/data/validation.h"
-#include "batchirl/eval/action_match.h"
+#include "batchirl/rl/action_match.h"
 #include "batchirl/nn/losses.h"
 
 namespace batchirl::il {

@@ -1,3 +1,5 @@
+// TRIL's tests in one file (gradients, training, early stopping, features, model files, errors):
+// about 540 lines, kept together because they share the fixtures at the top.
 #include "batchirl/il/tril.h"
 
 #include <gtest/gtest.h>
@@ -13,7 +15,7 @@
 #include "batchirl/data/split.h"
 #include "batchirl/data/test_util.h"
 #include "batchirl/env/env.h"
-#include "batchirl/eval/action_match.h"
+#include "batchirl/rl/action_match.h"
 #include "batchirl/eval/collect.h"
 #include "batchirl/rl/rollout.h"
 #include "batchirl/nn/gradcheck.h"

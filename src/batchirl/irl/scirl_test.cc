@@ -5,7 +5,7 @@
 #include <memory>
 
 #include "batchirl/core/error.h"
-#include "batchirl/eval/action_match.h"
+#include "batchirl/rl/action_match.h"
 #include "batchirl/irl/dsfn_test_util.h"
 
 namespace batchirl::irl {

@@ -2,7 +2,7 @@
 
 #include "batchirl/core/atomic_file.h"
 #include "batchirl/core/error.h"
-#include "batchirl/eval/action_match.h"
+#include "batchirl/rl/action_match.h"
 #include "batchirl/irl/scirl.h"
 #include "batchirl/methods/baseline_features.h"
 

@@ -7,7 +7,7 @@
 #include "batchirl/core/atomic_file.h"
 #include "batchirl/core/error.h"
 #include "batchirl/data/split.h"
-#include "batchirl/eval/action_match.h"
+#include "batchirl/rl/action_match.h"
 #include "batchirl/exp/irl_pipeline.h"
 #include "batchirl/methods/test_util.h"
 #include "batchirl/rl/test_policies.h"

@@ -1,4 +1,4 @@
-#include "batchirl/eval/action_match.h"
+#include "batchirl/rl/action_match.h"
 
 #include "batchirl/core/error.h"
 
