@@ -13,13 +13,7 @@
 
 namespace batchirl {
 namespace {
-namespace fs = std::filesystem;
-using nlohmann::json;
-using test_util::baseline_config;
-using test_util::fresh_dir;
-using test_util::json_vector;
-using test_util::small_config;
-Dataset demos(int n) { return test_util::lean_demos(n); }
+using namespace test_util;  // demos, small_config, baseline_config, fresh_dir, json_vector, fs, json
 
 TEST(LstdMuMethod, LstdMuRunsTheLoopOnTheHandMadeBasisWithoutAnEnvironment) {
   Dataset data = demos(4);

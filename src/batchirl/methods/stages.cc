@@ -33,6 +33,13 @@ Pi0 pi0_stage(const MethodContext& ctx, bool bc, const std::string& file) {
   return p;
 }
 
+MethodResult pi0_result(const Pi0& pi0) {
+  MethodResult r;
+  r.final_policy = pi0.policy;
+  r.final_policy_record = {{"kind", "file"}, {"path", pi0.file}};
+  return r;
+}
+
 il::TrilModel tril_features_stage(const MethodContext& ctx, const std::string& file) {
   il::TrilModel m = il::train_tril(ctx.data, ctx.config.tril);
   il::save_tril(ctx.out_dir / file, m);

@@ -27,6 +27,9 @@ struct Pi0 {
 };
 Pi0 pi0_stage(const MethodContext& ctx, bool bc, const std::string& file = "tril.h5");
 
+// A method whose answer is π0 itself (tril, bc): the result naming π0's file.
+MethodResult pi0_result(const Pi0& pi0);
+
 // A TRIL model trained next to a BC π0 for its φ (the baselines with features = "tril").
 il::TrilModel tril_features_stage(const MethodContext& ctx, const std::string& file);
 

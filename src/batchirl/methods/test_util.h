@@ -14,6 +14,8 @@
 #include "batchirl/methods/run_settings.h"
 
 namespace batchirl::test_util {
+namespace fs = std::filesystem;
+using nlohmann::json;
 
 inline Dataset lean_demos(int episodes) {
   auto env = make_env("CartPole-v0");
@@ -22,6 +24,8 @@ inline Dataset lean_demos(int episodes) {
   s.seed = 7;
   return collect_episodes(*env, LeanCartPolePolicy(), s);
 }
+
+inline Dataset demos(int episodes) { return lean_demos(episodes); }
 
 // Small iteration counts keep the tests fast; the code path is the full one.
 inline IrlConfig small_config() {

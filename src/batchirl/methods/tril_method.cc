@@ -5,11 +5,7 @@
 namespace batchirl {
 
 MethodResult run_tril(const MethodContext& ctx) {
-  Pi0 pi0 = pi0_stage(ctx, /*bc=*/false);
-  MethodResult r;
-  r.final_policy = pi0.policy;
-  r.final_policy_record = {{"kind", "file"}, {"path", pi0.file}};
-  return r;
+  return pi0_result(pi0_stage(ctx, /*bc=*/false));
 }
 
 namespace {
