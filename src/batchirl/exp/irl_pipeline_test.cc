@@ -7,6 +7,7 @@
 
 #include "batchirl/core/atomic_file.h"
 #include "batchirl/core/error.h"
+#include "batchirl/core/toml_json.h"
 #include "batchirl/data/io.h"
 #include "batchirl/methods/test_util.h"
 
@@ -159,6 +160,23 @@ TEST(IrlPipelineTest, DiscreteMethodsRejectContinuousActions) {
     }
     EXPECT_FALSE(fs::exists(out / "config.toml"));  // nothing written
   }
+}
+
+}  // namespace
+}  // namespace batchirl
+
+namespace batchirl {
+namespace {
+
+// experiments/irl-defaults.toml claims to list every setting with its default: hold it to that.
+TEST(IrlPipelineTest, IrlDefaultsFileListsEverySettingWithItsDefault) {
+  const fs::path file = fs::path(BATCHIRL_TEST_DATA) / "../../experiments/irl-defaults.toml";
+  json listed = load_toml_as_json(file);
+  const IrlConfig config;
+  json defaults = to_json_value(config);
+  for (const auto& [table, value] : config.method_tables.items()) defaults.erase(table);
+  // Key sets equal (nothing missing, nothing extra) and every value the default.
+  EXPECT_EQ(listed.dump(), defaults.dump());
 }
 
 }  // namespace
