@@ -90,5 +90,22 @@ TEST_F(EnvCliTest, RolloutWritesDatasetAndRejectsBadInput) {
   EXPECT_FALSE(std::filesystem::exists(bad));
 }
 
+// --policy takes any policy file batchirl writes: the committed expert (a Q-network) balances
+// CartPole-v0 for the full 200 steps, and a model for another env is refused.
+TEST_F(EnvCliTest, RolloutLoadsModelFiles) {
+  const std::string expert = std::string(BATCHIRL_TEST_DATA) + "/../../models/experts/CartPole-v0/model.h5";
+  const std::string out = (dir_ / "e.h5").string();
+  ASSERT_EQ(run("env rollout --env CartPole-v0 --policy " + expert + " --episodes 2 --seed 5 --out " +
+                out),
+            0)
+      << output_;
+  const Dataset d = load_dataset(out);
+  EXPECT_EQ(d.num_transitions(), 400);
+  EXPECT_EQ(run("env rollout --env MountainCar-v0 --policy " + expert + " --out " +
+                (dir_ / "m.h5").string()),
+            2);
+  EXPECT_NE(output_.find("does not fit MountainCar-v0"), std::string::npos) << output_;
+}
+
 }  // namespace
 }  // namespace batchirl

@@ -3,6 +3,7 @@
 #include <filesystem>
 
 #include "batchirl/core/error.h"
+#include "batchirl/methods/method.h"
 
 namespace batchirl::cli {
 
@@ -13,7 +14,8 @@ std::shared_ptr<const Policy> load_policy_for_env(const std::string& name, const
   } else {
     require(std::filesystem::exists(name),
             "policy '{}': neither 'random' nor an existing model file", name);
-    fail("{}: no policy loader for this model file yet", name);
+    // Any policy file batchirl writes (TRIL/BC, Q-network, support-constrained DQN, SCIRL rule).
+    policy = load_policy_file(name);
   }
   require(policy->obs_dim() == spec.obs_dim && policy->num_actions() == spec.num_actions,
           "policy '{}' ({} obs, {} actions) does not fit {} ({} obs, {} actions)", name,

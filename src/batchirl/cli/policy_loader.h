@@ -1,5 +1,6 @@
 // Resolves a --policy / --model argument to a Policy for an environment: "random", or a model file
-// written by batchirl (each trained policy type registers how to load its file).
+// written by batchirl (methods/method.h load_policy_file: the model kinds and the JSON kinds the
+// methods register).
 #pragma once
 
 #include <memory>
