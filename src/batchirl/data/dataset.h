@@ -4,17 +4,17 @@
 #pragma once
 
 #include <Eigen/Core>
-
-#include "batchirl/core/types.h"
 #include <cstdint>
 #include <span>
 #include <string>
 #include <vector>
 
+#include "batchirl/core/action_space.h"
+#include "batchirl/core/types.h"
+
 namespace batchirl {
 
-enum class ActionKind { kDiscrete, kContinuous };
-
+// ActionKind (kDiscrete, kContinuous) is defined in core/action_space.h.
 
 // "discrete" / "continuous", and back (throws Error on anything else).
 const char* action_kind_name(ActionKind kind);
