@@ -4,6 +4,13 @@
 
 namespace batchirl {
 
+ClassicControlEnv::ClassicControlEnv(EnvSpec spec) : spec_(std::move(spec)) {
+  spec_.complete_action_space();
+  require(spec_.action_space.is_discrete(),
+          "{}: classic-control envs are Discrete, the spec has {}", spec_.id,
+          spec_.action_space.describe());
+}
+
 void ClassicControlEnv::reset(const SeedSequence& seed) {
   rng_.emplace(seed);
   reset();
@@ -16,11 +23,25 @@ void ClassicControlEnv::reset() {
   draw_start(*rng_);
 }
 
-StepResult ClassicControlEnv::step(int action) {
-  if (action < 0 || action >= spec_.num_actions) {
-    fail("{}: action {} is out of range [0, {})", spec_.id, action, spec_.num_actions);
+namespace {
+
+// Out of line so that step() keeps the frame and register use it had with an int argument.
+[[noreturn, gnu::noinline, gnu::cold]] void reject_action(const EnvSpec& spec, ActionView action) {
+  if (!action.is_discrete()) {
+    fail("{}: got the Box action {}, the action space is {}", spec.id, action.describe(),
+         spec.action_space.describe());
   }
-  StepResult result = advance(action);
+  fail("{}: action {} is out of range [0, {})", spec.id, action.index(), spec.num_actions);
+}
+
+}  // namespace
+
+StepResult ClassicControlEnv::step(ActionView action) {
+  if (!action.is_discrete() || action.index() < 0 || action.index() >= spec_.num_actions)
+      [[unlikely]] {
+    reject_action(spec_, action);
+  }
+  StepResult result = advance(action.index());
   ++elapsed_;
   result.truncated = spec_.max_episode_steps > 0 && elapsed_ >= spec_.max_episode_steps;
   return result;

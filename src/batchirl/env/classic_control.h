@@ -11,13 +11,17 @@ namespace batchirl {
 
 class ClassicControlEnv : public Env {
  public:
-  explicit ClassicControlEnv(EnvSpec spec) : spec_(std::move(spec)) {}
+  // spec's action space is completed from num_actions if it gave only that (Error if it is not
+  // Discrete).
+  explicit ClassicControlEnv(EnvSpec spec);
 
   const EnvSpec& spec() const final { return spec_; }
   void reset(uint64_t seed) final { reset(SeedSequence(seed)); }
   void reset(const SeedSequence& seed) final;
   void reset() final;
-  StepResult step(int action) final;
+  using Env::step;
+  // Discrete actions only: a Box action or an index outside [0, num_actions) is an Error.
+  StepResult step(ActionView action) final;
   void set_state(std::span<const double> state, int elapsed_steps = 0) final;
   int elapsed_steps() const final { return elapsed_; }
 

@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "batchirl/core/action_space.h"
 #include "batchirl/core/rng.h"
 
 namespace batchirl {
@@ -18,10 +19,19 @@ struct EnvSpec {
   std::string id;                        // Gymnasium id, e.g. "CartPole-v0"
   int obs_dim = 0;                       // length of the float32 observation
   int state_dim = 0;                     // length of the internal float64 state
-  int num_actions = 0;                   // Discrete(n)
+  int num_actions = 0;                   // n of a Discrete(n) action_space; 0 for a Box
   int max_episode_steps = 0;             // TimeLimit; 0 = none
   double reward_threshold = 0.0;         // Gymnasium's "solved" mean return
   std::vector<float> obs_low, obs_high;  // observation Box
+  // Last, so that specs written field by field before it existed still compile. num_actions
+  // stays beside it because most code only ever needs the discrete count.
+  ActionSpace action_space;
+
+  // Sets action_space and num_actions together (num_actions = the n of a Discrete, 0 for a Box).
+  void set_action_space(ActionSpace space);
+  // For a spec that gave only num_actions (action_space still the Discrete(0) placeholder):
+  // action_space becomes Discrete(num_actions). Then Error unless the two agree.
+  void complete_action_space();
 };
 
 struct StepResult {
@@ -44,9 +54,14 @@ class Env {
   virtual void reset(const SeedSequence& seed) = 0;
   // reset() without a seed: continues the existing generator (seeded with 0 if none yet).
   virtual void reset() = 0;
-  // One step of the dynamics plus the time limit. action must be in [0, num_actions), else
-  // Error. Stepping on after termination or truncation is allowed (the dynamics just continue).
-  virtual StepResult step(int action) = 0;
+  // One step of the dynamics plus the time limit. The action must be of spec().action_space's
+  // kind, and a Discrete index in [0, num_actions), else Error (a Box env says what it does with
+  // values outside its bounds). Stepping on after termination or truncation is allowed (the
+  // dynamics just continue).
+  virtual StepResult step(ActionView action) = 0;
+  // step(ActionView::discrete(action)), for discrete envs. Derived classes that override step()
+  // add `using Env::step;` so that this overload stays visible on them.
+  StepResult step(int action) { return step(ActionView::discrete(action)); }
 
   // The current observation (float32, obs_dim values).
   virtual std::span<const float> observation() const = 0;

@@ -1,5 +1,5 @@
 // The registered Gymnasium ids (gymnasium/envs/__init__.py at 3f0476a8): entry point, TimeLimit
-// and reward threshold, plus each env's observation Box.
+// and reward threshold, plus each env's observation Box and action space.
 #include <fmt/ranges.h>
 
 #include <cmath>
@@ -26,7 +26,15 @@ const std::vector<Registration>& registry() {
     auto cartpole = [&](std::string id, int steps, double threshold) {
       const float x = static_cast<float>(CartPole::kXThreshold * 2);
       const float th = static_cast<float>(CartPole::kThetaThreshold * 2);
-      EnvSpec s{std::move(id), 4, 4, 2, steps, threshold, {-x, -inf, -th, -inf}, {x, inf, th, inf}};
+      EnvSpec s{std::move(id),
+                4,
+                4,
+                2,
+                steps,
+                threshold,
+                {-x, -inf, -th, -inf},
+                {x, inf, th, inf},
+                ActionSpace::discrete(2)};
       return Registration{s, [](EnvSpec sp) { return std::make_unique<CartPole>(std::move(sp)); }};
     };
     std::vector<Registration> r;
@@ -42,14 +50,23 @@ const std::vector<Registration>& registry() {
                              {static_cast<float>(MountainCar::kMinPosition),
                               static_cast<float>(-MountainCar::kMaxSpeed)},
                              {static_cast<float>(MountainCar::kMaxPosition),
-                              static_cast<float>(MountainCar::kMaxSpeed)}},
+                              static_cast<float>(MountainCar::kMaxSpeed)},
+                             ActionSpace::discrete(3)},
                      [](EnvSpec sp) { return std::make_unique<MountainCar>(std::move(sp)); }});
     const float v1 = static_cast<float>(Acrobot::kMaxVel1);
     const float v2 = static_cast<float>(Acrobot::kMaxVel2);
-    r.push_back(Registration{
-        EnvSpec{
-            "Acrobot-v1", 6, 4, 3, 500, -100.0, {-1, -1, -1, -1, -v1, -v2}, {1, 1, 1, 1, v1, v2}},
-        [](EnvSpec sp) { return std::make_unique<Acrobot>(std::move(sp)); }});
+    r.push_back(Registration{EnvSpec{"Acrobot-v1",
+                                     6,
+                                     4,
+                                     3,
+                                     500,
+                                     -100.0,
+                                     {-1, -1, -1, -1, -v1, -v2},
+                                     {1, 1, 1, 1, v1, v2},
+                                     ActionSpace::discrete(3)},
+                             [](EnvSpec sp) { return std::make_unique<Acrobot>(std::move(sp)); }});
+    // num_actions and action_space are written side by side above; a slip fails here.
+    for (Registration& reg : r) reg.spec.complete_action_space();
     return r;
   }();
   return entries;
@@ -63,6 +80,18 @@ const Registration& lookup(const std::string& id) {
 }
 
 }  // namespace
+
+void EnvSpec::set_action_space(ActionSpace space) {
+  num_actions = space.n();
+  action_space = std::move(space);
+}
+
+void EnvSpec::complete_action_space() {
+  if (action_space == ActionSpace()) action_space = ActionSpace::discrete(num_actions);
+  require(action_space.n() == num_actions,
+          "{}: num_actions = {} disagrees with the action space {}", id, num_actions,
+          action_space.describe());
+}
 
 std::unique_ptr<Env> make_env(const std::string& id) {
   const Registration& r = lookup(id);

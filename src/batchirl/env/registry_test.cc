@@ -32,17 +32,81 @@ TEST(EnvRegistryTest, IdsAndSpecs) {
     EXPECT_EQ(s.obs_dim, w.obs);
     EXPECT_EQ(s.state_dim, w.state);
     EXPECT_EQ(s.num_actions, w.actions);
+    EXPECT_EQ(s.action_space, ActionSpace::discrete(w.actions));
     EXPECT_EQ(s.max_episode_steps, w.steps);
     EXPECT_EQ(s.reward_threshold, w.threshold);
     EXPECT_EQ(s.obs_low.size(), static_cast<std::size_t>(w.obs));
     EXPECT_EQ(s.obs_high.size(), static_cast<std::size_t>(w.obs));
     auto env = make_env(w.id);
     EXPECT_EQ(env->spec().id, w.id);
+    EXPECT_EQ(env->spec().action_space, s.action_space);
     EXPECT_EQ(env->observation().size(), static_cast<std::size_t>(w.obs));
     EXPECT_EQ(env->state().size(), static_cast<std::size_t>(w.state));
   }
   EXPECT_EQ(env_spec("CartPole-v1").obs_high[2], 0.41887903f);
   EXPECT_EQ(env_spec("Acrobot-v1").obs_high[5], static_cast<float>(9 * 3.141592653589793));
+}
+
+// num_actions is the Discrete count of action_space (0 for a Box); the two cannot drift apart.
+TEST(EnvRegistryTest, NumActionsAndActionSpaceAgree) {
+  for (const std::string& id : env_ids()) {
+    const EnvSpec s = env_spec(id);
+    EXPECT_TRUE(s.action_space.is_discrete()) << id;
+    EXPECT_EQ(s.action_space.n(), s.num_actions) << id;
+    EXPECT_GT(s.num_actions, 0) << id;
+  }
+  EnvSpec spec;
+  spec.id = "Toy-v0";
+  spec.set_action_space(ActionSpace::box(2, -1, 1));
+  EXPECT_EQ(spec.num_actions, 0);
+  spec.complete_action_space();  // consistent: unchanged
+  EXPECT_EQ(spec.action_space, ActionSpace::box(2, -1, 1));
+  spec.set_action_space(ActionSpace::discrete(4));
+  EXPECT_EQ(spec.num_actions, 4);
+  // A spec that gave only num_actions, as specs did before action spaces.
+  EnvSpec old;
+  old.num_actions = 3;
+  old.complete_action_space();
+  EXPECT_EQ(old.action_space, ActionSpace::discrete(3));
+  old.num_actions = 2;
+  try {
+    old.complete_action_space();
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_STREQ(e.what(), ": num_actions = 2 disagrees with the action space Discrete(3)");
+  }
+}
+
+TEST(EnvRegistryTest, DiscreteEnvsRejectBoxAndOutOfRangeActions) {
+  for (const std::string& id : env_ids()) {
+    auto env = make_env(id);
+    env->reset(0);
+    const float force[] = {0.5f};
+    try {
+      env->step(ActionView::box(force));
+      FAIL() << id;
+    } catch (const Error& e) {
+      EXPECT_EQ(std::string(e.what()), id + ": got the Box action [0.5], the action space is " +
+                                           env->spec().action_space.describe());
+    }
+    const int n = env->spec().num_actions;
+    try {
+      env->step(n);
+      FAIL() << id;
+    } catch (const Error& e) {
+      EXPECT_EQ(std::string(e.what()),
+                fmt::format("{}: action {} is out of range [0, {})", id, n, n));
+    }
+    EXPECT_THROW(env->step(ActionView::discrete(-1)), Error);
+    EXPECT_EQ(env->elapsed_steps(), 0);
+    // Both overloads step the same dynamics.
+    auto twin = make_env(id);
+    twin->reset(0);
+    const StepResult a = env->step(n - 1);
+    const StepResult b = twin->step(ActionView::discrete(n - 1));
+    EXPECT_EQ(a.reward, b.reward);
+    EXPECT_TRUE(std::equal(env->state().begin(), env->state().end(), twin->state().begin()));
+  }
 }
 
 TEST(EnvRegistryTest, UnknownIdListsKnownIds) {
