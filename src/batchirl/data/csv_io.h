@@ -2,7 +2,8 @@
 // tool and to read by eye. Format (documented in the README):
 //   # key=value lines (optional): env_id, action_kind (discrete|continuous), num_actions
 //   episode,t,obs_0..obs_{d-1},action,reward,terminated,truncated,next_obs_0..next_obs_{d-1}
-// Continuous datasets use action_0..action_{k-1} in place of action.
+// Continuous datasets use action_0..action_{k-1} in place of action. Box action bounds are not
+// part of the format: they read back as unbounded.
 #pragma once
 
 #include <filesystem>

@@ -18,7 +18,8 @@ namespace batchirl {
 // predecessor becomes the truncated end; a terminal transition gets s' = s (never bootstrapped
 // from). Without timeouts, metadata/max_episode_steps (if present) marks step
 // max_episode_steps-1 of each episode as a timeout, as D4RL's loader does. The result is
-// validated; every problem is an Error naming the file and field/row.
+// validated; every problem is an Error naming the file and field/row. D4RL has no action
+// bounds: continuous actions read back as an unbounded Box.
 Dataset read_d4rl(const std::filesystem::path& path);
 
 // Writes every field above (next_observations always, bools as h5py's enum, gzip-compressed),

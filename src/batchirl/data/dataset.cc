@@ -1,6 +1,7 @@
 #include "batchirl/data/dataset.h"
 
 #include <algorithm>
+#include <limits>
 #include <numeric>
 
 #include "batchirl/core/error.h"
@@ -19,6 +20,20 @@ ActionKind parse_action_kind(const std::string& name) {
 
 int Dataset::act_dim() const {
   return action_kind == ActionKind::kDiscrete ? 1 : static_cast<int>(continuous_actions.cols());
+}
+
+ActionSpace Dataset::action_space() const {
+  if (action_kind == ActionKind::kDiscrete) return ActionSpace::discrete(num_actions);
+  if (!action_low.empty() || !action_high.empty()) return ActionSpace::box(action_low, action_high);
+  const float inf = std::numeric_limits<float>::infinity();
+  return ActionSpace::box(act_dim(), -inf, inf);
+}
+
+void Dataset::set_action_space(const ActionSpace& space) {
+  action_kind = space.kind();
+  num_actions = space.n();
+  action_low = space.low();
+  action_high = space.high();
 }
 
 std::vector<int64_t> Dataset::episode_lengths() const {
@@ -121,6 +136,8 @@ Dataset Dataset::empty_like() const {
   out.env_id = env_id;
   out.action_kind = action_kind;
   out.num_actions = num_actions;
+  out.action_low = action_low;
+  out.action_high = action_high;
   out.observations.resize(0, observations.cols());
   out.next_observations.resize(0, observations.cols());
   if (action_kind == ActionKind::kContinuous) out.continuous_actions.resize(0, act_dim());

@@ -50,10 +50,17 @@ struct Dataset {
   std::vector<uint8_t> terminated;         // N, 0/1
   std::vector<uint8_t> truncated;          // N, 0/1
   std::vector<int64_t> episode_starts{0};  // E+1 offsets; episode e = [starts[e], starts[e+1])
+  // Continuous: the Box bounds where the source gave them (act_dim values each), else empty for
+  // unbounded. Not enforced on the actions: Gymnasium does not enforce them on step either.
+  std::vector<float> action_low, action_high;
 
   int obs_dim() const { return static_cast<int>(observations.cols()); }
   // Discrete: 1; continuous: columns of continuous_actions.
   int act_dim() const;
+  // Discrete(num_actions), or Box(action_low, action_high) with ±inf for unknown bounds.
+  ActionSpace action_space() const;
+  // Sets action_kind, num_actions and the Box bounds from space (the actions are not touched).
+  void set_action_space(const ActionSpace& space);
   int64_t num_transitions() const { return static_cast<int64_t>(rewards.size()); }
   int num_episodes() const { return static_cast<int>(episode_starts.size()) - 1; }
   int64_t episode_begin(int e) const { return episode_starts[e]; }
@@ -75,7 +82,7 @@ struct Dataset {
   Dataset subset(std::span<const int> episode_ids) const;
   // The first min(n, E) episodes.
   Dataset first_n_episodes(int n) const;
-  // An empty dataset with the same env_id, action kind, num_actions and dimensions.
+  // An empty dataset with the same env_id, action space and dimensions.
   Dataset empty_like() const;
 };
 

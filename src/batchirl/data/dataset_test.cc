@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <limits>
+
 #include "batchirl/core/error.h"
 #include "batchirl/data/summary.h"
 #include "batchirl/data/test_util.h"
@@ -56,6 +58,27 @@ TEST(DataDataset, EpisodeSubsetAndFirstN) {
   testing::expect_same_dataset(rebuilt, ds);
   const std::vector<int> bad{4};
   EXPECT_THROW(ds.subset(bad), Error);
+}
+
+TEST(DataDataset, ActionSpaceFollowsTheFields) {
+  const float inf = std::numeric_limits<float>::infinity();
+  EXPECT_EQ(toy_dataset(ActionKind::kDiscrete, 2).action_space(), ActionSpace::discrete(3));
+  Dataset cont = toy_dataset(ActionKind::kContinuous, 4);
+  EXPECT_EQ(cont.action_space(), ActionSpace::box(2, -inf, inf));  // bounds unknown
+  cont.set_action_space(ActionSpace::box({-1, -2}, {1, 2}));
+  EXPECT_EQ(cont.action_kind, ActionKind::kContinuous);
+  EXPECT_EQ(cont.num_actions, 0);
+  EXPECT_EQ(cont.action_space(), ActionSpace::box({-1, -2}, {1, 2}));
+  EXPECT_NO_THROW(validate(cont, "x"));
+  // Subsets and empty copies keep the bounds.
+  const std::vector<int> ids{1};
+  EXPECT_EQ(cont.subset(ids).action_space(), cont.action_space());
+  EXPECT_EQ(cont.empty_like().action_space(), cont.action_space());
+  Dataset d;
+  d.set_action_space(ActionSpace::discrete(5));
+  EXPECT_EQ(d.action_kind, ActionKind::kDiscrete);
+  EXPECT_EQ(d.num_actions, 5);
+  EXPECT_TRUE(d.action_low.empty());
 }
 
 TEST(DataDataset, AppendEpisodeRejectsMismatchedShapes) {
@@ -149,6 +172,17 @@ TEST_F(DataValidation, ActionsAndShapes) {
   bad.num_actions = 0;
   expect_error(bad, "num_actions");
   expect_error(Dataset{}, "empty");
+  bad = ds;
+  bad.action_low = {-1};
+  bad.action_high = {1};
+  expect_error(bad, "discrete dataset has Box action bounds");
+  Dataset cont = toy_dataset(ActionKind::kContinuous, 2);
+  cont.action_low = {-1, -1, -1};
+  cont.action_high = {1, 1, 1};
+  expect_error(cont, "action bounds have 3 low and 3 high values for 2 action columns");
+  cont.action_low = {-1, 2};
+  cont.action_high = {1, 1};
+  expect_error(cont, "action bounds column 1: low 2 is not <= high 1");
 }
 
 TEST_F(DataValidation, FlagsAndEpisodeStarts) {

@@ -6,7 +6,9 @@
 #include <charconv>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <regex>
+#include <span>
 
 #include "batchirl/core/atomic_file.h"
 #include "batchirl/core/error.h"
@@ -85,6 +87,7 @@ struct MinariMeta {
   bool has_action_space = false;
   ActionKind action_kind = ActionKind::kDiscrete;
   int64_t num_actions = 0, action_start = 0;
+  std::optional<ActionSpace> box;  // a Box action_space with its bounds
 };
 
 MinariMeta read_meta(const fs::path& file) {
@@ -134,6 +137,13 @@ MinariMeta read_meta(const fs::path& file) {
         require(m.num_actions > 0, "{}: action_space: n = {} must be > 0", src, m.num_actions);
       } else if (type == "Box") {
         m.action_kind = ActionKind::kContinuous;
+        if (space.contains("low") || space.contains("high")) {
+          try {
+            m.box = ActionSpace::from_json(space);
+          } catch (const Error& e) {
+            fail("{}: action_space: {}", src, e.what());
+          }
+        }
       } else {
         fail("{}: action_space type '{}' is not supported (Discrete or Box only)", src, type);
       }
@@ -274,6 +284,11 @@ Dataset read_minari(const fs::path& path) {
   const int64_t k = eps.front().act_width;
   if (ds.action_kind == ActionKind::kDiscrete) {
     require(k == 1, "{}: discrete actions must have shape (T,), got width {}", src, k);
+  } else if (meta.box) {
+    require(meta.box->dim() == k, "{}: action_space is {} but {}/actions has width {}",
+            (dir / "metadata.json").string(), meta.box->describe(), eps.front().name, k);
+    ds.action_low = meta.box->low();
+    ds.action_high = meta.box->high();
   }
   ds.observations.resize(total, d);
   ds.next_observations.resize(total, d);
@@ -321,17 +336,34 @@ Dataset read_minari(const fs::path& path) {
 
 namespace {
 
-std::string json_float_list(int n, const char* token) {
+// A float32 bound as json.dumps writes the float64 that numpy's tolist() gives: shortest
+// round-trip digits, "1.0" rather than "1", and the bare tokens Infinity / -Infinity.
+std::string python_float(float v) {
+  if (std::isinf(v)) return v > 0 ? "Infinity" : "-Infinity";
+  std::string s = fmt::format("{}", static_cast<double>(v));
+  if (s.find_first_of(".e") == std::string::npos) s += ".0";
+  return s;
+}
+
+std::string json_float_list(std::span<const float> values) {
   std::string s = "[";
-  for (int i = 0; i < n; ++i) s += fmt::format("{}{}", i ? ", " : "", token);
+  for (std::size_t i = 0; i < values.size(); ++i) {
+    s += fmt::format("{}{}", i ? ", " : "", python_float(values[i]));
+  }
   return s + "]";
 }
 
-// Box spaces as json.dumps writes them (unknown bounds: +-Infinity).
-std::string box_space(int dim) {
+// Box spaces as json.dumps writes them.
+std::string box_space(std::span<const float> low, std::span<const float> high) {
   return fmt::format(
-      R"({{"type": "Box", "dtype": "float32", "shape": [{}], "low": {}, "high": {}}})", dim,
-      json_float_list(dim, "-Infinity"), json_float_list(dim, "Infinity"));
+      R"({{"type": "Box", "dtype": "float32", "shape": [{}], "low": {}, "high": {}}})", low.size(),
+      json_float_list(low), json_float_list(high));
+}
+
+// Unknown bounds: ±Infinity.
+std::string box_space(int dim) {
+  const float inf = std::numeric_limits<float>::infinity();
+  return box_space(std::vector<float>(dim, -inf), std::vector<float>(dim, inf));
 }
 
 std::string dataset_id_for(const fs::path& dir) {
@@ -382,11 +414,12 @@ std::string metadata_json(const fs::path& dir, const Dataset& ds) {
   j["total_steps"] = ds.num_transitions();
   j["data_format"] = "hdf5";
   j["observation_space"] = box_space(ds.obs_dim());
+  const ActionSpace actions = ds.action_space();
   j["action_space"] =
       ds.action_kind == ActionKind::kDiscrete
           ? fmt::format(R"({{"type": "Discrete", "dtype": "int64", "start": 0, "n": {}}})",
                         ds.num_actions)
-          : box_space(ds.act_dim());
+          : box_space(actions.low(), actions.high());
   if (!ds.env_id.empty()) {
     // Gymnasium's EnvSpec.to_json fields; batchirl knows only the id.
     nlohmann::ordered_json spec;

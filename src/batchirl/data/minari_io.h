@@ -14,7 +14,8 @@ namespace batchirl {
 // path may be the dataset directory (holding data/), its data/ directory, or main_data.hdf5.
 // metadata.json is optional; when present its data_format must be "hdf5", total_episodes and
 // total_steps must match the file, action_space (Discrete or Box) decides the action kind (a
-// Discrete start is subtracted so actions are 0-based), and env_spec's "id" gives env_id.
+// Discrete start is subtracted so actions are 0-based; a Box's low/high become the dataset's
+// action bounds), and env_spec's "id" gives env_id.
 // Without it, integer actions mean discrete (num_actions = max + 1) and float actions
 // continuous. Episodes are ordered by their numeric id. Only Box/Discrete observations (one
 // dataset, not Dict/Tuple groups) are supported. The result is validated.
@@ -23,7 +24,8 @@ Dataset read_minari(const std::filesystem::path& path);
 // Writes dir/data/main_data.hdf5 and dir/data/metadata.json. The whole directory is built
 // beside dir and renamed into place; an existing dir is replaced only if it is empty or holds
 // a Minari dataset. Minari keeps one observation sequence per episode, so next_observations
-// must equal the following row's observations inside every episode (Error otherwise).
+// must equal the following row's observations inside every episode (Error otherwise). A Box
+// action_space carries the dataset's bounds (±Infinity where it has none).
 // dataset_id is dir's name (with "-v0" appended unless it already ends in -v<N>).
 void write_minari(const std::filesystem::path& dir, const Dataset& dataset);
 

@@ -89,6 +89,47 @@ TEST(DataMinari, RoundTripIsExactAndMetadataIsComplete) {
   EXPECT_EQ(names, std::vector<std::string>{"set"});
 }
 
+// A Box action space keeps its bounds through metadata.json, written as Python's json.dumps
+// would; without bounds the writer's bytes are what they always were (±Infinity).
+TEST(DataMinari, BoxActionBoundsRoundTrip) {
+  TempDir tmp;
+  Dataset ds = testing::toy_dataset(ActionKind::kContinuous, 3);
+  write_minari(tmp / "free", ds);
+  nlohmann::json meta = nlohmann::json::parse(read_text_file(tmp / "free/data/metadata.json"));
+  EXPECT_EQ(meta["action_space"],
+            R"({"type": "Box", "dtype": "float32", "shape": [2], "low": [-Infinity, -Infinity], )"
+            R"("high": [Infinity, Infinity]})");
+  EXPECT_EQ(read_minari(tmp / "free").action_space(), ds.action_space());
+
+  ds.set_action_space(ActionSpace::box({-1, -0.1f}, {2.5f, 1e20f}));
+  write_minari(tmp / "bounded", ds);
+  meta = nlohmann::json::parse(read_text_file(tmp / "bounded/data/metadata.json"));
+  EXPECT_EQ(
+      meta["action_space"],
+      R"({"type": "Box", "dtype": "float32", "shape": [2], "low": [-1.0, -0.10000000149011612], )"
+      R"("high": [2.5, 1.0000000200408773e+20]})");
+  const Dataset back = read_minari(tmp / "bounded");
+  EXPECT_EQ(back.action_space(), ActionSpace::box({-1, -0.1f}, {2.5f, 1e20f}));
+  testing::expect_same_dataset(back, ds);
+
+  // Bounds that do not fit the actions, or are malformed, name the metadata file.
+  meta["action_space"] = R"({"type": "Box", "dtype": "float32", "shape": [3], "low": [0, 0, 0], )"
+                         R"("high": [1, 1, 1]})";
+  testing::write_file(tmp / "bounded/data/metadata.json", meta.dump());
+  EXPECT_NE(error_of(tmp / "bounded")
+                .find("metadata.json: action_space is Box(0, 1, (3,)) but episode_0/actions has "
+                      "width 2"),
+            std::string::npos)
+      << error_of(tmp / "bounded");
+  meta["action_space"] = R"({"type": "Box", "shape": [2], "low": [0, 2], "high": [1, 1]})";
+  testing::write_file(tmp / "bounded/data/metadata.json", meta.dump());
+  EXPECT_NE(error_of(tmp / "bounded")
+                .find("metadata.json: action_space: action space: Box dimension 1: low 2 is not "
+                      "<= high 1"),
+            std::string::npos)
+      << error_of(tmp / "bounded");
+}
+
 TEST(DataMinari, WriterReplacesOnlyMinariDirectories) {
   TempDir tmp;
   const Dataset ds = testing::toy_dataset(ActionKind::kDiscrete, 2);

@@ -96,6 +96,8 @@ inline void expect_same_dataset(const Dataset& a, const Dataset& b, bool compare
   }
   EXPECT_EQ(a.action_kind, b.action_kind);
   EXPECT_EQ(a.num_actions, b.num_actions);
+  EXPECT_TRUE(a.action_space() == b.action_space())
+      << a.action_space().describe() << " vs " << b.action_space().describe();
   ASSERT_EQ(a.observations.rows(), b.observations.rows());
   ASSERT_EQ(a.observations.cols(), b.observations.cols());
   EXPECT_TRUE(a.observations == b.observations);

@@ -43,6 +43,8 @@ void validate(const Dataset& ds, std::string_view source) {
     require(ds.continuous_actions.size() == 0,
             "{}: discrete dataset also has {} continuous action values", source,
             ds.continuous_actions.size());
+    require(ds.action_low.empty() && ds.action_high.empty(),
+            "{}: discrete dataset has Box action bounds", source);
     for (int64_t i = 0; i < n; ++i) {
       const int32_t a = ds.actions[i];
       if (a < 0 || a >= ds.num_actions) {
@@ -58,6 +60,17 @@ void validate(const Dataset& ds, std::string_view source) {
     require(ds.actions.empty(), "{}: continuous dataset also has {} discrete actions", source,
             ds.actions.size());
     check_finite_rows(ds.continuous_actions, source, "actions");
+    const std::size_t k = static_cast<std::size_t>(ds.continuous_actions.cols());
+    require(ds.action_low.size() == ds.action_high.size() &&
+                (ds.action_low.empty() || ds.action_low.size() == k),
+            "{}: action bounds have {} low and {} high values for {} action columns", source,
+            ds.action_low.size(), ds.action_high.size(), k);
+    for (std::size_t j = 0; j < ds.action_low.size(); ++j) {
+      if (!(ds.action_low[j] <= ds.action_high[j])) {
+        fail("{}: action bounds column {}: low {} is not <= high {}", source, j, ds.action_low[j],
+             ds.action_high[j]);
+      }
+    }
   }
 
   check_finite_rows(ds.observations, source, "observations");
