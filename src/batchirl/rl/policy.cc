@@ -1,6 +1,8 @@
 #include "batchirl/rl/policy.h"
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "batchirl/core/error.h"
 
@@ -28,6 +30,52 @@ int sample_index(std::span<const float> probs, Pcg64& rng) {
   return 0;
 }
 
+void check_actions(const ActionBatch& actions, const ActionSpace& space, int64_t n,
+                   const std::string& who) {
+  require(actions.kind == space.kind(), "{}: got {} actions for the action space {}", who,
+          actions.kind == ActionKind::kDiscrete ? "Discrete" : "Box", space.describe());
+  require(actions.size() == n, "{}: {} actions for {} observations", who, actions.size(), n);
+  if (space.is_discrete()) {
+    for (int64_t i = 0; i < n; ++i) {
+      const int32_t a = actions.indices[i];
+      require(a >= 0 && a < space.n(), "{}: action {} of row {} is outside [0, {})", who, a, i,
+              space.n());
+    }
+  } else {
+    require(actions.values.cols() == space.dim(), "{}: actions have {} values, {} needs {}", who,
+            actions.values.cols(), space.describe(), space.dim());
+  }
+}
+
+void Policy::act(const RowMatrixF& obs, Pcg64* rng, ActionBatch& actions) const {
+  const ActionSpace space = action_space();
+  require(space.is_discrete(), "{} policy: no act() for the action space {}", name(),
+          space.describe());
+  RowMatrixF probs;
+  probabilities(obs, probs);
+  actions.kind = ActionKind::kDiscrete;
+  actions.values.resize(0, 0);
+  actions.indices.resize(static_cast<std::size_t>(obs.rows()));
+  for (Eigen::Index i = 0; i < obs.rows(); ++i) {
+    std::span<const float> row(probs.row(i).data(), static_cast<std::size_t>(probs.cols()));
+    actions.indices[i] = rng ? sample_index(row, *rng) : argmax(row);
+  }
+}
+
+void Policy::log_prob(const RowMatrixF& obs, const ActionBatch& actions,
+                      std::vector<double>& out) const {
+  const ActionSpace space = action_space();
+  require(space.is_discrete(), "{} policy: no log_prob() for the action space {}", name(),
+          space.describe());
+  check_actions(actions, space, obs.rows(), name() + " policy: log_prob");
+  RowMatrixF probs;
+  probabilities(obs, probs);
+  out.resize(static_cast<std::size_t>(obs.rows()));
+  for (Eigen::Index i = 0; i < obs.rows(); ++i) {
+    out[i] = std::log(static_cast<double>(probs(i, actions.indices[i])));
+  }
+}
+
 RandomPolicy::RandomPolicy(int obs_dim, int num_actions)
     : obs_dim_(obs_dim), num_actions_(num_actions) {
   require(num_actions > 0, "random policy: num_actions must be positive, got {}", num_actions);
@@ -53,8 +101,63 @@ MixturePolicy::MixturePolicy(std::vector<std::shared_ptr<const Policy>> componen
   for (double& w : weights_) w /= total;
   for (const auto& c : components_) {
     require(c->num_actions() == components_.front()->num_actions() &&
-                c->obs_dim() == components_.front()->obs_dim(),
+                c->obs_dim() == components_.front()->obs_dim() &&
+                c->action_space().same_kind_and_size(components_.front()->action_space()),
             "mixture policy: components disagree on observation or action dimensions");
+  }
+}
+
+void MixturePolicy::act(const RowMatrixF& obs, Pcg64* rng, ActionBatch& actions) const {
+  if (action_space().is_discrete()) {
+    Policy::act(obs, rng, actions);
+    return;
+  }
+  require(rng != nullptr,
+          "mixture policy: a mixture of Box policies has no greedy action (act with an rng, or "
+          "follow one component per episode)");
+  // Per row: a component by its weight (one uniform draw), then that component's draw.
+  const std::vector<float> weights(weights_.begin(), weights_.end());
+  actions.kind = ActionKind::kContinuous;
+  actions.indices.clear();
+  actions.values.resize(obs.rows(), action_space().dim());
+  RowMatrixF one(1, obs.cols());
+  ActionBatch part;
+  for (Eigen::Index i = 0; i < obs.rows(); ++i) {
+    const int j = sample_index(weights, *rng);
+    one = obs.row(i);
+    components_[j]->act(one, rng, part);
+    actions.values.row(i) = part.values.row(0);
+  }
+}
+
+void MixturePolicy::log_prob(const RowMatrixF& obs, const ActionBatch& actions,
+                             std::vector<double>& out) const {
+  if (action_space().is_discrete()) {
+    Policy::log_prob(obs, actions, out);
+    return;
+  }
+  // log Σ_j λ_j π_j(a|s), by log-sum-exp so that small densities do not underflow.
+  std::vector<std::vector<double>> parts;
+  std::vector<double> log_weights;
+  for (std::size_t j = 0; j < components_.size(); ++j) {
+    if (weights_[j] == 0.0) continue;
+    parts.emplace_back();
+    components_[j]->log_prob(obs, actions, parts.back());
+    log_weights.push_back(std::log(weights_[j]));
+  }
+  out.assign(static_cast<std::size_t>(obs.rows()), 0.0);
+  for (std::size_t i = 0; i < out.size(); ++i) {
+    double top = -std::numeric_limits<double>::infinity();
+    for (std::size_t k = 0; k < parts.size(); ++k)
+      top = std::max(top, log_weights[k] + parts[k][i]);
+    if (std::isinf(top)) {
+      out[i] = top;
+      continue;
+    }
+    double sum = 0.0;
+    for (std::size_t k = 0; k < parts.size(); ++k)
+      sum += std::exp(log_weights[k] + parts[k][i] - top);
+    out[i] = top + std::log(sum);
   }
 }
 
