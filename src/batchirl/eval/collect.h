@@ -9,7 +9,8 @@
 
 namespace batchirl {
 
-// settings.episodes episodes; greedy unless settings.stochastic.
+// settings.episodes episodes; greedy unless settings.stochastic. The dataset has the env's
+// action space; a Box env's actions are recorded as executed (clipped to its bounds).
 Dataset collect_episodes(Env& env, const Policy& policy, const RolloutSettings& settings);
 
 }  // namespace batchirl

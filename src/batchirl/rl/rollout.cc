@@ -17,15 +17,40 @@ const Policy& episode_policy(const Policy& policy, bool per_episode, Pcg64& mix_
 
 }  // namespace
 
+void require_policy_fits(const Policy& policy, const EnvSpec& env, const std::string& who) {
+  const ActionSpace space = policy.action_space();
+  if (space.is_discrete() && env.action_space.is_discrete()) {
+    require(policy.obs_dim() == env.obs_dim && policy.num_actions() == env.num_actions,
+            "{}: policy ({} obs, {} actions) does not fit {} ({} obs, {} actions)", who,
+            policy.obs_dim(), policy.num_actions(), env.id, env.obs_dim, env.num_actions);
+    return;
+  }
+  require(policy.obs_dim() == env.obs_dim && space.same_kind_and_size(env.action_space),
+          "{}: policy ({} obs, {}) does not fit {} ({} obs, {})", who, policy.obs_dim(),
+          space.describe(), env.id, env.obs_dim, env.action_space.describe());
+}
+
+RolloutActor::RolloutActor(const EnvSpec& env, bool stochastic, uint64_t seed)
+    : space_(env.action_space), stochastic_(stochastic), rng_(seed), obs_(1, env.obs_dim) {}
+
+ActionView RolloutActor::choose(const Policy& policy, std::span<const float> observation) {
+  for (int i = 0; i < obs_.cols(); ++i) obs_(0, i) = observation[i];
+  if (space_.is_discrete()) {
+    policy.probabilities(obs_, probs_);
+    std::span<const float> row(probs_.data(), static_cast<std::size_t>(probs_.cols()));
+    return ActionView::discrete(stochastic_ ? sample_index(row, rng_) : argmax(row));
+  }
+  policy.act(obs_, stochastic_ ? &rng_ : nullptr, batch_);
+  std::span<float> values(batch_.values.data(), static_cast<std::size_t>(batch_.values.cols()));
+  space_.clip(values);
+  return ActionView::box(values);
+}
+
 ReturnStats rollout_returns(Env& env, const Policy& policy, const RolloutSettings& settings) {
   require(settings.episodes > 0, "rollout: episodes must be positive, got {}", settings.episodes);
-  require(policy.obs_dim() == env.spec().obs_dim && policy.num_actions() == env.spec().num_actions,
-          "rollout: policy ({} obs, {} actions) does not fit {} ({} obs, {} actions)",
-          policy.obs_dim(), policy.num_actions(), env.spec().id, env.spec().obs_dim,
-          env.spec().num_actions);
-  Pcg64 action_rng(settings.seed);
+  require_policy_fits(policy, env.spec(), "rollout");
+  RolloutActor action_chooser(env.spec(), settings.stochastic, settings.seed);
   Pcg64 mix_rng(settings.seed + 1000000000ULL);
-  RowMatrixF obs(1, env.spec().obs_dim), probs;
   std::vector<double> returns;
   std::vector<int> lengths;
   for (int k = 0; k < settings.episodes; ++k) {
@@ -34,12 +59,7 @@ ReturnStats rollout_returns(Env& env, const Policy& policy, const RolloutSetting
     double total = 0.0;
     int steps = 0;
     while (true) {
-      auto o = env.observation();
-      for (int i = 0; i < obs.cols(); ++i) obs(0, i) = o[i];
-      actor.probabilities(obs, probs);
-      std::span<const float> row(probs.data(), static_cast<std::size_t>(probs.cols()));
-      int action = settings.stochastic ? sample_index(row, action_rng) : argmax(row);
-      StepResult r = env.step(action);
+      StepResult r = env.step(action_chooser.choose(actor, env.observation()));
       total += r.reward;
       ++steps;
       if (r.terminated || r.truncated) break;

@@ -6,6 +6,8 @@
 #pragma once
 
 #include <cstdint>
+#include <span>
+#include <string>
 #include <vector>
 
 #include "batchirl/env/env.h"
@@ -31,6 +33,30 @@ struct ReturnStats {
   double std = 0.0;  // population standard deviation over episodes (numpy's default ddof=0)
 };
 
+// Error (prefixed by who) unless policy fits env: the same observation width and action space
+// kind and size (a Box policy's bounds may differ from the env's).
+void require_policy_fits(const Policy& policy, const EnvSpec& env, const std::string& who);
+
+// The actions of one rollout, one observation at a time. Discrete: argmax of π(·|s) (ties to the
+// lowest index) or, stochastic, sample_index on one uniform draw per step: exactly the rule and
+// the draws every recorded output was made with. Box: policy.act() (its greedy action, or a draw)
+// clipped to the env's bounds, as Stable-Baselines3 does, since a Gaussian's draws are
+// unbounded. Draws come from a Pcg64 seeded with seed.
+class RolloutActor {
+ public:
+  RolloutActor(const EnvSpec& env, bool stochastic, uint64_t seed);
+  // The action for observation (valid until the next call).
+  ActionView choose(const Policy& policy, std::span<const float> observation);
+
+ private:
+  ActionSpace space_;
+  bool stochastic_;
+  Pcg64 rng_;
+  RowMatrixF obs_, probs_;
+  ActionBatch batch_;
+};
+
+// Box envs are acted in through policy.act() (see RolloutActor), discrete ones as always.
 ReturnStats rollout_returns(Env& env, const Policy& policy, const RolloutSettings& settings);
 
 // Summary of a vector of returns.
