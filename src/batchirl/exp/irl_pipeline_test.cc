@@ -43,6 +43,10 @@ TEST(IrlPipelineTest, BadConfigurationsGetClearErrors) {
   EXPECT_NE(config_error("[al]\nfinal_policy = \"worst\"\n").find("final_policy"),
             std::string::npos);
   EXPECT_NE(config_error("train_fraction = 1.5\n").find("train_fraction"), std::string::npos);
+  EXPECT_NE(config_error("[dsfn]\ngamma = 0.9\n").find("c.toml: gamma: dsfn.gamma 0.9, dqn.gamma 0.99"),
+            std::string::npos);
+  EXPECT_EQ(config_error("[dsfn]\ngamma = 0.9\n[dqn]\ngamma = 0.9\n[baseline.lstd]\ngamma = 0.9\n"),
+            "");
   EXPECT_NE(config_error("seed = [1\n").find("c.toml: line"), std::string::npos);
   // An empty dataset, and continuous actions.
   Dataset empty = demos(1).empty_like();

@@ -36,6 +36,12 @@ void validate(const IrlConfig& c) {
   require(c.train_fraction > 0 && c.train_fraction < 1,
           "train_fraction: must be in (0, 1), got {}", c.train_fraction);
   require(c.tril.lambda >= 0, "tril.lambda: must be >= 0, got {}", c.tril.lambda);
+  // One discount per run: μ^π (DSFN or LSTD-μ), μ_E and the solver's Q must mean the same
+  // horizon, or max-margin compares quantities of different problems.
+  require(c.dsfn.gamma == c.dqn.gamma && c.dsfn.gamma == c.baseline.lstd.gamma,
+          "gamma: dsfn.gamma {}, dqn.gamma {} and baseline.lstd.gamma {} must be equal (one "
+          "discount per run)",
+          c.dsfn.gamma, c.dqn.gamma, c.baseline.lstd.gamma);
 }
 
 nlohmann::json to_json_value(const IrlConfig& c) {
