@@ -24,14 +24,18 @@ struct ExperimentCliOptions {
   bool quiet = false;
 };
 
+// A top-k mean, or n/a where no cell of the group defines it (k ≥ |A|).
+std::string shown(const MeanSe& m) {
+  return m.count > 0 ? fmt::format("{:.3f}", m.mean) : std::string("n/a");
+}
+
 void print_table(const std::vector<ReportRow>& rows) {
   fmt::print("{:<16} {:>6} {:<10} {:>5} {:>17} {:>19} {:>7} {:>7}\n", "env", "n", "method", "cells",
              "normalised ± se", "return ± se", "top-1", "top-3");
   for (const ReportRow& r : rows) {
-    fmt::print(
-        "{:<16} {:>6} {:<10} {:>5} {:>8.3f} ± {:<6.3f} {:>9.2f} ± {:<7.2f} {:>7.3f} {:>7.3f}\n",
-        r.env, r.n, r.method, r.cells, r.normalized.mean, r.normalized.se, r.mean_return.mean,
-        r.mean_return.se, r.top1.mean, r.top3.mean);
+    fmt::print("{:<16} {:>6} {:<10} {:>5} {:>8.3f} ± {:<6.3f} {:>9.2f} ± {:<7.2f} {:>7} {:>7}\n",
+               r.env, r.n, r.method, r.cells, r.normalized.mean, r.normalized.se,
+               r.mean_return.mean, r.mean_return.se, shown(r.top1), shown(r.top3));
   }
 }
 

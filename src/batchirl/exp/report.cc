@@ -30,7 +30,8 @@ struct CellValues {
 void add_value(const json& e, const char* key, std::vector<double>& out, const fs::path& path) {
   require(e.contains(key), "{}: {}: missing", path.string(), key);
   const json& v = e.at(key);
-  if (v.is_null()) return;  // e.g. no normalised return when the expert is not above random
+  // Null: no normalised return when the expert is not above random, no top-k when k ≥ |A|.
+  if (v.is_null()) return;
   require(v.is_number(), "{}: {}: must be a number, got {}", path.string(), key, v.dump());
   out.push_back(v.get<double>());
 }
@@ -45,6 +46,12 @@ std::size_t rank_in(const std::vector<T>& order, const T& x) {
 std::string num(double x) {
   if (std::isnan(x)) return "nan";
   return fmt::format("{}", x);
+}
+
+// A summary.csv pair mean,se: both fields empty when no cell of the group had a value.
+std::string mean_se_fields(const MeanSe& m) {
+  if (m.count == 0) return ",";
+  return num(m.mean) + "," + num(m.se);
 }
 
 // gnuplot's single-quoted strings: a quote is doubled.
@@ -189,10 +196,9 @@ std::string summary_csv(const std::vector<ReportRow>& rows) {
       "env,n,method,cells,normalized_mean,normalized_se,return_mean,return_se,top1_mean,top1_se,"
       "top3_mean,top3_se\n";
   for (const ReportRow& r : rows) {
-    csv += fmt::format("{},{},{},{},{},{},{},{},{},{},{},{}\n", r.env, r.n, r.method, r.cells,
-                       num(r.normalized.mean), num(r.normalized.se), num(r.mean_return.mean),
-                       num(r.mean_return.se), num(r.top1.mean), num(r.top1.se), num(r.top3.mean),
-                       num(r.top3.se));
+    csv += fmt::format("{},{},{},{},{},{},{},{}\n", r.env, r.n, r.method, r.cells,
+                       mean_se_fields(r.normalized), mean_se_fields(r.mean_return),
+                       mean_se_fields(r.top1), mean_se_fields(r.top3));
   }
   return csv;
 }

@@ -13,7 +13,7 @@ namespace batchirl {
 struct MeanSe {
   double mean = 0;
   double se = 0;  // sample standard deviation (n − 1) / √n; 0 for a single value
-  int count = 0;  // values that entered (non-null ones)
+  int count = 0;  // values that entered (non-null ones); 0: mean and se are NaN
 };
 MeanSe mean_se(const std::vector<double>& values);
 
@@ -32,6 +32,9 @@ std::vector<ReportRow> aggregate_runs(const std::filesystem::path& dir);
 
 // env,n,method,cells,normalized_mean,normalized_se,return_mean,return_se,top1_mean,top1_se,
 // top3_mean,top3_se — numbers in shortest round-trip form, so two equal grids give equal files.
+// Each mean and se is over the group's cells that have a value (eval.json non-null: top-k with
+// k ≥ |A| is null); a group where no cell has one gets two empty fields (a missing value to CSV
+// readers: pandas NaN, R NA), never "nan" or a made-up number.
 std::string summary_csv(const std::vector<ReportRow>& rows);
 
 // The gnuplot script that draws the rows into png_path and svg_path (data inline).

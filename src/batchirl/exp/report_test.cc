@@ -89,6 +89,45 @@ TEST_F(ReportDir, GroupsInGridOrderAndSkipsTemporaryCells) {
   EXPECT_NE(gp.find("$d_0_0 << EOD\n10 0.6 0.09999999999999998\nEOD"), std::string::npos) << gp;
 }
 
+// Top-k with k ≥ |A| is null in eval.json: means are over the cells that define it, and a group
+// where none does gets empty fields (n/a), not "nan" or 1.
+TEST_F(ReportDir, UndefinedTopKCellsAreLeftOut) {
+  auto write = [&](const std::string& rel, int n, json top1, json top3) {
+    write_text_atomically(dir_ / rel / "eval.json", json{{"env", "E-v0"},
+                                                         {"n", n},
+                                                         {"method", "m"},
+                                                         {"normalized_return", 0.5},
+                                                         {"mean_return", 1.0},
+                                                         {"top1", top1},
+                                                         {"top3", top3}}
+                                                        .dump());
+  };
+  write("E-v0/1/m/seed-0", 1, 0.25, nullptr);
+  write("E-v0/1/m/seed-1", 1, 0.75, nullptr);
+  write("E-v0/2/m/seed-0", 2, 0.5, 0.9);
+  write("E-v0/2/m/seed-1", 2, nullptr, nullptr);
+  const std::vector<ReportRow> rows = aggregate_runs(dir_);
+  ASSERT_EQ(rows.size(), 2u);
+  EXPECT_EQ(rows[0].cells, 2);
+  EXPECT_EQ(rows[0].top1.count, 2);
+  EXPECT_DOUBLE_EQ(rows[0].top1.mean, 0.5);
+  EXPECT_EQ(rows[0].top3.count, 0);
+  EXPECT_EQ(rows[1].cells, 2);
+  EXPECT_EQ(rows[1].top1.count, 1);
+  EXPECT_DOUBLE_EQ(rows[1].top1.mean, 0.5);
+  EXPECT_EQ(rows[1].top3.count, 1);
+  EXPECT_DOUBLE_EQ(rows[1].top3.mean, 0.9);
+  EXPECT_EQ(summary_csv(rows),
+            "env,n,method,cells,normalized_mean,normalized_se,return_mean,return_se,top1_mean,"
+            "top1_se,top3_mean,top3_se\n"
+            "E-v0,1,m,2,0.5,0,1,0,0.5,0.25,,\n"
+            "E-v0,2,m,2,0.5,0,1,0,0.5,0,0.9,0\n");
+  // The figure draws normalised returns only: undefined top-k does not reach it.
+  const std::string gp = figure_script(rows, "f.png", "f.svg", "T");
+  EXPECT_NE(gp.find("$d_0_0 << EOD\n1 0.5 0\n2 0.5 0\nEOD"), std::string::npos) << gp;
+  EXPECT_EQ(gp.find("nan"), std::string::npos) << gp;
+}
+
 TEST_F(ReportDir, BrokenEvalJsonIsAnError) {
   write_text_atomically(dir_ / "E/1/m/seed-0/eval.json", "{not json");
   EXPECT_THROW(aggregate_runs(dir_), Error);
