@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <optional>
 
 #include "batchirl/cli/commands.h"
 #include "batchirl/core/atomic_file.h"
@@ -94,22 +95,31 @@ void run_demo(const DemoOptions& opt) {
              "top-3", "time");
   json results = json::array();
   std::string csv = "method,mean_return,std_return,normalized_return,top1,top3,seconds\n";
+  // Top-k where k ≥ |A| (or without held-out data) is n/a in the table, null in results.json
+  // and an empty field in results.csv.
+  auto shown = [](const std::optional<double>& x) {
+    return x ? fmt::format("{:.3f}", *x) : std::string("n/a");
+  };
+  auto json_value = [](const std::optional<double>& x) { return x ? json(*x) : json(nullptr); };
+  auto csv_value = [](const std::optional<double>& x) {
+    return x ? fmt::format("{}", *x) : std::string();
+  };
   for (const Row& r : rows) {
     const ReturnStats& ret = r.eval.policy;
     // The demo's table shows 0 where the expert does not beat random (eval and the grid: null).
     const double norm = r.eval.normalized_return.value_or(0.0);
-    const double top1 = *r.eval.top(1), top3 = *r.eval.top(3);
-    fmt::print("{:<10} {:>8.2f} ± {:<6.2f} {:>11.3f} {:>7.3f} {:>7.3f} {:>7.1f}s\n", r.name,
-               ret.mean, ret.std, norm, top1, top3, r.seconds);
+    const std::optional<double> top1 = r.eval.top(1), top3 = r.eval.top(3);
+    fmt::print("{:<10} {:>8.2f} ± {:<6.2f} {:>11.3f} {:>7} {:>7} {:>7.1f}s\n", r.name, ret.mean,
+               ret.std, norm, shown(top1), shown(top3), r.seconds);
     results.push_back({{"method", r.name},
                        {"mean_return", ret.mean},
                        {"std_return", ret.std},
                        {"normalized_return", norm},
-                       {"top1", top1},
-                       {"top3", top3},
+                       {"top1", json_value(top1)},
+                       {"top3", json_value(top3)},
                        {"seconds", r.seconds}});
-    csv += fmt::format("{},{},{},{},{},{},{}\n", r.name, ret.mean, ret.std, norm, top1, top3,
-                       r.seconds);
+    csv += fmt::format("{},{},{},{},{},{},{}\n", r.name, ret.mean, ret.std, norm, csv_value(top1),
+                       csv_value(top3), r.seconds);
   }
   write_text_atomically(fs::path(opt.out) / "results.json",
                         json{{"env", spec.id},

@@ -39,9 +39,9 @@ void run_irl_command(const IrlOptions& opt) {
   IrlRunSummary s = run_irl(data, opt.data, config, opt.out, opt.resume);
   fmt::print(
       "method {}: {} IRL iterations, stop {}, chosen policy {}; validation top-1 {:.3f}, "
-      "top-3 {:.3f}; {:.1f}s -> {}\n",
-      s.method, s.iterations, s.stop_reason, s.chosen, s.validation_top1, s.validation_top3,
-      s.seconds, opt.out);
+      "top-3 {}; {:.1f}s -> {}\n",
+      s.method, s.iterations, s.stop_reason, s.chosen, s.validation_top1,
+      s.validation_top3 ? fmt::format("{:.3f}", *s.validation_top3) : "n/a", s.seconds, opt.out);
 }
 
 struct EvalOptions {

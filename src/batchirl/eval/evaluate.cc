@@ -1,7 +1,5 @@
 #include "batchirl/eval/evaluate.h"
 
-#include <algorithm>
-
 #include "batchirl/core/error.h"
 #include "batchirl/rl/action_match.h"
 
@@ -64,7 +62,7 @@ EvalResult evaluate(Env& env, const Policy& policy, const Policy* expert, const 
   }
   for (int k : settings.top_k) {
     TopKMatch t{k, std::nullopt};
-    if (heldout) t.match = top_k_match(policy, *heldout, std::min(k, spec.num_actions));
+    if (heldout) t.match = top_k_match(policy, *heldout, k);
     result.top_k.push_back(t);
   }
   return result;

@@ -25,14 +25,15 @@ struct EvalSettings {
   // Episode k starts from reset(seed + k) for the policy, the expert and the random policy; a
   // sampling policy draws its actions from a Pcg64 seeded from seed.
   uint64_t seed = 0;
-  // The top-k action matches to report, each computed with min(k, |A|) (so top-3 on a 2-action
-  // task is top-2, i.e. 1).
+  // The top-k action matches to report (rl/action_match.h: ties get fractional credit); a k ≥ |A|
+  // has no value (top-3 on a 3-action task would be 1 for every policy).
   std::vector<int> top_k = {1, 3};
 };
 
 struct TopKMatch {
   int k = 1;                    // as requested (the reported name: top-k)
-  std::optional<double> match;  // fraction of held-out transitions; none without held-out data
+  std::optional<double> match;  // share of held-out transitions; none without held-out data or
+                                // when k ≥ |A|
 };
 
 struct EvalResult {
@@ -44,7 +45,8 @@ struct EvalResult {
   std::optional<double> normalized_return;
   std::vector<TopKMatch> top_k;  // one per EvalSettings::top_k, in that order
 
-  // The match of a requested k; none if k was not requested or no held-out data was given.
+  // The match of a requested k; none if k was not requested, no held-out data was given or
+  // k ≥ |A|.
   std::optional<double> top(int k) const;
 };
 

@@ -136,21 +136,34 @@ TEST(EvaluateTest, TopKOnTheGivenEpisodes) {
   ASSERT_EQ(r.top_k.size(), 2u);
   EXPECT_EQ(r.top_k[0].k, 1);
   EXPECT_EQ(r.top_k[1].k, 3);
-  // Uniform scores: top-1 is the share of action 0 (low-index ties); top-3 is min(3, 2) = 2.
-  int64_t zeros = 0;
-  for (int a : heldout.actions) zeros += a == 0;
+  // Uniform scores: ties get fractional credit, so top-1 is 1/2 on 2 actions whatever the data;
+  // top-3 of 2 actions cannot tell policies apart: no value.
   ASSERT_TRUE(r.top(1).has_value());
-  EXPECT_DOUBLE_EQ(*r.top(1), static_cast<double>(zeros) / heldout.num_transitions());
-  EXPECT_LT(*r.top(1), 1.0);
-  EXPECT_DOUBLE_EQ(*r.top(3), top_k_match(random, heldout, 2));
-  EXPECT_DOUBLE_EQ(*r.top(3), 1.0);
+  EXPECT_EQ(*r.top(1), 0.5);
+  EXPECT_FALSE(r.top(3).has_value());
   EXPECT_FALSE(r.top(2).has_value());  // not requested
   EXPECT_DOUBLE_EQ(*evaluate(*env, lean, nullptr, &heldout, settings(1, 0)).top(1), 1.0);
 
   // Other data gives other numbers: the match is on the episodes given, not on some fixed set.
   const ConstantPolicy right(4, 2, 1);
   const Dataset all_right = collect_episodes(*env, right, record);
-  EXPECT_DOUBLE_EQ(*evaluate(*env, random, nullptr, &all_right, settings(1, 0)).top(1), 0.0);
+  const double lean_on_right = *evaluate(*env, lean, nullptr, &all_right, settings(1, 0)).top(1);
+  EXPECT_DOUBLE_EQ(lean_on_right, top_k_match(lean, all_right, 1).value());
+  EXPECT_LT(lean_on_right, 1.0);
+  EXPECT_DOUBLE_EQ(
+      *evaluate(*env, ConstantPolicy(4, 2, 0), nullptr, &all_right, settings(1, 0)).top(1), 0.0);
+
+  // Three actions (MountainCar): the uniform policy gets k/3 exactly, and top-3 has no value.
+  auto car = make_env("MountainCar-v0");
+  RolloutSettings one;
+  one.episodes = 1;
+  const Dataset car_data = collect_episodes(*car, ConstantPolicy(2, 3, 2), one);
+  EvalSettings ks = settings(1, 0);
+  ks.top_k = {1, 2, 3};
+  const EvalResult car_random = evaluate(*car, RandomPolicy(2, 3), nullptr, &car_data, ks);
+  EXPECT_EQ(car_random.top(1), 1.0 / 3.0);
+  EXPECT_EQ(car_random.top(2), 2.0 / 3.0);
+  EXPECT_FALSE(car_random.top(3).has_value());
 
   // Which k to report; without held-out episodes the requested k have no value.
   EvalSettings s = settings(1, 0);
@@ -176,8 +189,8 @@ TEST(EvaluateTest, JsonHasTheKeysEvalAndTheGridWrite) {
   EXPECT_EQ(j["expert_return"], 200.0);
   EXPECT_EQ(j["random_return"], r.random.mean);
   EXPECT_EQ(j["normalized_return"], 0.0);
-  EXPECT_EQ(j["top1"], *r.top(1));
-  EXPECT_EQ(j["top3"], 1.0);
+  EXPECT_EQ(j["top1"], 0.5);
+  EXPECT_TRUE(j["top3"].is_null());  // k ≥ |A|: null, not 1
   // Missing values are null, not absent.
   const nlohmann::json none = to_json(evaluate(*env, random, nullptr, nullptr, settings(4, 9)));
   EXPECT_EQ(none.size(), 7u) << none.dump();

@@ -388,6 +388,7 @@ json run_cell(const ExperimentConfig& config, const fs::path& out, const Cell& c
     const EvalResult r = evaluate(*sim, *policy, expert.get(), &heldout, eval);
 
     json e = to_json(r);
+    const json top3 = s.validation_top3 ? json(*s.validation_top3) : json(nullptr);
     e.update(json{{"env", cell.env},
                   {"n", cell.n},
                   {"method", cell.method},
@@ -403,7 +404,7 @@ json run_cell(const ExperimentConfig& config, const fs::path& out, const Cell& c
                     {"iterations", s.iterations},
                     {"chosen", s.chosen},
                     {"validation_top1", s.validation_top1},
-                    {"validation_top3", s.validation_top3}}},
+                    {"validation_top3", top3}}},
                   {"train_seconds", train_seconds}});
     e["seconds"] = seconds_since(t0);
     write_text_atomically(tmp / "eval.json", e.dump(2));

@@ -261,7 +261,11 @@ TEST_F(SmokeGrid, EveryCellHasItsRunAndEvaluation) {
     EXPECT_GT(hi, lo);
     EXPECT_NEAR(e["normalized_return"].get<double>(), (r - lo) / (hi - lo), 1e-12);
     EXPECT_GE(e["top1"].get<double>(), 0.0);
-    EXPECT_LE(e["top1"].get<double>(), e["top3"].get<double>());
+    EXPECT_LE(e["top1"].get<double>(), 1.0);
+    // MountainCar has 3 actions: top-3 cannot tell policies apart, so it is null (not 1).
+    ASSERT_TRUE(e.contains("top3"));
+    EXPECT_TRUE(e["top3"].is_null());
+    EXPECT_TRUE(e["irl"]["validation_top3"].is_null());
   }
   // Demonstrations recorded once per (env, seed), with the largest size.
   EXPECT_TRUE(fs::exists(*out_ / "demos/MountainCar-v0/seed-0.h5"));
@@ -293,7 +297,7 @@ TEST_F(SmokeGrid, SummaryMatchesHandComputation) {
   std::vector<std::string> order;
   while (std::getline(csv, line)) {
     std::vector<std::string> f;
-    std::stringstream ss(line);
+    std::stringstream ss(line + ",");  // so that an empty last field is read
     for (std::string x; std::getline(ss, x, ',');) f.push_back(x);
     ASSERT_EQ(f.size(), 12u) << line;
     EXPECT_EQ(f[0], "MountainCar-v0");
@@ -302,7 +306,7 @@ TEST_F(SmokeGrid, SummaryMatchesHandComputation) {
     ASSERT_EQ(std::stoi(f[3]), 2);
     ASSERT_EQ(cells.size(), 2u);
     int col = 4;
-    for (const char* key : {"normalized_return", "mean_return", "top1", "top3"}) {
+    for (const char* key : {"normalized_return", "mean_return", "top1"}) {
       const double a = cells[0][key], b = cells[1][key];
       const double mean = (a + b) / 2;
       // Two values: sample sd = |a − b| / √2, standard error = sd / √2 = |a − b| / 2.
@@ -311,6 +315,9 @@ TEST_F(SmokeGrid, SummaryMatchesHandComputation) {
       EXPECT_NEAR(std::stod(f[col + 1]), se, 1e-12 * (1 + se)) << key << ": " << line;
       col += 2;
     }
+    // Top-3 is undefined in every MountainCar cell: empty fields.
+    EXPECT_EQ(f[10], "") << line;
+    EXPECT_EQ(f[11], "") << line;
     ++rows;
   }
   EXPECT_EQ(rows, 6);

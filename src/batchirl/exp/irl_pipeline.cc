@@ -37,6 +37,10 @@ IrlRunSummary run_irl(const Dataset& data, const std::string& data_path, const I
   require(!method.discrete_only || data.action_kind == ActionKind::kDiscrete,
           "{}: method {} needs discrete actions, the dataset has continuous ones", data_path,
           method.name);
+  // One action leaves nothing to imitate, and top-1 could not tell policies apart.
+  require(data.action_kind != ActionKind::kDiscrete || data.num_actions >= 2,
+          "{}: the dataset has {} discrete action(s); imitation needs at least 2", data_path,
+          data.num_actions);
   require(config.tril.lambda >= 0, "tril.lambda: must be >= 0, got {}", config.tril.lambda);
   // Errors that need only the data (e.g. an unknown env id for a basis) come before any training.
   if (method.check) method.check(config, data, data_path);
@@ -79,17 +83,19 @@ IrlRunSummary run_irl(const Dataset& data, const std::string& data_path, const I
   summary.stop_reason = r.stop_reason;
   summary.chosen = r.chosen;
   summary.iterations = r.iterations;
-  summary.validation_top1 = top_k_match(*r.final_policy, split.validation, 1);
+  summary.validation_top1 = top1_accuracy(*r.final_policy, split.validation);
   summary.validation_top3 = top_k_match(*r.final_policy, split.validation, 3);
   summary.seconds = ctx.elapsed_seconds();
   result["stop_reason"] = summary.stop_reason;
   result["validation_top1"] = summary.validation_top1;
-  result["validation_top3"] = summary.validation_top3;
+  result["validation_top3"] =
+      summary.validation_top3 ? json(*summary.validation_top3) : json(nullptr);
   result["seconds"] = summary.seconds;
   // result.json last: its presence marks a finished run.
   write_text_atomically(out_dir / "result.json", result.dump(2));
-  log("done in {:.1f}s: final policy top-1 {:.4f}, top-3 {:.4f} on validation", summary.seconds,
-      summary.validation_top1, summary.validation_top3);
+  log("done in {:.1f}s: final policy top-1 {:.4f}, top-3 {} on validation", summary.seconds,
+      summary.validation_top1,
+      summary.validation_top3 ? fmt::format("{:.4f}", *summary.validation_top3) : "n/a");
   return summary;
 }
 

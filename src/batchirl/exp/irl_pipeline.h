@@ -6,6 +6,7 @@
 
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "batchirl/data/dataset.h"
@@ -19,7 +20,10 @@ struct IrlRunSummary {
   std::string stop_reason;                          // batch AL's, or "n/a" without a loop
   int chosen = 0;                                   // index of the returned policy (-1 = mixture)
   int iterations = 0;                               // IRL policies found (π_1..π_n)
-  double validation_top1 = 0, validation_top3 = 0;  // of the returned policy
+  // Held-out action match of the returned policy: top-1 is defined for every dataset the
+  // pipeline accepts (≥ 2 actions); top-3 is none when |A| ≤ 3 (null in result.json).
+  double validation_top1 = 0;
+  std::optional<double> validation_top3;
   double seconds = 0;
 };
 

@@ -162,6 +162,34 @@ TEST(IrlPipelineTest, DiscreteMethodsRejectContinuousActions) {
   }
 }
 
+// One action: nothing to imitate, and top-1 could not tell policies apart.
+TEST(IrlPipelineTest, OneActionDataIsRejected) {
+  Dataset one;
+  one.env_id = "One-test";
+  one.num_actions = 1;
+  Episode e;
+  e.observations = RowMatrixF::Zero(3, 2);
+  e.next_observations = RowMatrixF::Zero(3, 2);
+  e.actions = {0, 0, 0};
+  e.rewards = {0, 0, 0};
+  e.truncated = true;
+  one.append_episode(e);
+  const fs::path out = fs::temp_directory_path() / "batchirl_irl_one_action";
+  fs::remove_all(out);
+  IrlConfig c = small_config();
+  c.method = "random";
+  try {
+    run_irl(one, "one.h5", c, out);
+    ADD_FAILURE() << "no error";
+  } catch (const Error& err) {
+    EXPECT_NE(std::string(err.what())
+                  .find("one.h5: the dataset has 1 discrete action(s); imitation needs at least 2"),
+              std::string::npos)
+        << err.what();
+  }
+  EXPECT_FALSE(fs::exists(out / "config.toml"));
+}
+
 }  // namespace
 }  // namespace batchirl
 

@@ -237,7 +237,7 @@ TrilModel train_tril(const Dataset& data, const TrilSettings& s) {
       tr += w * t.transition;
     }
     const TrilPolicy policy(net, norm, label);
-    const double accuracy = top_k_match(policy, split.validation, 1);
+    const double accuracy = top1_accuracy(policy, split.validation);
     hist.iterations.push_back(iteration);
     hist.train_loss.push_back(train_count > 0 ? train_sum / static_cast<double>(train_count)
                                               : std::numeric_limits<double>::quiet_NaN());

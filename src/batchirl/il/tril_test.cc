@@ -135,11 +135,11 @@ TEST(TrilTest, LearnsASignTaskToHighValidationAccuracy) {
   // Validation accuracy of the weights kept (the best validation loss).
   const Split split = split_episodes(data, {0.7, model.settings.seed});
   const TrilPolicy policy(model);
-  const double val_acc = top_k_match(policy, split.validation, 1);
+  const double val_acc = top_k_match(policy, split.validation, 1).value();
   EXPECT_GT(val_acc, 0.95);
   EXPECT_EQ(policy.name(), "tril");
   // On fresh data from the same task as well.
-  EXPECT_GT(top_k_match(policy, synthetic(5, 50, 3, 2, 99), 1), 0.95);
+  EXPECT_GT(top_k_match(policy, synthetic(5, 50, 3, 2, 99), 1).value(), 0.95);
   // The recorded accuracy at the best iteration is the same number.
   for (std::size_t i = 0; i < h.iterations.size(); ++i)
     if (h.iterations[i] == h.best_iteration) {
@@ -484,7 +484,7 @@ using LeanPolicy = test_util::LeanCartPolePolicy;
 // Top-1 match of the kept weights on the model's own validation split.
 double validation_accuracy(const TrilModel& model, const Dataset& data) {
   const Split split = split_episodes(data, {model.settings.train_fraction, model.settings.seed});
-  return top_k_match(TrilPolicy(model), split.validation, 1);
+  return top_k_match(TrilPolicy(model), split.validation, 1).value();
 }
 
 Dataset cartpole_demos(int episodes, uint64_t seed) {
@@ -506,8 +506,8 @@ TEST(TrilCartPoleTest, TrilAndBcImitateTheHandPolicyFromTenEpisodes) {
   const TrilModel bc = train_bc(data, s);
   EXPECT_GT(validation_accuracy(tril, data), 0.9);
   EXPECT_GT(validation_accuracy(bc, data), 0.9);
-  EXPECT_GT(top_k_match(TrilPolicy(tril), test, 1), 0.9);
-  EXPECT_GT(top_k_match(TrilPolicy(bc), test, 1), 0.9);
+  EXPECT_GT(top_k_match(TrilPolicy(tril), test, 1).value(), 0.9);
+  EXPECT_GT(top_k_match(TrilPolicy(bc), test, 1).value(), 0.9);
 }
 
 // Measurement for the report (slow: thesis defaults, 50 000 iterations max). Run with
@@ -534,7 +534,7 @@ TEST(TrilCartPoleTest, DISABLED_ReportTrilVsBcAccuracy) {
             episodes, static_cast<unsigned long long>(seed), pi.name().c_str(),
             validation_accuracy(m, data), static_cast<long long>(m.history.best_iteration),
             static_cast<long long>(m.history.iterations_run), m.history.validation_transitions,
-            m.history.overlapping_split ? ", = train" : "", top_k_match(pi, test, 1), ret);
+            m.history.overlapping_split ? ", = train" : "", top_k_match(pi, test, 1).value(), ret);
       }
     }
   }

@@ -78,8 +78,8 @@ TEST(Scirl, SeparableLineTheClassifierReproducesTheExpert) {
     s.non_expert_mu = mode;
     ScirlResult r = scirl(data, phi, nullptr, nullptr, s);  // every episode terminates
     EXPECT_EQ(r.samples, data.num_transitions());
-    EXPECT_DOUBLE_EQ(top_k_match(*r.policy, data, 1), 1.0) << enum_name(mode);
-    EXPECT_DOUBLE_EQ(top_k_match(*r.policy, test, 1), 1.0) << enum_name(mode);
+    EXPECT_DOUBLE_EQ(top_k_match(*r.policy, data, 1).value(), 1.0) << enum_name(mode);
+    EXPECT_DOUBLE_EQ(top_k_match(*r.policy, test, 1).value(), 1.0) << enum_name(mode);
     EXPECT_DOUBLE_EQ(r.train_match, 1.0);
     EXPECT_LT(r.classifier.objective, r.classifier.objectives[0]);
     EXPECT_DOUBLE_EQ(r.classifier.objectives[0], 1.0);  // J(0) = the margin
@@ -179,7 +179,7 @@ TEST(Scirl, ChainExpertGoingRightIsReproducedAndSubsampled) {
     ScirlSettings s;
     s.non_expert_mu = mode;
     ScirlResult r = scirl(data, phi, nullptr, nullptr, s);
-    EXPECT_DOUBLE_EQ(top_k_match(*r.policy, data, 1), 1.0) << enum_name(mode);
+    EXPECT_DOUBLE_EQ(top_k_match(*r.policy, data, 1).value(), 1.0) << enum_name(mode);
   }
   ScirlSettings s;
   s.max_samples = 7;

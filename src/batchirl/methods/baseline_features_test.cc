@@ -27,7 +27,7 @@ TEST(BaselineFeatures, BaselinesWarmStartedWithTrilFeatures) {
   EXPECT_EQ(result["features"], "tril:trunk_onehot");
   auto policy = load_run_policy(out);
   Split split = split_episodes(data, {0.7, 0});
-  EXPECT_DOUBLE_EQ(top_k_match(*policy, split.validation, 1), s.validation_top1);
+  EXPECT_DOUBLE_EQ(top_k_match(*policy, split.validation, 1).value(), s.validation_top1);
   // A dataset whose env has no hand-made basis works with TRIL's φ, and fails with the basis.
   data.env_id = "Sepsis";
   c.method = "lstd-mu";

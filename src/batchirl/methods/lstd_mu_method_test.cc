@@ -41,7 +41,7 @@ TEST(LstdMuMethod, LstdMuRunsTheLoopOnTheHandMadeBasisWithoutAnEnvironment) {
   EXPECT_EQ(result["mu_expert"].size(), 200u);
   auto policy = load_run_policy(out);
   Split split = split_episodes(data, {0.7, 0});
-  EXPECT_DOUBLE_EQ(top_k_match(*policy, split.validation, 1), s.validation_top1);
+  EXPECT_DOUBLE_EQ(top_k_match(*policy, split.validation, 1).value(), s.validation_top1);
   IrlConfig again = load_irl_config(out / "config.toml");
   EXPECT_EQ(again.method, "lstd-mu");
   EXPECT_EQ(again.baseline.features, "basis");

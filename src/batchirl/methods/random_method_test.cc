@@ -24,7 +24,14 @@ TEST(RandomMethod, RandomBaselineTrainsNothing) {
   auto policy = load_run_policy(out);
   EXPECT_EQ(policy->name(), "random");
   Split split = split_episodes(data, {0.7, 0});
-  EXPECT_DOUBLE_EQ(top_k_match(*policy, split.validation, 1), s.validation_top1);
+  EXPECT_DOUBLE_EQ(top_k_match(*policy, split.validation, 1).value(), s.validation_top1);
+  // Uniform scores on 2 actions: top-1 is 1/2 exactly; top-3 is undefined, null in result.json.
+  EXPECT_EQ(s.validation_top1, 0.5);
+  EXPECT_FALSE(s.validation_top3.has_value());
+  const json result = json::parse(read_text_file(out / "result.json"));
+  EXPECT_EQ(result["validation_top1"], 0.5);
+  ASSERT_TRUE(result.contains("validation_top3"));
+  EXPECT_TRUE(result["validation_top3"].is_null());
   fs::remove_all(out);
 }
 

@@ -48,8 +48,10 @@ MethodResult run_scirl(const MethodContext& ctx) {
       solve_stage(ctx, pi0, linear_reward(phi, w_unit, split, nullptr, nullptr),
                   config.dqn.seed + 7919ULL + config.seed, dqn_file,
                   json{{"kind", "dqn"}, {"method", "scirl"}});
-  const double top1_classifier = top_k_match(*sc.policy, split.validation, 1);
-  const double top1_dqn = top_k_match(*solved.acting, split.validation, 1);
+  // SCIRL's classifier needs ≥ 2 actions, so top-1 is defined; top-3 is null for |A| ≤ 3.
+  const double top1_classifier = top1_accuracy(*sc.policy, split.validation);
+  const double top1_dqn = top1_accuracy(*solved.acting, split.validation);
+  const std::optional<double> top3_dqn = top_k_match(*solved.acting, split.validation, 3);
   ctx.log("scirl: validation top-1 classifier {:.4f}, MDP solver {:.4f}", top1_classifier,
           top1_dqn);
   write_text_atomically(ctx.out_dir / "reward_weights.json",
@@ -68,7 +70,7 @@ MethodResult run_scirl(const MethodContext& ctx) {
       {"mdp_solver",
        {{"path", dqn_file},
         {"validation_top1", top1_dqn},
-        {"validation_top3", top_k_match(*solved.acting, split.validation, 3)},
+        {"validation_top3", top3_dqn ? json(*top3_dqn) : json(nullptr)},
         {"dqn_iterations", solved.iterations}}}};
   r.extra["scirl"] = {{"objective", cl.objective},
                       {"objective_at_zero", cl.objectives.front()},

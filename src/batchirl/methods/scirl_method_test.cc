@@ -35,9 +35,9 @@ TEST(ScirlMethod, ScirlRecordsClassifierAndMdpSolverPolicies) {
   Split split = split_episodes(data, {0.7, 0});
   auto classifier = load_run_policy(out);
   EXPECT_EQ(classifier->name(), "scirl");
-  EXPECT_DOUBLE_EQ(top_k_match(*classifier, split.validation, 1), s.validation_top1);
+  EXPECT_DOUBLE_EQ(top_k_match(*classifier, split.validation, 1).value(), s.validation_top1);
   auto dqn = load_policy_file(out / "policies/scirl_dqn.h5");
-  EXPECT_DOUBLE_EQ(top_k_match(*dqn, split.validation, 1),
+  EXPECT_DOUBLE_EQ(top_k_match(*dqn, split.validation, 1).value(),
                    pols["mdp_solver"]["validation_top1"].get<double>());
   // The reward handed to the DQN is the classifier's w, unit-normed.
   json w = json::parse(read_text_file(out / "reward_weights.json"));

@@ -124,7 +124,7 @@ MethodResult apprenticeship_stage(const MethodContext& ctx, const Pi0& pi0, cons
 
   BatchAlStages stages;
   stages.validation_accuracy = [&](const Policy& p) {
-    return top_k_match(p, ctx.split.validation, 1);
+    return top1_accuracy(p, ctx.split.validation);
   };
   // Resume wraps the two expensive stages: a recorded μ or policy is reused, not recomputed.
   stages.estimate_mu = [&](const Policy& p, int i) -> Eigen::VectorXd {
