@@ -13,5 +13,6 @@ void add_expert_commands(CLI::App& app);  // expert train | expert eval (Double 
 void add_demos_command(CLI::App& app);    // demos (expert demonstrations of several sizes)
 void add_irl_commands(CLI::App& app);     // irl | eval
 void add_experiment_commands(CLI::App& app);  // experiment | report (grids, Figure 4.5.1)
+void add_transfer_command(CLI::App& app);     // transfer (online DQN on a learned reward)
 
 }  // namespace batchirl::cli

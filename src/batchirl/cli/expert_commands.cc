@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "batchirl/cli/commands.h"
+#include "batchirl/cli/expert_preset.h"
 #include "batchirl/core/atomic_file.h"
 #include "batchirl/core/error.h"
 #include "batchirl/core/settings.h"
@@ -23,7 +24,6 @@
 #include "batchirl/rl/rollout.h"
 
 namespace batchirl::cli {
-namespace {
 
 // Per-environment settings for expert training (the thesis gives none for its experts; these
 // are what trains each to its Gymnasium threshold within minutes on one core).
@@ -58,6 +58,8 @@ rl::OnlineDqnSettings expert_preset(const std::string& env_id) {
   }
   return s;
 }
+
+namespace {
 
 // The model must fit the environment; Error naming the model file otherwise.
 std::shared_ptr<rl::QPolicy> load_expert(const std::string& path, const EnvSpec& spec) {

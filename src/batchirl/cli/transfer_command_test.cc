@@ -1,0 +1,97 @@
+// `batchirl transfer` through the real binary: JSON keys, one-line errors with exit code 2.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "batchirl/cli/cli_test_util.h"
+#include "batchirl/core/atomic_file.h"
+#include "batchirl/data/io.h"
+#include "batchirl/methods/test_util.h"
+
+namespace batchirl {
+namespace {
+namespace fs = std::filesystem;
+
+// A tiny tril+dsfn run and a tril run, made once for the whole suite.
+class TransferCliTest : public ::testing::Test {
+ protected:
+  // Made through the binary: a run written by the test binary would record the test-only methods'
+  // tables in config.toml, which the CLI does not know.
+  static void SetUpTestSuite() {
+    dir_ = fs::temp_directory_path() / ("batchirl_transfer_cli_" + std::to_string(::getpid()));
+    fs::create_directories(dir_);
+    save_dataset(dir_ / "demos.h5", test_util::demos(3));
+    write_text_atomically(dir_ / "tiny.toml",
+                          "quiet = true\n[tril]\nmax_iterations = 300\n[dsfn]\nmax_iterations = "
+                          "300\n[dqn]\nmax_iterations = 300\n[al]\nmax_iterations = 1\n"
+                          "margin_tolerance = 0.0\n");
+    for (const char* m : {"tril+dsfn", "tril"}) {
+      const std::string name = std::string(m) == "tril" ? "tril" : "tril_dsfn";
+      const test_util::CliRun r = test_util::run_cli(
+          "irl --data " + (dir_ / "demos.h5").string() + " --method " + m + " --config " +
+              (dir_ / "tiny.toml").string() + " --out " + (dir_ / name).string(),
+          dir_);
+      ASSERT_EQ(r.code, 0) << r.output;
+    }
+  }
+  static void TearDownTestSuite() { fs::remove_all(dir_); }
+
+  int run(const std::string& args) {
+    test_util::CliRun r = test_util::run_cli(args, dir_);
+    output_ = std::move(r.output);
+    return r.code;
+  }
+  // The one error line: "batchirl: error: ..." and nothing else.
+  void expect_one_line_error(const std::string& what) {
+    EXPECT_EQ(output_.rfind("batchirl: error: ", 0), 0u) << output_;
+    EXPECT_EQ(output_.find('\n'), output_.size() - 1) << output_;
+    EXPECT_NE(output_.find(what), std::string::npos) << output_;
+  }
+
+  static inline fs::path dir_;
+  std::string output_;
+};
+
+TEST_F(TransferCliTest, ShortRunPrintsJson) {
+  const std::string run_dir = (dir_ / "tril_dsfn").string();
+  ASSERT_EQ(run("transfer --env CartPole-v0 --run " + run_dir +
+                " --steps 2000 --episodes 3 --seed 4 --json --quiet"),
+            0)
+      << output_;
+  const std::string last = output_.substr(output_.find_last_of('\n', output_.size() - 2) + 1);
+  const auto j = nlohmann::json::parse(last);
+  for (const char* k : {"mean_return", "std_return", "normalized_return", "reward", "steps",
+                        "seconds", "env", "run", "seed", "features", "dqn"})
+    EXPECT_TRUE(j.contains(k)) << k << " in " << last;
+  EXPECT_EQ(j["reward"], "learned");
+  EXPECT_EQ(j["steps"], 2000);
+  EXPECT_EQ(j["env"], "CartPole-v0");
+  EXPECT_EQ(j["seed"], 4);
+  EXPECT_EQ(j["method"], "tril+dsfn");
+  EXPECT_EQ(j["dqn"]["stopping_rule_fired"], false);
+  EXPECT_GT(j["mean_return"].get<double>(), 0.0);
+  EXPECT_EQ(j["features"].get<std::string>().rfind("tril", 0), 0u) << j["features"];
+}
+
+TEST_F(TransferCliTest, BadInputIsOneLineAndExitTwo) {
+  EXPECT_EQ(run("transfer --env CartPole-v0 --run " + (dir_ / "tril").string() + " --steps 10"),
+            2);
+  expect_one_line_error("method tril learns no reward");
+  EXPECT_EQ(run("transfer --env CartPole-v0 --run " + (dir_ / "nope").string() + " --steps 10"),
+            2);
+  expect_one_line_error("no such directory");
+  EXPECT_EQ(run("transfer --env CartPole-v0 --run " + (dir_ / "tril_dsfn").string() +
+                " --reward best --steps 10"),
+            2);
+  expect_one_line_error("--reward: unknown 'best'");
+  EXPECT_EQ(run("transfer --env Acrobot-v1 --run " + (dir_ / "tril_dsfn").string() +
+                " --steps 10"),
+            2);
+  expect_one_line_error("not Acrobot-v1");
+}
+
+}  // namespace
+}  // namespace batchirl
