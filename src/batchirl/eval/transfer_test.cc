@@ -163,6 +163,24 @@ TEST(Transfer, TheLearnerSeesOnlyTheWrappedReward) {
   }
 }
 
+// A known reward is recovered: CartPole's own reward through φ = [1], w = [1] teaches balancing
+// (as OnlineDqn.LearnsCartPole does on the true reward); the zero reward does not.
+TEST(Transfer, KnownRewardTeachesTheTaskAndZeroDoesNot) {
+  auto env = make_env("CartPole-v0");
+  TransferSettings t = small_transfer();
+  t.dqn.hidden = {64, 64};
+  t.dqn.max_steps = 12000;
+  t.dqn.learning_starts = 500;
+  t.dqn.eval_every = 2000;
+  t.dqn.seed = 3;
+  t.eval.episodes = 20;
+  const TransferResult known =
+      transfer(*env, constant(*env), Eigen::VectorXd::Ones(1), nullptr, t);
+  const TransferResult zero = transfer(*env, constant(*env), Eigen::VectorXd::Zero(1), nullptr, t);
+  EXPECT_GT(known.eval.policy.mean, 100.0) << "random play averages about 22";
+  EXPECT_LT(zero.eval.policy.mean, known.eval.policy.mean);
+}
+
 TEST(Transfer, ToJsonHasTheEvaluationAndTheDqnSummary) {
   auto env = make_env("CartPole-v0");
   TransferSettings t = small_transfer();
