@@ -179,11 +179,19 @@ template class TrilObjective<double>;
 TrilModel train_tril(const Dataset& data, const TrilSettings& s) {
   validate(s);
   check_dataset(data);
-  const int obs_dim = data.obs_dim(), num_actions = data.num_actions;
+  return train_tril(split_episodes(data, {s.train_fraction, s.seed}), s);
+}
+
+TrilModel train_tril(const Split& split, const TrilSettings& s) {
+  validate(s);
+  check_dataset(split.train);
+  const int obs_dim = split.train.obs_dim(), num_actions = split.train.num_actions;
+  require(split.validation.num_transitions() > 0 && split.validation.obs_dim() == obs_dim &&
+              split.validation.num_actions == num_actions,
+          "tril: the validation split is empty or does not match the train split");
   const bool bc = !(s.lambda > 0);
   const char* label = bc ? "bc" : "tril";
 
-  const Split split = split_episodes(data, {s.train_fraction, s.seed});
   TrilModel model;
   model.settings = s;
   model.obs_dim = obs_dim;
@@ -280,6 +288,11 @@ TrilModel train_tril(const Dataset& data, const TrilSettings& s) {
   progress.finish(
       fmt::format("best val loss {:.4f} at iteration {}", hist.best_val_loss, hist.best_iteration));
   return model;
+}
+
+TrilModel train_bc(const Split& split, TrilSettings settings) {
+  settings.lambda = 0.0;
+  return train_tril(split, settings);
 }
 
 TrilModel train_bc(const Dataset& data, TrilSettings settings) {

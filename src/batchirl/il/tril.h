@@ -32,6 +32,7 @@
 
 #include "batchirl/core/settings.h"
 #include "batchirl/data/dataset.h"
+#include "batchirl/data/split.h"
 #include "batchirl/rl/feature_map.h"
 #include "batchirl/nn/adam.h"
 #include "batchirl/nn/model_io.h"
@@ -135,6 +136,10 @@ nn::Architecture tril_architecture(const TrilSettings& settings, int obs_dim, in
 TrilModel train_tril(const Dataset& data, const TrilSettings& settings = {});
 // Behaviour cloning ("IL (not regularised)" in Table 4.5.2): train_tril with lambda = 0.
 TrilModel train_bc(const Dataset& data, TrilSettings settings = {});
+// The same on a given train/validation split (the pipeline's: every stage of a run sees the same
+// episodes); settings.train_fraction is then not used.
+TrilModel train_tril(const Split& split, const TrilSettings& settings = {});
+TrilModel train_bc(const Split& split, TrilSettings settings = {});
 
 // The loss of eq. 4.3 on one batch of normalised inputs, with its gradient: used by training and,
 // in double precision, by the gradient test. Buffers are reused between calls.

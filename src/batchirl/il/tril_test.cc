@@ -369,6 +369,24 @@ TEST(TrilTest, ReproducibleWithASeed) {
   EXPECT_NE(a.network.params(), c.network.params());
 }
 
+// The pipeline hands TRIL its own split: training on it is training on those episodes (the same
+// as TRIL's own split of the same seed), and another split gives another model.
+TEST(TrilTest, TrainsOnTheSplitItIsGiven) {
+  const Dataset data = synthetic(6, 30, 3, 2, 7);
+  TrilSettings s = small_settings();
+  s.max_iterations = 200;
+  s.eval_every = 100;
+  const Split own = split_episodes(data, {s.train_fraction, s.seed});
+  const TrilModel a = train_tril(data, s), b = train_tril(own, s);
+  EXPECT_EQ(a.network.params(), b.network.params());
+  EXPECT_EQ(b.history.train_transitions, own.train.num_transitions());
+  const Split other = split_episodes(data, {s.train_fraction, 99});
+  ASSERT_NE(other.validation_episodes, own.validation_episodes);
+  const TrilModel c = train_tril(other, s);
+  EXPECT_NE(a.network.params(), c.network.params());
+  EXPECT_FALSE(train_bc(own, s).has_transition_head());
+}
+
 TEST(TrilTest, SaveLoadGivesIdenticalOutputs) {
   const Dataset data = synthetic(6, 30, 3, 3, 8);
   TrilSettings s = small_settings();

@@ -23,8 +23,8 @@ Pi0 pi0_stage(const MethodContext& ctx, bool bc, const std::string& file) {
   Pi0 p;
   p.file = file;
   p.model = reuse ? il::load_tril(ctx.out_dir / file)
-            : bc  ? il::train_bc(ctx.data, ctx.config.tril)
-                  : il::train_tril(ctx.data, ctx.config.tril);
+            : bc  ? il::train_bc(ctx.split, ctx.config.tril)
+                  : il::train_tril(ctx.split, ctx.config.tril);
   if (!reuse) il::save_tril(ctx.out_dir / file, p.model);
   p.policy = std::make_shared<il::TrilPolicy>(p.model);
   ctx.log("{}: {} iterations (best at {}), validation loss {:.4f}, {:.1f}s", p.policy->name(),
@@ -41,7 +41,7 @@ MethodResult pi0_result(const Pi0& pi0) {
 }
 
 il::TrilModel tril_features_stage(const MethodContext& ctx, const std::string& file) {
-  il::TrilModel m = il::train_tril(ctx.data, ctx.config.tril);
+  il::TrilModel m = il::train_tril(ctx.split, ctx.config.tril);
   il::save_tril(ctx.out_dir / file, m);
   ctx.log("tril (features): {} iterations, {:.1f}s", m.history.iterations_run,
           ctx.elapsed_seconds());
