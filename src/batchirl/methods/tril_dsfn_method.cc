@@ -19,8 +19,14 @@ MethodResult run_tril_dsfn(const MethodContext& ctx) {
   // φ → μ-model (DSFN). Feature expectations enter max-margin as (1−γ)·μ: with φ ∈ [0,1]^d that
   // lies in [0,1]^d too, so the thesis's margin 0.1 ("φ, w normalised, bounded") keeps its
   // meaning.
+  // DSFN's seeds derive from the run's seed too (trials of a grid must not share DSFN's
+  // initialisation and batches); iteration i adds its own offset.
+  auto dsfn_seed = [&](int i) {
+    return config.dsfn.seed + 2654435761ULL * config.seed + 1000003ULL * static_cast<uint64_t>(i);
+  };
   irl::DsfnSettings dsfn = config.dsfn;
   dsfn.quiet = config.quiet;
+  dsfn.seed = dsfn_seed(0);
   irl::DsfnEstimator estimator(ctx.split.train, ctx.split.validation, phi, dsfn);
   const double scale = 1.0 - dsfn.gamma;
   // μ^{π0} first: the bootstrapped μ_E needs a μ-model of a near-expert policy.
@@ -34,7 +40,7 @@ MethodResult run_tril_dsfn(const MethodContext& ctx) {
   // μ-model → max-margin → solver → policy, up to al.max_iterations times.
   auto mu_of = [&](const Policy& p, int i) -> Eigen::VectorXd {
     if (i == 0) return mu0;
-    estimator.set_seed(config.dsfn.seed + 1000003ULL * static_cast<uint64_t>(i));
+    estimator.set_seed(dsfn_seed(i));
     return scale * estimator.estimate(p);
   };
   return apprenticeship_stage(ctx, pi0, phi, &phi_train, &phi_val, mu_expert, mu_of);
