@@ -77,17 +77,6 @@ std::vector<int64_t> int_list(const json& j, const char* key, int64_t lo, int64_
   return out;
 }
 
-template <typename T>
-void read_int(const json& j, const char* key, T& out, int64_t lo, int64_t hi,
-              const std::string& where) {
-  if (!j.contains(key)) return;
-  const json& v = j.at(key);
-  require(v.is_number_integer(), "{}.{}: must be an integer, got {}", where, key, v.dump());
-  const int64_t x = v.get<int64_t>();
-  require(x >= lo && x <= hi, "{}.{}: must be in [{}, {}], got {}", where, key, lo, hi, x);
-  out = static_cast<T>(x);
-}
-
 void read_string(const json& j, const char* key, std::string& out, const std::string& where) {
   if (!j.contains(key)) return;
   require(j.at(key).is_string(), "{}.{}: must be a string, got {}", where, key, j.at(key).dump());
@@ -159,15 +148,26 @@ std::string ExperimentConfig::expert_path(const std::string& env) const {
   return (fs::path(experts_dir) / env / "model.h5").string();
 }
 
+void validate(const GridDemoSettings& s) {
+  require(s.seed < kTrialSeedStride, "seed: must be < {}, got {}", kTrialSeedStride, s.seed);
+  require(s.heldout_episodes >= 1 && s.heldout_episodes <= static_cast<int>(kTrialSeedStride / 2),
+          "heldout_episodes: must be in [1, {}], got {}", kTrialSeedStride / 2, s.heldout_episodes);
+  require(s.heldout_seed < kTrialSeedStride, "heldout_seed: must be < {}, got {}",
+          kTrialSeedStride, s.heldout_seed);
+}
+
+void validate(const GridEvalSettings& s) {
+  require(s.episodes >= 1 && s.episodes <= static_cast<int>(kTrialSeedStride / 2),
+          "episodes: must be in [1, {}], got {}", kTrialSeedStride / 2, s.episodes);
+  require(s.seed < kTrialSeedStride, "seed: must be < {}, got {}", kTrialSeedStride, s.seed);
+}
+
 json ExperimentConfig::shared_settings() const {
   json experts_json = json::object();
   for (const std::string& env : envs) experts_json[env] = expert_path(env);
   return {{"irl", irl},
-          {"demos",
-           {{"seed", demos.seed},
-            {"heldout_episodes", demos.heldout_episodes},
-            {"heldout_seed", demos.heldout_seed}}},
-          {"eval", {{"episodes", eval.episodes}, {"seed", eval.seed}}},
+          {"demos", settings_to_json(demos)},
+          {"eval", settings_to_json(eval)},
           {"experts", experts_json}};
 }
 
@@ -220,21 +220,10 @@ ExperimentConfig experiment_from_json(const json& j, const std::string& source) 
       c.experts[env] = path.get<std::string>();
     }
   }
-  if (j.contains("demos")) {
-    const std::string where = source + ": demos";
-    const json& d = j.at("demos");
-    check_keys(d, {"seed", "heldout_episodes", "heldout_seed"}, where);
-    read_int(d, "seed", c.demos.seed, 0, kTrialSeedStride - 1, where);
-    read_int(d, "heldout_episodes", c.demos.heldout_episodes, 1, kTrialSeedStride / 2, where);
-    read_int(d, "heldout_seed", c.demos.heldout_seed, 0, kTrialSeedStride - 1, where);
-  }
-  if (j.contains("eval")) {
-    const std::string where = source + ": eval";
-    const json& e = j.at("eval");
-    check_keys(e, {"episodes", "seed"}, where);
-    read_int(e, "episodes", c.eval.episodes, 1, kTrialSeedStride / 2, where);
-    read_int(e, "seed", c.eval.seed, 0, kTrialSeedStride - 1, where);
-  }
+  if (j.contains("demos"))
+    c.demos = settings_from_json<GridDemoSettings>(j.at("demos"), source + ": demos");
+  if (j.contains("eval"))
+    c.eval = settings_from_json<GridEvalSettings>(j.at("eval"), source + ": eval");
 
   // The three start-state ranges of a trial: inside its block and pairwise disjoint, so no
   // evaluation or held-out episode starts where a demonstration did.

@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "batchirl/core/settings.h"
 #include "batchirl/exp/cluster.h"
 #include "batchirl/exp/irl_pipeline.h"
 
@@ -33,6 +34,11 @@ struct GridEvalSettings {
   int episodes = 100;       // thesis: 100 evaluation episodes
   uint64_t seed = 500'000;  // offset inside the trial's seed block
 };
+// Offsets inside [0, kTrialSeedStride), counts in [1, kTrialSeedStride / 2] (Error naming the field).
+void validate(const GridDemoSettings& s);
+void validate(const GridEvalSettings& s);
+BATCHIRL_SETTINGS(GridDemoSettings, seed, heldout_episodes, heldout_seed)
+BATCHIRL_SETTINGS(GridEvalSettings, episodes, seed)
 
 struct ExperimentConfig {
   std::vector<std::string> envs;
