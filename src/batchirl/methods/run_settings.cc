@@ -5,15 +5,6 @@
 #include "batchirl/methods/method.h"
 
 namespace batchirl {
-namespace {
-
-// The top-level keys of the run table (the stage tables included), for the unknown-key check;
-// method tables are checked against the registry.
-constexpr const char* kRunKeys[] = {"method",   "seed", "train_fraction", "features",
-                                    "expert_mu", "quiet", "tril",          "dsfn",
-                                    "dqn",       "al",    "baseline"};
-
-}  // namespace
 
 void validate(const BaselineConfig& b) {
   require(b.features == "basis" || b.features == "tril",
@@ -64,10 +55,11 @@ IrlConfig irl_config_from_json(const nlohmann::json& j, const std::string& where
   require(j.is_object(), "{}: must be a table", where);
   IrlConfig c;
   nlohmann::json stage = nlohmann::json::object();
+  // The run's own keys are the ones BATCHIRL_SETTINGS(IrlConfig, ...) writes; the rest must be
+  // method tables known to the registry.
+  static const nlohmann::json run_keys = settings_to_json(IrlConfig{});
   for (const auto& [key, value] : j.items()) {
-    bool run_key = false;
-    for (const char* k : kRunKeys) run_key = run_key || key == k;
-    if (run_key) {
+    if (run_keys.contains(key)) {
       stage[key] = value;
     } else if (c.method_tables.contains(key)) {
       c.method_tables[key] = bind_method_table(key, value, where);

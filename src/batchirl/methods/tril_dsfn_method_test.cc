@@ -53,13 +53,10 @@ TEST(TrilDsfnMethod, TrilDsfnWritesAReloadableRunDirectory) {
 TEST(TrilDsfnMethod, ResumedRunEqualsUninterruptedOne) {
   Dataset data = collect_episodes(*make_env("CartPole-v0"), test_util::LeanCartPolePolicy(),
                                   RolloutSettings{3, 7, false, true});
-  IrlConfig c;
-  c.quiet = true;
+  IrlConfig c = small_config();
   c.tril.max_iterations = 800;
   c.dsfn.max_iterations = 600;
   c.dqn.max_iterations = 400;
-  c.al.max_iterations = 2;
-  c.al.margin_tolerance = 0.0;
   const fs::path a = fs::temp_directory_path() / "batchirl_resume_a";
   const fs::path b = fs::temp_directory_path() / "batchirl_resume_b";
   fs::remove_all(a);
