@@ -27,7 +27,7 @@ class TransferCliTest : public ::testing::Test {
     write_text_atomically(dir_ / "tiny.toml",
                           "quiet = true\n[tril]\nmax_iterations = 300\n[dsfn]\nmax_iterations = "
                           "300\n[dqn]\nmax_iterations = 300\n[al]\nmax_iterations = 1\n"
-                          "margin_tolerance = 0.0\n");
+                          "stop_rule = \"none\"\n");
     for (const char* m : {"tril+dsfn", "tril"}) {
       const std::string name = std::string(m) == "tril" ? "tril" : "tril_dsfn";
       const test_util::CliRun r = test_util::run_cli(

@@ -22,9 +22,12 @@ MethodResult run_lstd_mu(const MethodContext& ctx) {
   const double scale = 1.0 - lstd.gamma;
   const Eigen::VectorXd mu0 = scale * estimator.estimate(*pi0.policy);
   const irl::LstdMuFitInfo info0 = estimator.last_model().info();
-  const Eigen::VectorXd mu_expert =
-      scale * irl::expert_feature_expectations(ctx.data, phi, {lstd.gamma, config.expert_mu},
-                                               &estimator.last_model(), pi0.policy.get());
+  BatchAlProblem problem;
+  problem.expert_episodes =
+      scale * irl::episode_feature_sums(ctx.data, phi, {lstd.gamma, config.expert_mu},
+                                        &estimator.last_model(), pi0.policy.get());
+  problem.mu_expert = problem.expert_episodes.colwise().mean().transpose();
+  const Eigen::VectorXd& mu_expert = problem.mu_expert;
   ctx.log("lstd-mu of pi0: rank {}/{}{}, pivot ratio {:.3g}, residual {:.3g}", info0.rank,
           info0.dim_psi, info0.fallback ? " (min-norm fallback)" : "", info0.pivot_ratio,
           info0.residual);
@@ -39,7 +42,10 @@ MethodResult run_lstd_mu(const MethodContext& ctx) {
     fits.push_back(lstd_info_json(estimator.last_model().info()));
     return mu;
   };
-  MethodResult r = apprenticeship_stage(ctx, pi0, phi, nullptr, nullptr, mu_expert, mu_of);
+  problem.contrasts = contrast_stage(
+      ctx, [&](const Policy& p) -> Eigen::VectorXd { return scale * estimator.estimate(p); });
+  MethodResult r =
+      apprenticeship_stage(ctx, pi0, {pi0.policy, pi0.file}, phi, nullptr, nullptr, problem, mu_of);
   r.extra["features"] = phi.name();
   r.extra["lstd_fits"] = fits;
   return r;

@@ -9,8 +9,7 @@ namespace batchirl {
 void validate(const BaselineConfig& b) {
   require(b.features == "basis" || b.features == "tril",
           "features: unknown value '{}' (expected basis or tril)", b.features);
-  require(b.pi0 == "bc" || b.pi0 == "tril", "pi0: unknown value '{}' (expected bc or tril)",
-          b.pi0);
+  require(b.pi0 == "bc" || b.pi0 == "tril", "pi0: unknown value '{}' (expected bc or tril)", b.pi0);
 }
 
 rl::OfflineDqnSettings IrlConfig::default_offline_dqn() {
@@ -24,8 +23,8 @@ rl::OfflineDqnSettings IrlConfig::default_offline_dqn() {
 
 void validate(const IrlConfig& c) {
   find_method(c.method);  // Error listing the registered methods
-  require(c.train_fraction > 0 && c.train_fraction < 1,
-          "train_fraction: must be in (0, 1), got {}", c.train_fraction);
+  require(c.train_fraction > 0 && c.train_fraction < 1, "train_fraction: must be in (0, 1), got {}",
+          c.train_fraction);
   require(c.tril.lambda >= 0, "tril.lambda: must be >= 0, got {}", c.tril.lambda);
   // One discount per run: μ^π (DSFN or LSTD-μ), μ_E and the solver's Q must mean the same
   // horizon, or max-margin compares quantities of different problems.
@@ -33,20 +32,15 @@ void validate(const IrlConfig& c) {
           "gamma: dsfn.gamma {}, dqn.gamma {} and baseline.lstd.gamma {} must be equal (one "
           "discount per run)",
           c.dsfn.gamma, c.dqn.gamma, c.baseline.lstd.gamma);
+  require(c.pi0 == "tril" || c.pi0 == "bc" || c.pi0 == "uniform",
+          "pi0: unknown start '{}' (expected tril, bc or uniform)", c.pi0);
+  require(!(c.pi0 == "uniform" && c.al.final_policy == FinalPolicy::kMixture),
+          "pi0: the uniform start has no policy file and cannot be part of al.final_policy = "
+          "\"mixture\"");
 }
 
 nlohmann::json to_json_value(const IrlConfig& c) {
-  nlohmann::json j = {{"method", c.method},
-                      {"seed", c.seed},
-                      {"train_fraction", c.train_fraction},
-                      {"features", c.features},
-                      {"expert_mu", c.expert_mu},
-                      {"quiet", c.quiet},
-                      {"tril", c.tril},
-                      {"dsfn", c.dsfn},
-                      {"dqn", c.dqn},
-                      {"al", c.al},
-                      {"baseline", c.baseline}};
+  nlohmann::json j = settings_to_json(c);
   for (const auto& [table, value] : c.method_tables.items()) j[table] = value;
   return j;
 }

@@ -52,6 +52,10 @@ struct IrlConfig {
   // where every expert episode is truncated at 200 steps; γ^200 ≈ 0.13). Terminated episodes are
   // unchanged.
   irl::ExpertMuMode expert_mu = irl::ExpertMuMode::kEmpiricalBootstrapped;
+  // tril+dsfn's loop start π0: "tril" (the thesis), "bc" (behaviour cloning) or "uniform" (Abbeel
+  // & Ng's random π^(0)). An ablation axis: whatever the start, φ and the solver's behaviour model
+  // (support constraint) are TRIL's. "uniform" cannot be returned in a mixture.
+  std::string pi0 = "tril";
   il::TrilSettings tril;
   irl::DsfnSettings dsfn;
   rl::OfflineDqnSettings dqn = default_offline_dqn();
@@ -69,8 +73,8 @@ struct IrlConfig {
 // Known method, train_fraction in (0, 1), λ ≥ 0.
 void validate(const IrlConfig& c);
 // The stage tables (method_tables are bound through the registry, see irl_config_from_json).
-BATCHIRL_SETTINGS(IrlConfig, method, seed, train_fraction, features, expert_mu, quiet, tril, dsfn,
-                  dqn, al, baseline)
+BATCHIRL_SETTINGS(IrlConfig, method, seed, train_fraction, features, expert_mu, quiet, pi0, tril,
+                  dsfn, dqn, al, baseline)
 
 // Every field as JSON (the run directory's config.toml) and back. Unknown keys, wrong types and
 // unknown names are errors naming `where` and the TOML path; missing keys keep their defaults.

@@ -7,8 +7,8 @@
 
 #include "batchirl/core/atomic_file.h"
 #include "batchirl/core/error.h"
-#include "batchirl/rl/action_match.h"
 #include "batchirl/irl/batch_al.h"
+#include "batchirl/rl/action_match.h"
 
 namespace batchirl {
 namespace fs = std::filesystem;
@@ -110,11 +110,40 @@ json load_progress(const fs::path& out_dir) {
 
 }  // namespace
 
-MethodResult apprenticeship_stage(const MethodContext& ctx, const Pi0& pi0, const FeatureMap& phi,
+std::vector<BatchAlProblem::ContrastMu> contrast_stage(
+    const MethodContext& ctx, const std::function<Eigen::VectorXd(const Policy&)>& estimate) {
+  std::vector<BatchAlProblem::ContrastMu> out;
+  if (ctx.config.al.contrast == Contrast::kUniform) {
+    const RandomPolicy uniform(ctx.data.obs_dim(), ctx.data.num_actions);
+    out.push_back({"uniform", estimate(uniform)});
+    ctx.log("contrast uniform: |mu| = {:.4f}", out.back().mu.norm());
+  }
+  return out;
+}
+
+namespace {
+
+// Greedy actions (lowest index on ties) of a policy on the rows of obs.
+std::vector<int> greedy_actions(const Policy& p, const RowMatrixF& obs) {
+  RowMatrixF probs;
+  p.probabilities(obs, probs);
+  std::vector<int> a(static_cast<std::size_t>(obs.rows()));
+  for (Eigen::Index i = 0; i < obs.rows(); ++i) {
+    Eigen::Index best;
+    probs.row(i).maxCoeff(&best);
+    a[static_cast<std::size_t>(i)] = static_cast<int>(best);
+  }
+  return a;
+}
+
+}  // namespace
+
+MethodResult apprenticeship_stage(const MethodContext& ctx, const Pi0& behavior,
+                                  const LoopStart& start, const FeatureMap& phi,
                                   const RowMatrixD* phi_train, const RowMatrixD* phi_val,
-                                  const Eigen::VectorXd& mu_expert, const MuOfPolicy& mu_of) {
+                                  const BatchAlProblem& problem, const MuOfPolicy& mu_of) {
   const IrlConfig& config = ctx.config;
-  std::vector<std::string> policy_files{pi0.file};
+  std::vector<std::string> policy_files{start.file};
   std::vector<int64_t> dqn_iterations{0};
   json progress = ctx.resume ? load_progress(ctx.out_dir)
                              : json{{"mu", json::object()}, {"dqn_iterations", json::object()}};
@@ -148,7 +177,7 @@ MethodResult apprenticeship_stage(const MethodContext& ctx, const Pi0& pi0, cons
       dqn_iterations.push_back(progress["dqn_iterations"][key].get<int64_t>());
       return load_policy_file(ctx.out_dir / file);
     }
-    SolveResult r = solve_stage(ctx, pi0, linear_reward(phi, w, ctx.split, phi_train, phi_val),
+    SolveResult r = solve_stage(ctx, behavior, linear_reward(phi, w, ctx.split, phi_train, phi_val),
                                 config.dqn.seed + 7919ULL * static_cast<uint64_t>(i) + config.seed,
                                 file, json{{"kind", "dqn"}, {"iteration", i}});
     policy_files.push_back(file);
@@ -158,16 +187,50 @@ MethodResult apprenticeship_stage(const MethodContext& ctx, const Pi0& pi0, cons
     return r.acting;
   };
 
-  const BatchAlResult al = run_batch_al(mu_expert, pi0.policy, stages, config.al);
+  BatchAlSettings al_settings = config.al;
+  al_settings.seed = config.al.seed + 104729ULL * config.seed;  // trials draw their own bootstrap
+  const BatchAlResult al = run_batch_al(problem, start.policy, stages, al_settings);
+  if (config.al.stop_rule == StopRule::kNoise) {
+    ctx.log("noise tolerance {:.4g} (bootstrap {:.4g}, contrast {:.4g})", al.tolerance,
+            al.tolerance_bootstrap, al.tolerance_contrast);
+  }
+
+  // The batch's states, for what the support constraint leaves and how far each π_i moved from
+  // the behaviour model.
+  RowMatrixF states(ctx.split.train.observations.rows() + ctx.split.validation.observations.rows(),
+                    ctx.split.train.obs_dim());
+  states << ctx.split.train.observations, ctx.split.validation.observations;
+  const std::vector<int> behavior_actions = greedy_actions(*behavior.policy, states);
+  json support = nullptr;
+  if (config.dqn.bcq_threshold > 0) {
+    support = {{"threshold", config.dqn.bcq_threshold},
+               {"multi_action_share",
+                rl::multi_action_share(*behavior.policy, states, config.dqn.bcq_threshold)},
+               {"states", states.rows()}};
+  }
 
   std::vector<json> history;
   for (const BatchAlIteration& row : al.history) {
-    ctx.log("pi_{}: validation top-1 {:.4f}, margin {:.4f}", row.iteration, row.validation_top1,
-            row.margin);
+    const std::vector<int> acts = greedy_actions(*al.policies[row.iteration], states);
+    std::size_t same = 0;
+    for (std::size_t k = 0; k < acts.size(); ++k) same += acts[k] == behavior_actions[k] ? 1 : 0;
+    const double agreement =
+        acts.empty() ? 0.0 : static_cast<double>(same) / static_cast<double>(acts.size());
+    // Empirical value error (thesis Definition 3) under the returned reward w: the gap in value
+    // wᵀμ between the expert's demonstrations and π_i, in the (1−γ)-scaled units of μ.
+    const double eve = al.w.size() > 0 ? std::abs(al.w.dot(problem.mu_expert - row.mu)) : 0.0;
+    ctx.log(
+        "pi_{}: validation top-1 {:.4f}, gap {:.4f}{}, margin {:.4f}, same action as pi0 {:.3f}",
+        row.iteration, row.validation_top1, row.gap, row.matched ? " (matched)" : "", row.margin,
+        agreement);
     history.push_back({{"iteration", row.iteration},
                        {"policy", policy_files[row.iteration]},
                        {"validation_top1", row.validation_top1},
+                       {"gap", row.gap},
+                       {"matched", row.matched},
                        {"margin", row.margin},
+                       {"empirical_value_error", eve},
+                       {"same_action_as_behavior", agreement},
                        {"dqn_iterations", dqn_iterations[row.iteration]},
                        {"mu", vector_json(row.mu)},
                        {"w", vector_json(row.w)}});
@@ -177,27 +240,56 @@ MethodResult apprenticeship_stage(const MethodContext& ctx, const Pi0& pi0, cons
   out.stop_reason = al.stop_reason;
   out.chosen = al.chosen;
   out.iterations = static_cast<int>(al.policies.size()) - 1;
-  if (al.chosen >= 0) {
+  if (al.chosen >= 0 && policy_files[al.chosen].empty()) {
+    // The uniform start returned (no loop policy was made): say so in the record.
+    out.final_policy_record = {
+        {"kind", "random"}, {"obs_dim", ctx.data.obs_dim()}, {"num_actions", ctx.data.num_actions}};
+  } else if (al.chosen >= 0) {
     out.final_policy_record = {{"kind", "file"}, {"path", policy_files[al.chosen]}};
   } else {
-    out.final_policy_record = {
-        {"kind", "mixture"}, {"paths", policy_files}, {"weights", vector_json(al.mixture)}};
+    std::vector<std::string> paths;
+    std::vector<double> weights;
+    for (std::size_t k = 0; k < al.mixture_policy.size(); ++k) {
+      const int p = al.mixture_policy[k];
+      if (p < 0) continue;
+      require(!policy_files[p].empty(), "irl: a mixture cannot include the uniform start");
+      paths.push_back(policy_files[p]);
+      weights.push_back(std::max(al.mixture[static_cast<Eigen::Index>(k)], 0.0));
+    }
+    out.final_policy_record = {{"kind", "mixture"}, {"paths", paths}, {"weights", weights}};
+  }
+  json contrasts = json::object();
+  for (const auto& c : problem.contrasts) {
+    contrasts[c.name] = {{"gap", (problem.mu_expert - c.mu).norm()}, {"mu", vector_json(c.mu)}};
   }
   out.extra["chosen"] = al.chosen;
-  out.extra["mu_expert"] = vector_json(mu_expert);
+  out.extra["mu_expert"] = vector_json(problem.mu_expert);
   out.extra["history"] = history;
+  out.extra["stop_rule"] = enum_name(config.al.stop_rule);
+  out.extra["tolerance"] = {{"value", al.tolerance},
+                            {"bootstrap", al.tolerance_bootstrap},
+                            {"contrast", al.tolerance_contrast}};
+  out.extra["contrasts"] = contrasts;
+  out.extra["support"] = support;
+  out.extra["start"] = start.file.empty() ? std::string("uniform") : start.file;
 
   write_text_atomically(ctx.out_dir / "reward_weights.json",
                         json{{"features", phi.name()},
                              {"dim", phi.dim()},
                              {"w", vector_json(al.w)},
-                             {"mixture", vector_json(al.mixture)}}
+                             {"mixture", vector_json(al.mixture)},
+                             {"mixture_members", al.mixture_members}}
                             .dump(2));
-  std::string csv = "iteration,policy,validation_top1,margin,dqn_iterations\n";
+  std::string csv =
+      "iteration,policy,validation_top1,gap,matched,margin,empirical_value_error,"
+      "same_action_as_behavior,dqn_iterations\n";
   for (const auto& h : history) {
-    csv += fmt::format("{},{},{},{},{}\n", h["iteration"].get<int>(),
-                       h["policy"].get<std::string>(), h["validation_top1"].get<double>(),
-                       h["margin"].get<double>(), h["dqn_iterations"].get<int64_t>());
+    csv +=
+        fmt::format("{},{},{},{},{},{},{},{},{}\n", h["iteration"].get<int>(),
+                    h["policy"].get<std::string>(), h["validation_top1"].get<double>(),
+                    h["gap"].get<double>(), h["matched"].get<bool>() ? 1 : 0,
+                    h["margin"].get<double>(), h["empirical_value_error"].get<double>(),
+                    h["same_action_as_behavior"].get<double>(), h["dqn_iterations"].get<int64_t>());
   }
   write_text_atomically(ctx.out_dir / "history.csv", csv);
   return out;

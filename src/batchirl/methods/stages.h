@@ -9,12 +9,14 @@
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <vector>
 
 #include "batchirl/il/tril.h"
+#include "batchirl/irl/batch_al.h"
 #include "batchirl/methods/method.h"
+#include "batchirl/rl/feature_map.h"
 #include "batchirl/rl/offline_dqn.h"
 #include "batchirl/rl/q_policy.h"
-#include "batchirl/rl/feature_map.h"
 
 namespace batchirl {
 
@@ -49,13 +51,28 @@ SolveResult solve_stage(const MethodContext& ctx, const Pi0& pi0, const rl::Rewa
 // μ^π of a candidate (already scaled by 1 − γ); iteration i = 0 is π0.
 using MuOfPolicy = std::function<Eigen::VectorXd(const Policy&, int iteration)>;
 
-// Batch apprenticeship learning from π0 against mu_expert: each iteration's μ and policy are
-// recorded in progress.json as they finish (resume reuses them); writes history.csv and
-// reward_weights.json and returns the final policy with its result.json fields (stop_reason,
-// chosen, mu_expert, history, final_policy).
-MethodResult apprenticeship_stage(const MethodContext& ctx, const Pi0& pi0, const FeatureMap& phi,
+// The loop's first policy: π0 itself (the thesis), or another start (an ablation: BC, uniform).
+// `file` is its policy file relative to the run directory ("" for the uniform policy, which has
+// none; such a start cannot be part of a returned mixture).
+struct LoopStart {
+  std::shared_ptr<const Policy> policy;
+  std::string file;
+};
+
+// The contrast policies of config.al.contrast with their μ (already scaled), from mu_of-like
+// estimation by the caller's estimator: today only the uniform random policy.
+std::vector<BatchAlProblem::ContrastMu> contrast_stage(
+    const MethodContext& ctx, const std::function<Eigen::VectorXd(const Policy&)>& estimate);
+
+// Batch apprenticeship learning from `start` against problem.mu_expert (thesis Algorithm 3, with
+// config.al's stop rule and contrasts), the solver constrained to `behavior`'s support: each
+// iteration's μ and policy are recorded in progress.json as they finish (resume reuses them);
+// writes history.csv and reward_weights.json and returns the final policy with its result.json
+// fields (stop_reason, chosen, mu_expert, history, tolerance, support, final_policy).
+MethodResult apprenticeship_stage(const MethodContext& ctx, const Pi0& behavior,
+                                  const LoopStart& start, const FeatureMap& phi,
                                   const RowMatrixD* phi_train, const RowMatrixD* phi_val,
-                                  const Eigen::VectorXd& mu_expert, const MuOfPolicy& mu_of);
+                                  const BatchAlProblem& problem, const MuOfPolicy& mu_of);
 
 // A vector as a JSON list of numbers.
 nlohmann::json vector_json(const Eigen::VectorXd& v);

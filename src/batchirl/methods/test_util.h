@@ -10,8 +10,8 @@
 
 #include "batchirl/env/env.h"
 #include "batchirl/eval/collect.h"
-#include "batchirl/rl/test_policies.h"
 #include "batchirl/methods/run_settings.h"
+#include "batchirl/rl/test_policies.h"
 
 namespace batchirl::test_util {
 namespace fs = std::filesystem;
@@ -35,7 +35,7 @@ inline IrlConfig small_config() {
   c.dsfn.max_iterations = 1000;
   c.dqn.max_iterations = 1000;
   c.al.max_iterations = 2;
-  c.al.margin_tolerance = 0.0;  // force the IRL iterations to run
+  c.al.stop_rule = StopRule::kNone;  // force the IRL iterations to run
   return c;
 }
 

@@ -1,5 +1,7 @@
 #include "batchirl/methods/tril_dsfn_method.h"
 
+#include <optional>
+
 #include "batchirl/irl/dsfn.h"
 #include "batchirl/irl/feature_expectations.h"
 #include "batchirl/methods/stages.h"
@@ -29,21 +31,42 @@ MethodResult run_tril_dsfn(const MethodContext& ctx) {
   dsfn.seed = dsfn_seed(0);
   irl::DsfnEstimator estimator(ctx.split.train, ctx.split.validation, phi, dsfn);
   const double scale = 1.0 - dsfn.gamma;
-  // μ^{π0} first: the bootstrapped μ_E needs a μ-model of a near-expert policy.
-  const Eigen::VectorXd mu0 = scale * estimator.estimate(*pi0.policy);
-  const Eigen::VectorXd mu_expert =
-      scale * irl::expert_feature_expectations(ctx.data, phi, {dsfn.gamma, config.expert_mu},
-                                               &estimator.last_model(), pi0.policy.get());
-  ctx.log("mu_E ({}): |mu_E| = {:.4f}; |mu_E - mu_0| = {:.4f}", enum_name(config.expert_mu),
-          mu_expert.norm(), (mu_expert - mu0).norm());
+  // μ^{π0} first: the bootstrapped μ_E needs a μ-model of a near-expert policy (TRIL's π0,
+  // whatever the loop starts from). Each expert episode's row is kept for the noise rule's
+  // bootstrap.
+  const Eigen::VectorXd mu_tril = scale * estimator.estimate(*pi0.policy);
+  BatchAlProblem problem;
+  problem.expert_episodes =
+      scale * irl::episode_feature_sums(ctx.data, phi, {dsfn.gamma, config.expert_mu},
+                                        &estimator.last_model(), pi0.policy.get());
+  problem.mu_expert = problem.expert_episodes.colwise().mean().transpose();
+  ctx.log("mu_E ({}): |mu_E| = {:.4f}; |mu_E - mu_tril| = {:.4f}", enum_name(config.expert_mu),
+          problem.mu_expert.norm(), (problem.mu_expert - mu_tril).norm());
+  // Contrasts (the uniform policy), estimated off-policy by the same μ-model with their own seed.
+  problem.contrasts = contrast_stage(ctx, [&](const Policy& p) -> Eigen::VectorXd {
+    estimator.set_seed(dsfn_seed(0) ^ 0x9e3779b97f4a7c15ULL);
+    return scale * estimator.estimate(p);
+  });
+
+  // The loop's start: TRIL's π0 (the thesis), or BC / uniform for ablations.
+  LoopStart start{pi0.policy, pi0.file};
+  std::optional<Pi0> bc;
+  if (config.pi0 == "bc") {
+    bc = pi0_stage(ctx, /*bc=*/true, "bc.h5");
+    start = {bc->policy, bc->file};
+  } else if (config.pi0 == "uniform") {
+    start = {std::make_shared<RandomPolicy>(ctx.data.obs_dim(), ctx.data.num_actions), ""};
+  }
 
   // μ-model → max-margin → solver → policy, up to al.max_iterations times.
   auto mu_of = [&](const Policy& p, int i) -> Eigen::VectorXd {
-    if (i == 0) return mu0;
+    if (i == 0 && config.pi0 == "tril") return mu_tril;
     estimator.set_seed(dsfn_seed(i));
     return scale * estimator.estimate(p);
   };
-  return apprenticeship_stage(ctx, pi0, phi, &phi_train, &phi_val, mu_expert, mu_of);
+  MethodResult r = apprenticeship_stage(ctx, pi0, start, phi, &phi_train, &phi_val, problem, mu_of);
+  r.extra["pi0"] = config.pi0;
+  return r;
 }
 
 namespace {

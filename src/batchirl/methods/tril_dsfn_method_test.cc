@@ -7,15 +7,16 @@
 #include "batchirl/core/atomic_file.h"
 #include "batchirl/core/error.h"
 #include "batchirl/data/split.h"
-#include "batchirl/rl/action_match.h"
 #include "batchirl/exp/irl_pipeline.h"
 #include "batchirl/methods/test_util.h"
-#include "batchirl/rl/test_policies.h"
 #include "batchirl/nn/model_io.h"
+#include "batchirl/rl/action_match.h"
+#include "batchirl/rl/test_policies.h"
 
 namespace batchirl {
 namespace {
-using namespace test_util;  // demos, small_config, baseline_config, fresh_dir, json_vector, fs, json
+using namespace test_util;  // demos, small_config, baseline_config, fresh_dir, json_vector, fs,
+                            // json
 
 TEST(TrilDsfnMethod, TrilDsfnWritesAReloadableRunDirectory) {
   Dataset data = demos(4);
@@ -50,6 +51,65 @@ TEST(TrilDsfnMethod, TrilDsfnWritesAReloadableRunDirectory) {
   EXPECT_EQ(again.dqn.max_iterations, 1000);
   fs::remove_all(out);
 }
+// The default loop (noise rule, uniform contrast) records what it matched against and why it
+// stopped, and makes at least one solve even when π0 already matches the expert.
+TEST(TrilDsfnMethod, NoiseRuleRecordsToleranceContrastAndSupport) {
+  Dataset data = demos(4);
+  fs::path out = fresh_dir("noise");
+  IrlConfig c = small_config();
+  c.al = BatchAlSettings{};
+  c.al.max_iterations = 2;
+  ASSERT_EQ(c.al.stop_rule, StopRule::kNoise);
+  IrlRunSummary s = run_irl(data, "lean-4", c, out);
+  EXPECT_GE(s.iterations, 1);  // min_iterations
+  EXPECT_TRUE(s.stop_reason == "matched" || s.stop_reason == "max_iterations") << s.stop_reason;
+  json r = json::parse(read_text_file(out / "result.json"));
+  EXPECT_EQ(r["stop_rule"], "noise");
+  const double gap_u = r["contrasts"]["uniform"]["gap"].get<double>();
+  EXPECT_GT(gap_u, 0.0);
+  // τ = max(bootstrap, 0.1 · the uniform policy's gap).
+  EXPECT_NEAR(r["tolerance"]["contrast"].get<double>(), 0.1 * gap_u, 1e-12);
+  EXPECT_DOUBLE_EQ(r["tolerance"]["value"].get<double>(),
+                   std::max(r["tolerance"]["bootstrap"].get<double>(), 0.1 * gap_u));
+  EXPECT_GT(r["tolerance"]["bootstrap"].get<double>(), 0.0);  // 4 episodes: a real spread
+  const double share = r["support"]["multi_action_share"].get<double>();
+  EXPECT_GE(share, 0.0);
+  EXPECT_LE(share, 1.0);
+  for (const json& row : r["history"]) {
+    EXPECT_EQ(row["matched"].get<bool>(),
+              row["gap"].get<double>() <= r["tolerance"]["value"].get<double>());
+    EXPECT_GE(row["empirical_value_error"].get<double>(), 0.0);
+    EXPECT_LE(row["same_action_as_behavior"].get<double>(), 1.0);
+  }
+  // π0 = TRIL agrees with itself everywhere.
+  EXPECT_EQ(r["history"][0]["same_action_as_behavior"].get<double>(), 1.0);
+  // The reward was fitted with the contrast in the set.
+  json w = json::parse(read_text_file(out / "reward_weights.json"));
+  EXPECT_EQ(w["mixture_members"][0], "uniform");
+  fs::remove_all(out);
+}
+
+// Ablation starts: the loop can start from the uniform policy; the result says so.
+TEST(TrilDsfnMethod, UniformStartIsRecorded) {
+  Dataset data = demos(4);
+  fs::path out = fresh_dir("uniform_start");
+  IrlConfig c = small_config();
+  c.pi0 = "uniform";
+  c.al.max_iterations = 1;
+  IrlRunSummary s = run_irl(data, "lean-4", c, out);
+  EXPECT_EQ(s.iterations, 1);
+  json r = json::parse(read_text_file(out / "result.json"));
+  EXPECT_EQ(r["start"], "uniform");
+  EXPECT_EQ(r["history"][0]["policy"], "");
+  EXPECT_EQ(r["final_policy"]["path"], "policies/pi_1.h5");
+  c.al.final_policy = FinalPolicy::kMixture;
+  EXPECT_THROW(validate(c), Error);
+  c.pi0 = "cloned";
+  c.al.final_policy = FinalPolicy::kBestIrl;
+  EXPECT_THROW(validate(c), Error);
+  fs::remove_all(out);
+}
+
 TEST(TrilDsfnMethod, ResumedRunEqualsUninterruptedOne) {
   Dataset data = collect_episodes(*make_env("CartPole-v0"), test_util::LeanCartPolePolicy(),
                                   RolloutSettings{3, 7, false, true});

@@ -94,6 +94,19 @@ void support_penalty(const Policy& behavior, const RowMatrixF& obs, double thres
   }
 }
 
+double multi_action_share(const Policy& behavior, const RowMatrixF& obs, double threshold) {
+  if (obs.rows() == 0) return 0.0;
+  RowMatrixF penalty;
+  support_penalty(behavior, obs, threshold, penalty);
+  Eigen::Index multi = 0;
+  for (Eigen::Index i = 0; i < penalty.rows(); ++i) {
+    Eigen::Index allowed = 0;
+    for (Eigen::Index a = 0; a < penalty.cols(); ++a) allowed += penalty(i, a) == 0.0f ? 1 : 0;
+    multi += allowed > 1 ? 1 : 0;
+  }
+  return static_cast<double>(multi) / static_cast<double>(obs.rows());
+}
+
 SupportConstrainedPolicy::SupportConstrainedPolicy(std::shared_ptr<const QPolicy> q,
                                                    std::shared_ptr<const Policy> behavior,
                                                    double threshold)

@@ -60,6 +60,10 @@ inline constexpr float kUnsupportedPenalty = -1e9f;
 void support_penalty(const Policy& behavior, const RowMatrixF& obs, double threshold,
                      RowMatrixF& penalty);
 
+// The share of rows of obs where the support rule above leaves more than one action: where it is
+// 0 the constrained policy can only copy the behaviour model's top action, whatever its Q says.
+double multi_action_share(const Policy& behavior, const RowMatrixF& obs, double threshold);
+
 // A greedy Q-policy restricted to the actions a behaviour model supports (support_penalty with
 // threshold in (0, 1]). action_scores are the Q-values plus the penalty, so top-k ranks the
 // supported actions first; probabilities are one-hot on the best supported action (ties to the

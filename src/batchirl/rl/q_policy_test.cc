@@ -117,6 +117,16 @@ TEST(SupportConstraint, AllowedSetIsRelativeToTheMostProbableAction) {
   EXPECT_EQ(allowed(penalty, 3), (std::vector<int>{3}));
 }
 
+TEST(SupportConstraint, MultiActionShareCountsStatesWithAChoice) {
+  const auto behavior = bandit_behavior();
+  // At 0.3 states 0, 1, 2 allow two or more actions, state 3 only one.
+  EXPECT_DOUBLE_EQ(multi_action_share(*behavior, states({0, 1, 2, 3}), 0.3), 0.75);
+  EXPECT_DOUBLE_EQ(multi_action_share(*behavior, states({3, 3}), 0.3), 0.0);
+  // At 1.0 only the uniform state keeps a choice (a four-way tie).
+  EXPECT_DOUBLE_EQ(multi_action_share(*behavior, states({0, 1, 2, 3}), 1.0), 0.25);
+  EXPECT_DOUBLE_EQ(multi_action_share(*behavior, RowMatrixF(0, 1), 0.3), 0.0);
+}
+
 TEST(SupportConstraint, GreedyActionNeverLeavesTheSupport) {
   const auto q = constant_q(kQ);
   RowMatrixF qv;
