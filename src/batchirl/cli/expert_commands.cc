@@ -11,7 +11,6 @@
 #include <vector>
 
 #include "batchirl/cli/commands.h"
-#include "batchirl/cli/expert_preset.h"
 #include "batchirl/core/atomic_file.h"
 #include "batchirl/core/error.h"
 #include "batchirl/core/settings.h"
@@ -19,45 +18,12 @@
 #include "batchirl/data/io.h"
 #include "batchirl/env/env.h"
 #include "batchirl/eval/collect.h"
+#include "batchirl/rl/expert_preset.h"
 #include "batchirl/rl/online_dqn.h"
 #include "batchirl/rl/q_policy.h"
 #include "batchirl/rl/rollout.h"
 
 namespace batchirl::cli {
-
-// Per-environment settings for expert training (the thesis gives none for its experts; these
-// are what trains each to its Gymnasium threshold within minutes on one core).
-rl::OnlineDqnSettings expert_preset(const std::string& env_id) {
-  rl::OnlineDqnSettings s;
-  s.checkpoint_every = 10000;
-  if (env_id == "CartPole-v0" || env_id == "CartPole-v1") {
-    s.max_steps = env_id == "CartPole-v0" ? 60000 : 150000;
-    s.learning_starts = 1000;
-    s.lr = 1e-3;
-    s.eps_fraction = 0.2;
-    s.eps_end = 0.02;
-    s.eval_every = 2500;
-  } else if (env_id == "MountainCar-v0") {
-    // Sparse reward: a longer run, more exploration at the end, a larger step size.
-    s.max_steps = 250000;
-    s.learning_starts = 1000;
-    s.lr = 1e-3;
-    s.eps_fraction = 0.3;
-    s.eps_end = 0.07;
-    s.train_every = 4;
-    s.gradient_steps = 2;
-    s.eval_every = 5000;
-  } else if (env_id == "Acrobot-v1") {
-    s.max_steps = 150000;
-    s.learning_starts = 1000;
-    s.lr = 1e-3;
-    s.eps_fraction = 0.15;
-    s.eps_end = 0.05;
-    s.train_every = 2;
-    s.eval_every = 5000;
-  }
-  return s;
-}
 
 namespace {
 
@@ -81,7 +47,7 @@ struct TrainOptions {
 
 void run_train(const TrainOptions& opt) {
   std::unique_ptr<Env> env = make_env(opt.env_id);
-  rl::OnlineDqnSettings s = expert_preset(opt.env_id);
+  rl::OnlineDqnSettings s = rl::expert_preset(opt.env_id);
   if (!opt.config.empty()) s = rl::load_online_dqn_settings_toml(opt.config, s);
   s.seed = opt.seed;
   if (opt.max_steps > 0) s.max_steps = opt.max_steps;

@@ -6,8 +6,8 @@
 #include <nlohmann/json.hpp>
 
 #include "batchirl/cli/commands.h"
-#include "batchirl/cli/expert_preset.h"
 #include "batchirl/exp/transfer.h"
+#include "batchirl/rl/expert_preset.h"
 
 namespace batchirl::cli {
 namespace {
@@ -27,7 +27,7 @@ void run_transfer_command(const TransferOptions& opt) {
   o.env_id = opt.env_id;
   o.run_dir = opt.run;
   o.reward = opt.reward;
-  o.dqn = expert_preset(opt.env_id);
+  o.dqn = rl::expert_preset(opt.env_id);
   if (opt.steps > 0) o.dqn.max_steps = opt.steps;
   o.dqn.quiet = opt.quiet;
   o.episodes = opt.episodes;
