@@ -292,14 +292,14 @@ TEST_F(SmokeGrid, SummaryMatchesHandComputation) {
   std::getline(csv, line);
   EXPECT_EQ(line,
             "env,n,method,cells,normalized_mean,normalized_se,return_mean,return_se,top1_mean,"
-            "top1_se,top3_mean,top3_se");
+            "top1_se,top3_mean,top3_se,variant,stop_reasons,mean_iterations,returned_pi0");
   int rows = 0;
   std::vector<std::string> order;
   while (std::getline(csv, line)) {
     std::vector<std::string> f;
     std::stringstream ss(line + ",");  // so that an empty last field is read
     for (std::string x; std::getline(ss, x, ',');) f.push_back(x);
-    ASSERT_EQ(f.size(), 12u) << line;
+    ASSERT_EQ(f.size(), 16u) << line;
     EXPECT_EQ(f[0], "MountainCar-v0");
     order.push_back(f[1] + " " + f[2]);
     const auto& cells = groups.at({std::stoi(f[1]), f[2]});
@@ -318,6 +318,27 @@ TEST_F(SmokeGrid, SummaryMatchesHandComputation) {
     // Top-3 is undefined in every MountainCar cell: empty fields.
     EXPECT_EQ(f[10], "") << line;
     EXPECT_EQ(f[11], "") << line;
+    // What the loop did, counted by hand; no variant axis.
+    EXPECT_EQ(f[12], "") << line;
+    std::map<std::string, int> reasons;
+    int loop = 0, iterations = 0, pi0 = 0;
+    for (const json& e : cells) {
+      const std::string reason = e["irl"]["stop_reason"];
+      ++reasons[reason];
+      if (reason == "n/a") continue;
+      ++loop;
+      iterations += e["irl"]["iterations"].get<int>();
+      pi0 += e["irl"]["chosen"] == 0 || e["irl"]["iterations"] == 0;
+    }
+    std::string expected_reasons;
+    for (const auto& [reason, count] : reasons) {
+      expected_reasons +=
+          fmt::format("{}{}:{}", expected_reasons.empty() ? "" : ";", reason, count);
+    }
+    EXPECT_EQ(f[13], expected_reasons) << line;
+    EXPECT_EQ(f[14], loop ? fmt::format("{}", iterations / static_cast<double>(loop)) : "") << line;
+    EXPECT_EQ(f[15], loop ? std::to_string(pi0) : "") << line;
+    EXPECT_EQ(f[2] == "tril+dsfn", loop == 2) << line;
     ++rows;
   }
   EXPECT_EQ(rows, 6);

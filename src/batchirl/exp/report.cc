@@ -22,11 +22,6 @@ using nlohmann::json;
 
 namespace {
 
-struct CellValues {
-  std::vector<double> normalized, mean_return, top1, top3;
-  int cells = 0;
-};
-
 void add_value(const json& e, const char* key, std::vector<double>& out, const fs::path& path) {
   require(e.contains(key), "{}: {}: missing", path.string(), key);
   const json& v = e.at(key);
@@ -34,6 +29,87 @@ void add_value(const json& e, const char* key, std::vector<double>& out, const f
   if (v.is_null()) return;
   require(v.is_number(), "{}: {}: must be a number, got {}", path.string(), key, v.dump());
   out.push_back(v.get<double>());
+}
+
+struct CellValues {
+  std::vector<double> normalized, mean_return, top1, top3;
+  int cells = 0;
+  std::map<std::string, int> stop_reasons;
+  std::vector<double> iterations;  // loop cells only
+  int returned_pi0 = 0;
+  std::map<std::string, std::vector<double>> transfer_normalized;
+};
+
+// eval.json "irl": {stop_reason, iterations, chosen}; cells recorded before it have none.
+void add_irl(const json& e, CellValues& g, const fs::path& path) {
+  if (!e.contains("irl")) return;
+  const json& irl = e.at("irl");
+  require(irl.is_object() && irl.contains("stop_reason") && irl["stop_reason"].is_string(),
+          "{}: irl.stop_reason: missing or not a string", path.string());
+  const std::string reason = irl["stop_reason"].get<std::string>();
+  ++g.stop_reasons[reason];
+  if (reason == "n/a") return;  // no loop: iterations and π0 do not apply
+  for (const char* key : {"iterations", "chosen"}) {
+    require(irl.contains(key) && irl[key].is_number_integer(),
+            "{}: irl.{}: missing or not an "
+            "integer",
+            path.string(), key);
+  }
+  const int iterations = irl["iterations"].get<int>(), chosen = irl["chosen"].get<int>();
+  g.iterations.push_back(iterations);
+  if (chosen == 0 || iterations == 0) ++g.returned_pi0;
+}
+
+// eval.json "transfer": {kind: {normalized_return, ...}}; absent for methods without a reward.
+void add_transfer(const json& e, CellValues& g, const fs::path& path) {
+  if (!e.contains("transfer")) return;
+  const json& t = e.at("transfer");
+  require(t.is_object(), "{}: transfer: must be an object", path.string());
+  for (const auto& [kind, value] : t.items()) {
+    require(value.is_object(), "{}: transfer.{}: must be an object", path.string(), kind);
+    std::vector<double>& out = g.transfer_normalized[kind];  // the kind exists even if null
+    add_value(value, "normalized_return", out, path);
+  }
+}
+
+// The transfer kinds of any row: learned, random, zero first, then any other, sorted.
+std::vector<std::string> transfer_kinds(const std::vector<ReportRow>& rows) {
+  std::vector<std::string> kinds;
+  for (const char* k : {"learned", "random", "zero"}) {
+    for (const ReportRow& r : rows) {
+      if (r.transfer_normalized.contains(k)) {
+        kinds.push_back(k);
+        break;
+      }
+    }
+  }
+  std::map<std::string, bool> others;
+  for (const ReportRow& r : rows) {
+    for (const auto& [k, m] : r.transfer_normalized) {
+      if (std::find(kinds.begin(), kinds.end(), k) == kinds.end()) others[k] = true;
+    }
+  }
+  for (const auto& [k, unused] : others) kinds.push_back(k);
+  return kinds;
+}
+
+std::string stop_reasons_field(const std::map<std::string, int>& reasons) {
+  std::string s;
+  for (const auto& [reason, count] : reasons) {
+    s += fmt::format("{}{}:{}", s.empty() ? "" : ";", reason, count);
+  }
+  return s;
+}
+
+// A CSV string field, quoted only when it must be (so today's files stay byte for byte).
+std::string csv_field(const std::string& s) {
+  if (s.find_first_of(",\"\n") == std::string::npos) return s;
+  std::string out = "\"";
+  for (char ch : s) {
+    out += ch;
+    if (ch == '"') out += '"';
+  }
+  return out + "\"";
 }
 
 // Position of x in the grid's order (unknown ones after, in their own sorted order).
@@ -117,19 +193,23 @@ MeanSe mean_se(const std::vector<double>& values) {
 
 std::vector<ReportRow> aggregate_runs(const fs::path& dir) {
   require(fs::is_directory(dir), "report: {}: not a directory", dir.string());
-  std::vector<std::string> env_order, method_order;
+  std::vector<std::string> env_order, method_order, variant_order{""};
   const fs::path exp_path = dir / "experiment.json";
   if (fs::exists(exp_path)) {
     try {
       json e = json::parse(read_text_file(exp_path));
       env_order = e.value("envs", env_order);
       method_order = e.value("methods", method_order);
+      const json variants = e.value("variants", json::object());
+      for (const auto& [name, unused] : variants.items()) {
+        variant_order.push_back(name);  // by name, as the grid expands them
+      }
     } catch (const json::exception& ex) {
       fail("{}: not valid JSON: {}", exp_path.string(), ex.what());
     }
   }
 
-  std::map<std::tuple<std::string, int, std::string>, CellValues> groups;
+  std::map<std::tuple<std::string, int, std::string, std::string>, CellValues> groups;
   std::vector<fs::path> files;
   for (auto it = fs::recursive_directory_iterator(dir); it != fs::recursive_directory_iterator();
        ++it) {
@@ -155,34 +235,51 @@ std::vector<ReportRow> aggregate_runs(const fs::path& dir) {
     require(e.is_object() && e.contains("env") && e["env"].is_string() && e.contains("n") &&
                 e["n"].is_number_integer() && e.contains("method") && e["method"].is_string(),
             "{}: needs env, n and method", path.string());
-    CellValues& g =
-        groups[{e["env"].get<std::string>(), e["n"].get<int>(), e["method"].get<std::string>()}];
+    require(!e.contains("variant") || e["variant"].is_string(), "{}: variant: must be a string",
+            path.string());
+    CellValues& g = groups[{e["env"].get<std::string>(), e["n"].get<int>(),
+                            e["method"].get<std::string>(), e.value("variant", "")}];
     ++g.cells;
     add_value(e, "normalized_return", g.normalized, path);
     add_value(e, "mean_return", g.mean_return, path);
     add_value(e, "top1", g.top1, path);
     add_value(e, "top3", g.top3, path);
+    add_irl(e, g, path);
+    add_transfer(e, g, path);
   }
 
   std::vector<ReportRow> rows;
   for (const auto& [key, g] : groups) {
     ReportRow r;
-    std::tie(r.env, r.n, r.method) = key;
+    std::tie(r.env, r.n, r.method, r.variant) = key;
     r.cells = g.cells;
     r.normalized = mean_se(g.normalized);
     r.mean_return = mean_se(g.mean_return);
     r.top1 = mean_se(g.top1);
     r.top3 = mean_se(g.top3);
+    r.stop_reasons = g.stop_reasons;
+    r.loop_cells = static_cast<int>(g.iterations.size());
+    r.iterations = mean_se(g.iterations);
+    r.returned_pi0 = g.returned_pi0;
+    for (const auto& [kind, values] : g.transfer_normalized) {
+      r.transfer_normalized[kind] = mean_se(values);
+    }
     rows.push_back(r);
   }
-  // Methods missing from experiment.json go after the listed ones, sorted.
-  std::vector<std::string> methods = method_order;
+  // Methods and variants missing from experiment.json go after the listed ones, sorted.
+  std::vector<std::string> methods = method_order, variants = variant_order;
   for (const ReportRow& r : rows) {
     if (std::find(methods.begin(), methods.end(), r.method) == methods.end()) {
       methods.push_back(r.method);  // deterministic: the order of the sorted groups
     }
+    if (std::find(variants.begin(), variants.end(), r.variant) == variants.end()) {
+      variants.push_back(r.variant);
+    }
   }
-  for (ReportRow& r : rows) r.method_rank = static_cast<int>(rank_in(methods, r.method));
+  for (ReportRow& r : rows) {
+    r.method_rank = static_cast<int>(rank_in(methods, r.method) * variants.size() +
+                                     rank_in(variants, r.variant));
+  }
   // The map's order is sorted; keep it as the tie-break inside the grid's order.
   std::stable_sort(rows.begin(), rows.end(), [&](const ReportRow& a, const ReportRow& b) {
     return std::make_tuple(rank_in(env_order, a.env), a.n, a.method_rank) <
@@ -192,15 +289,90 @@ std::vector<ReportRow> aggregate_runs(const fs::path& dir) {
 }
 
 std::string summary_csv(const std::vector<ReportRow>& rows) {
+  const std::vector<std::string> kinds = transfer_kinds(rows);
   std::string csv =
       "env,n,method,cells,normalized_mean,normalized_se,return_mean,return_se,top1_mean,top1_se,"
-      "top3_mean,top3_se\n";
+      "top3_mean,top3_se,variant,stop_reasons,mean_iterations,returned_pi0";
+  for (const std::string& k : kinds) {
+    csv += fmt::format(",transfer_{}_normalized_mean,transfer_{}_normalized_se", k, k);
+  }
+  csv += "\n";
   for (const ReportRow& r : rows) {
-    csv += fmt::format("{},{},{},{},{},{},{},{}\n", r.env, r.n, r.method, r.cells,
-                       mean_se_fields(r.normalized), mean_se_fields(r.mean_return),
+    csv += fmt::format("{},{},{},{},{},{},{},{}", csv_field(r.env), r.n, csv_field(r.method),
+                       r.cells, mean_se_fields(r.normalized), mean_se_fields(r.mean_return),
                        mean_se_fields(r.top1), mean_se_fields(r.top3));
+    csv +=
+        fmt::format(",{},{},", csv_field(r.variant), csv_field(stop_reasons_field(r.stop_reasons)));
+    csv += r.loop_cells > 0 ? fmt::format("{},{}", num(r.iterations.mean), r.returned_pi0) : ",";
+    for (const std::string& k : kinds) {
+      auto it = r.transfer_normalized.find(k);
+      csv += ',';
+      csv += it == r.transfer_normalized.end() ? std::string(",") : mean_se_fields(it->second);
+    }
+    csv += "\n";
   }
   return csv;
+}
+
+std::string summary_markdown(const std::vector<ReportRow>& rows, const std::string& title) {
+  const std::vector<std::string> kinds = transfer_kinds(rows);
+  const bool any_variant =
+      std::any_of(rows.begin(), rows.end(), [](const ReportRow& r) { return !r.variant.empty(); });
+  auto cell = [](const MeanSe& m) {
+    return m.count == 0 ? std::string("n/a") : fmt::format("{:.3f} ± {:.3f}", m.mean, m.se);
+  };
+  // Markdown table cells: a '|' inside one would split it.
+  auto text = [](std::string s) {
+    for (std::size_t p = 0; (p = s.find('|', p)) != std::string::npos; p += 2)
+      s.replace(p, 1, "\\|");
+    return s;
+  };
+  std::string md = fmt::format("# {}\n\n", title);
+  md +=
+      "Mean ± one standard error over the seeds of each group (cells: how many). Normalised return "
+      "= (R − R_random) / (R_expert − R_random) on the same start states. Stop reasons, mean "
+      "iterations and returned π0 (chosen policy 0, or no iteration) are the batch-IRL loop's, "
+      "from each cell's eval.json; n/a for methods without a loop.";
+  if (!kinds.empty()) {
+    md +=
+        " Transfer: normalised true return of an online DQN trained in the simulator on the reward "
+        "alone (learned: the run's wᵀφ; random: a random unit w, same φ; zero: a constant reward).";
+  }
+  md += "\n\n| env | n | method |";
+  std::string rule = "|---|---|---|";
+  if (any_variant) {
+    md += " variant |";
+    rule += "---|";
+  }
+  md +=
+      " cells | normalised return | top-1 | top-3 | stop reasons | mean iterations | returned π0 |";
+  rule += "---|---|---|---|---|---|---|";
+  for (const std::string& k : kinds) {
+    md += fmt::format(" transfer {} |", k);
+    rule += "---|";
+  }
+  md += "\n" + rule + "\n";
+  for (const ReportRow& r : rows) {
+    md += fmt::format("| {} | {} | {} |", text(r.env), r.n, text(r.method));
+    if (any_variant) md += fmt::format(" {} |", r.variant.empty() ? "—" : text(r.variant));
+    std::string reasons;
+    for (const auto& [reason, count] : r.stop_reasons) {
+      reasons += fmt::format("{}{} {}", reasons.empty() ? "" : ", ", text(reason), count);
+    }
+    md += fmt::format(" {} | {} | {} | {} | {} |", r.cells, cell(r.normalized), cell(r.top1),
+                      cell(r.top3), reasons.empty() ? "n/a" : reasons);
+    md += r.loop_cells > 0
+              ? fmt::format(" {:.2f} | {}/{} |", r.iterations.mean, r.returned_pi0, r.loop_cells)
+              : std::string(" n/a | n/a |");
+    for (const std::string& k : kinds) {
+      auto it = r.transfer_normalized.find(k);
+      md += ' ';
+      md += it == r.transfer_normalized.end() ? std::string("n/a") : cell(it->second);
+      md += " |";
+    }
+    md += "\n";
+  }
+  return md;
 }
 
 std::string figure_script(const std::vector<ReportRow>& rows, const fs::path& png_path,
@@ -222,8 +394,8 @@ std::string figure_script(const std::vector<ReportRow>& rows, const fs::path& pn
     return a->method_rank < b->method_rank;
   });
   for (const ReportRow* r : by_rank) {
-    if (std::find(methods.begin(), methods.end(), r->method) == methods.end()) {
-      methods.push_back(r->method);
+    if (std::find(methods.begin(), methods.end(), r->series()) == methods.end()) {
+      methods.push_back(r->series());
     }
   }
   require(!envs.empty(), "report: nothing to plot");
@@ -244,7 +416,7 @@ std::string figure_script(const std::vector<ReportRow>& rows, const fs::path& pn
       s += fmt::format("# {} / {}: n normalized_mean normalized_se\n$d_{}_{} << EOD\n", envs[e],
                        methods[m], e, m);
       for (const ReportRow& r : rows) {
-        if (r.env == envs[e] && r.method == methods[m] && r.normalized.count > 0) {
+        if (r.env == envs[e] && r.series() == methods[m] && r.normalized.count > 0) {
           s += fmt::format("{} {} {}\n", r.n, num(r.normalized.mean), num(r.normalized.se));
         }
       }
@@ -277,8 +449,8 @@ std::string figure_script(const std::vector<ReportRow>& rows, const fs::path& pn
     // One legend, in the second panel (the first when there is one), at mid height on the right:
     // methods cluster near 1 (expert) or 0 (random), so that band is usually free.
     const std::size_t key_panel = envs.size() > 1 ? 1 : 0;
-    body += e == key_panel ? "set key center right box opaque font ',10' spacing 1.1\n"
-                           : "unset key\n";
+    body +=
+        e == key_panel ? "set key center right box opaque font ',10' spacing 1.1\n" : "unset key\n";
     body +=
         "plot 1 with lines dt 2 lc rgb '#888888' title 'expert', "
         "0 with lines dt 3 lc rgb '#888888' title 'random policy'";
@@ -308,6 +480,8 @@ ReportResult write_report(const fs::path& dir) {
           dir.string());
   result.csv = dir / "summary.csv";
   write_text_atomically(result.csv, summary_csv(result.rows));
+  result.md = dir / "summary.md";
+  write_text_atomically(result.md, summary_markdown(result.rows, "Grid summary"));
 
   if (!on_path("gnuplot")) {
     result.note = "gnuplot not found on PATH: no figure (install gnuplot-nox)";

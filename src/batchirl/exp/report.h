@@ -1,10 +1,12 @@
 // `batchirl report`: aggregates the eval.json of every cell under a grid's output directory into
-// summary.csv (mean and standard error over seeds per env × size × method) and draws thesis
+// summary.csv and summary.md (mean and standard error over seeds per env × size × method ×
+// variant, what the IRL loop did, reward transfer) and draws thesis
 // Figure 4.5.1 with gnuplot: normalised return vs demonstration episodes (log x), one panel per
 // environment, one line per method, error bars of one standard error.
 #pragma once
 
 #include <filesystem>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -21,21 +23,47 @@ struct ReportRow {
   std::string env;
   int n = 0;
   std::string method;
+  std::string variant;  // "" for cells of a grid without variants
   int cells = 0;
-  int method_rank = 0;  // the method's place in the grid's order (legend order)
+  int method_rank = 0;  // the (method, variant) series' place in the grid's order (legend order)
   MeanSe normalized, mean_return, top1, top3;
+  // The IRL loop, from each cell's eval.json "irl": stop_reason → cells (every cell with one,
+  // "n/a" for methods without a loop). The iterations and π0 counts are over loop cells only
+  // (stop_reason ≠ n/a): returned_pi0 counts those that returned π0 (chosen == 0 or iterations
+  // == 0; chosen −1, a mixture, is not π0).
+  std::map<std::string, int> stop_reasons;
+  int loop_cells = 0;
+  MeanSe iterations;
+  int returned_pi0 = 0;
+  // Reward transfer's normalised return per reward kind (eval.json "transfer"); cells without
+  // transfer, or with a null value, are left out of that kind's mean.
+  std::map<std::string, MeanSe> transfer_normalized;
+
+  // "method" or "method@variant": the figure's line and the tables' label.
+  std::string series() const { return variant.empty() ? method : method + "@" + variant; }
 };
 
 // Every eval.json below dir (cell directories only; temporary ones are skipped), grouped and
-// ordered by env, size, method — in the grid's order when dir holds experiment.json, else sorted.
+// ordered by env, size, method, variant — in the grid's order when dir holds experiment.json,
+// else sorted.
 std::vector<ReportRow> aggregate_runs(const std::filesystem::path& dir);
 
 // env,n,method,cells,normalized_mean,normalized_se,return_mean,return_se,top1_mean,top1_se,
-// top3_mean,top3_se — numbers in shortest round-trip form, so two equal grids give equal files.
-// Each mean and se is over the group's cells that have a value (eval.json non-null: top-k with
-// k ≥ |A| is null); a group where no cell has one gets two empty fields (a missing value to CSV
-// readers: pandas NaN, R NA), never "nan" or a made-up number.
+// top3_mean,top3_se,variant,stop_reasons,mean_iterations,returned_pi0 and, for each transfer
+// reward kind any row has (learned, random, zero, in that order),
+// transfer_<kind>_normalized_mean,transfer_<kind>_normalized_se — numbers in shortest
+// round-trip form, so two equal grids give equal files. Each mean and se is over the group's
+// cells that have a value (eval.json non-null: top-k with k ≥ |A| is null); a group where no cell
+// has one gets two empty fields (a missing value to CSV readers: pandas NaN, R NA), never "nan"
+// or a made-up number. stop_reasons is "reason:count;..." sorted by reason (e.g.
+// "margin:3;max_iterations:2"); mean_iterations and returned_pi0 are empty for a group without
+// loop cells. The columns after top3_se were added later, at the end, so that positional readers
+// of the older file keep working.
 std::string summary_csv(const std::vector<ReportRow>& rows);
+
+// The same as a Markdown table for reading (mean ± se to 3 decimals, n/a where undefined;
+// returned π0 as k/loop cells; a variant column only if some row has a variant).
+std::string summary_markdown(const std::vector<ReportRow>& rows, const std::string& title);
 
 // The gnuplot script that draws the rows into png_path and svg_path (data inline).
 std::string figure_script(const std::vector<ReportRow>& rows, const std::filesystem::path& png_path,
@@ -43,11 +71,12 @@ std::string figure_script(const std::vector<ReportRow>& rows, const std::filesys
 
 struct ReportResult {
   std::vector<ReportRow> rows;
-  std::filesystem::path csv, png, svg;  // png/svg empty when no figure was drawn
-  std::string note;                     // why no figure, if none
+  std::filesystem::path csv, md, png, svg;  // png/svg empty when no figure was drawn
+  std::string note;                         // why no figure, if none
 };
 
-// Writes dir/summary.csv and, if gnuplot is on PATH, dir/figure.{gp,png,svg} (all atomically).
+// Writes dir/summary.csv, dir/summary.md and, if gnuplot is on PATH, dir/figure.{gp,png,svg} (all
+// atomically).
 // Throws Error if dir holds no eval.json or gnuplot fails.
 ReportResult write_report(const std::filesystem::path& dir);
 

@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <map>
 #include <nlohmann/json.hpp>
 
 #include "batchirl/core/atomic_file.h"
@@ -119,13 +120,110 @@ TEST_F(ReportDir, UndefinedTopKCellsAreLeftOut) {
   EXPECT_DOUBLE_EQ(rows[1].top3.mean, 0.9);
   EXPECT_EQ(summary_csv(rows),
             "env,n,method,cells,normalized_mean,normalized_se,return_mean,return_se,top1_mean,"
-            "top1_se,top3_mean,top3_se\n"
-            "E-v0,1,m,2,0.5,0,1,0,0.5,0.25,,\n"
-            "E-v0,2,m,2,0.5,0,1,0,0.5,0,0.9,0\n");
+            "top1_se,top3_mean,top3_se,variant,stop_reasons,mean_iterations,returned_pi0\n"
+            "E-v0,1,m,2,0.5,0,1,0,0.5,0.25,,,,,,\n"
+            "E-v0,2,m,2,0.5,0,1,0,0.5,0,0.9,0,,,,\n");
   // The figure draws normalised returns only: undefined top-k does not reach it.
   const std::string gp = figure_script(rows, "f.png", "f.svg", "T");
   EXPECT_NE(gp.find("$d_0_0 << EOD\n1 0.5 0\n2 0.5 0\nEOD"), std::string::npos) << gp;
   EXPECT_EQ(gp.find("nan"), std::string::npos) << gp;
+}
+
+// What the IRL loop did and reward transfer, per group: stop reasons counted, iterations and π0
+// over loop cells only, transfer means over the cells that have it, variants grouped apart.
+TEST_F(ReportDir, LoopAndTransferColumns) {
+  auto write = [&](const std::string& rel, const std::string& method, json irl, json transfer,
+                   const std::string& variant = "") {
+    json e = {{"env", "E-v0"},      {"n", 1},      {"method", method}, {"normalized_return", 0.5},
+              {"mean_return", 1.0}, {"top1", 0.5}, {"top3", nullptr},  {"irl", irl}};
+    if (!transfer.is_null()) e["transfer"] = transfer;
+    if (!variant.empty()) e["variant"] = variant;
+    write_text_atomically(dir_ / rel / "eval.json", e.dump());
+  };
+  auto loop = [](const char* reason, int iterations, int chosen) {
+    return json{{"stop_reason", reason}, {"iterations", iterations}, {"chosen", chosen}};
+  };
+  auto tr = [](json learned, json random) {
+    return json{{"learned", {{"normalized_return", learned}, {"mean_return", 1.0}}},
+                {"random", {{"normalized_return", random}, {"mean_return", 0.0}}}};
+  };
+  // irl: 3 loop cells (one returned π0 by chosen 0, one by no iteration, one a mixture: not π0).
+  write("E-v0/1/irl/seed-0", "irl", loop("margin", 3, 0), tr(0.2, 0.1));
+  write("E-v0/1/irl/seed-1", "irl", loop("margin", 0, 0), tr(0.4, nullptr));
+  write("E-v0/1/irl/seed-2", "irl", loop("max_iterations", 6, -1), nullptr);  // no transfer
+  // bc: no loop, no reward.
+  write("E-v0/1/bc/seed-0", "bc", loop("n/a", 0, 0), nullptr);
+  write("E-v0/1/bc/seed-1", "bc", loop("n/a", 0, 0), nullptr);
+  // irl@v: its own group; no transfer kind "random" there.
+  write("E-v0/1/irl@v/seed-0", "irl", loop("max_iterations", 2, 2),
+        json{{"learned", {{"normalized_return", 0.9}}}}, "v");
+  write_text_atomically(
+      dir_ / "experiment.json",
+      json{{"envs", {"E-v0"}}, {"methods", {"irl", "bc"}}, {"variants", {{"v", json::object()}}}}
+          .dump());
+  const std::vector<ReportRow> rows = aggregate_runs(dir_);
+  ASSERT_EQ(rows.size(), 3u);
+  const ReportRow &irl = rows[0], &irl_v = rows[1], &bc = rows[2];
+  EXPECT_EQ(irl.series(), "irl");
+  EXPECT_EQ(irl_v.series(), "irl@v");
+  EXPECT_EQ(bc.series(), "bc");
+  EXPECT_EQ(irl.cells, 3);
+  EXPECT_EQ(irl.stop_reasons, (std::map<std::string, int>{{"margin", 2}, {"max_iterations", 1}}));
+  EXPECT_EQ(irl.loop_cells, 3);
+  EXPECT_DOUBLE_EQ(irl.iterations.mean, 3.0);
+  EXPECT_EQ(irl.returned_pi0, 2);
+  ASSERT_TRUE(irl.transfer_normalized.contains("learned"));
+  EXPECT_EQ(irl.transfer_normalized.at("learned").count, 2);
+  EXPECT_NEAR(irl.transfer_normalized.at("learned").mean, 0.3, 1e-15);
+  EXPECT_EQ(irl.transfer_normalized.at("random").count, 1);  // one null
+  EXPECT_EQ(bc.loop_cells, 0);
+  EXPECT_EQ(bc.stop_reasons.at("n/a"), 2);
+  EXPECT_TRUE(bc.transfer_normalized.empty());
+  EXPECT_EQ(irl_v.returned_pi0, 0);
+
+  EXPECT_EQ(summary_csv(rows),
+            "env,n,method,cells,normalized_mean,normalized_se,return_mean,return_se,top1_mean,"
+            "top1_se,top3_mean,top3_se,variant,stop_reasons,mean_iterations,returned_pi0,"
+            "transfer_learned_normalized_mean,transfer_learned_normalized_se,"
+            "transfer_random_normalized_mean,transfer_random_normalized_se\n"
+            "E-v0,1,irl,3,0.5,0,1,0,0.5,0,,,,margin:2;max_iterations:1,3,2,"
+            "0.30000000000000004,0.1,0.1,0\n"
+            "E-v0,1,irl,1,0.5,0,1,0,0.5,0,,,v,max_iterations:1,2,0,0.9,0,,\n"
+            "E-v0,1,bc,2,0.5,0,1,0,0.5,0,,,,n/a:2,,,,,,\n");
+
+  std::string md = summary_markdown(rows, "T");
+  EXPECT_NE(md.find("| env | n | method | variant | cells | normalised return | top-1 | top-3 | "
+                    "stop reasons | mean iterations | returned π0 | transfer learned | transfer "
+                    "random |"),
+            std::string::npos)
+      << md;
+  EXPECT_NE(md.find("| E-v0 | 1 | irl | — | 3 | 0.500 ± 0.000 | 0.500 ± 0.000 | n/a | margin 2, "
+                    "max_iterations 1 | 3.00 | 2/3 | 0.300 ± 0.100 | 0.100 ± 0.000 |"),
+            std::string::npos)
+      << md;
+  EXPECT_NE(md.find("| E-v0 | 1 | bc | — | 2 | 0.500 ± 0.000 | 0.500 ± 0.000 | n/a | n/a 2 | n/a | "
+                    "n/a | n/a | n/a |"),
+            std::string::npos)
+      << md;
+  // The figure draws one line per (method, variant).
+  const std::string gp = figure_script(rows, "f.png", "f.svg", "T");
+  EXPECT_NE(gp.find("title 'irl@v'"), std::string::npos) << gp;
+
+  write_report(dir_);
+  EXPECT_EQ(read_text_file(dir_ / "summary.csv"), summary_csv(rows));
+  EXPECT_EQ(read_text_file(dir_ / "summary.md"), md.replace(2, 1, "Grid summary"));
+}
+
+// A grid without transfer or variants gets no transfer columns and an empty variant field; a cell
+// recorded before eval.json had "irl" counts in no loop column.
+TEST_F(ReportDir, OldCellsWithoutIrlOrTransfer) {
+  cell("E-v0/1/m/seed-0", "E-v0", 1, "m", 0.5, 1, 0.5);
+  const std::vector<ReportRow> rows = aggregate_runs(dir_);
+  ASSERT_EQ(rows.size(), 1u);
+  EXPECT_EQ(summary_csv(rows),
+            "env,n,method,cells,normalized_mean,normalized_se,return_mean,return_se,top1_mean,"
+            "top1_se,top3_mean,top3_se,variant,stop_reasons,mean_iterations,returned_pi0\n"
+            "E-v0,1,m,1,0.5,0,1,0,0.5,0,1,0,,,,\n");
 }
 
 TEST_F(ReportDir, BrokenEvalJsonIsAnError) {
