@@ -357,7 +357,7 @@ std::string summary_markdown(const std::vector<ReportRow>& rows, const std::stri
     if (any_variant) md += fmt::format(" {} |", r.variant.empty() ? "—" : text(r.variant));
     std::string reasons;
     for (const auto& [reason, count] : r.stop_reasons) {
-      reasons += fmt::format("{}{} {}", reasons.empty() ? "" : ", ", text(reason), count);
+      reasons += fmt::format("{}{}: {}", reasons.empty() ? "" : ", ", text(reason), count);
     }
     md += fmt::format(" {} | {} | {} | {} | {} |", r.cells, cell(r.normalized), cell(r.top1),
                       cell(r.top3), reasons.empty() ? "n/a" : reasons);

@@ -197,13 +197,14 @@ TEST_F(ReportDir, LoopAndTransferColumns) {
                     "random |"),
             std::string::npos)
       << md;
-  EXPECT_NE(md.find("| E-v0 | 1 | irl | — | 3 | 0.500 ± 0.000 | 0.500 ± 0.000 | n/a | margin 2, "
-                    "max_iterations 1 | 3.00 | 2/3 | 0.300 ± 0.100 | 0.100 ± 0.000 |"),
+  EXPECT_NE(md.find("| E-v0 | 1 | irl | — | 3 | 0.500 ± 0.000 | 0.500 ± 0.000 | n/a | margin: 2, "
+                    "max_iterations: 1 | 3.00 | 2/3 | 0.300 ± 0.100 | 0.100 ± 0.000 |"),
             std::string::npos)
       << md;
-  EXPECT_NE(md.find("| E-v0 | 1 | bc | — | 2 | 0.500 ± 0.000 | 0.500 ± 0.000 | n/a | n/a 2 | n/a | "
-                    "n/a | n/a | n/a |"),
-            std::string::npos)
+  EXPECT_NE(
+      md.find("| E-v0 | 1 | bc | — | 2 | 0.500 ± 0.000 | 0.500 ± 0.000 | n/a | n/a: 2 | n/a | "
+              "n/a | n/a | n/a |"),
+      std::string::npos)
       << md;
   // The figure draws one line per (method, variant).
   const std::string gp = figure_script(rows, "f.png", "f.svg", "T");
