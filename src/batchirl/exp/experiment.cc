@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cctype>
 #include <chrono>
 #include <set>
 
@@ -16,9 +17,12 @@
 #include "batchirl/env/env.h"
 #include "batchirl/eval/collect.h"
 #include "batchirl/eval/evaluate.h"
-#include "batchirl/rl/rollout.h"
 #include "batchirl/exp/process_pool.h"
 #include "batchirl/exp/report.h"
+#include "batchirl/exp/transfer.h"
+#include "batchirl/methods/run_reward.h"
+#include "batchirl/rl/expert_preset.h"
+#include "batchirl/rl/rollout.h"
 
 namespace batchirl {
 namespace fs = std::filesystem;
@@ -111,6 +115,16 @@ std::vector<T> merged(std::vector<T> a, const std::vector<T>& b) {
   return a;
 }
 
+// A variant name becomes part of a directory name and a CSV field: a letter, then letters,
+// digits, '_' or '-'.
+bool valid_variant_name(const std::string& name) {
+  if (name.empty() || name.size() > 64 || !std::isalpha(static_cast<unsigned char>(name[0])))
+    return false;
+  return std::all_of(name.begin(), name.end(), [](char ch) {
+    return std::isalnum(static_cast<unsigned char>(ch)) || ch == '_' || ch == '-';
+  });
+}
+
 // experiment.json: the shared settings (must match on reuse) and the union of the axes.
 void record_experiment(const ExperimentConfig& c, const fs::path& out) {
   const fs::path path = out / "experiment.json";
@@ -124,8 +138,20 @@ void record_experiment(const ExperimentConfig& c, const fs::path& out) {
     }
     require(old.value("shared", json()) == c.shared_settings(),
             "{}: this output directory was made with other shared settings ([irl], [demos], "
-            "[eval] or experts) than {}; use another --out",
+            "[eval], [transfer] or experts) than {}; use another --out",
             path.string(), c.source);
+    // Variants are an axis (new ones may join), but one name must keep one meaning.
+    json variants = old.value("variants", json::object());
+    for (const auto& [name, override_table] : c.variants) {
+      if (variants.contains(name) && variants[name] != override_table) {
+        fail(
+            "{}: variant '{}' was run with other settings ({}) than {} gives it ({}); rename it "
+            "or use another --out",
+            path.string(), name, variants[name].dump(), c.source, override_table.dump());
+      }
+      variants[name] = override_table;
+    }
+    if (!variants.empty()) record["variants"] = variants;
     record["envs"] = merged(old.value("envs", std::vector<std::string>{}), c.envs);
     std::vector<int> sizes = merged(old.value("sizes", std::vector<int>{}), c.sizes);
     std::sort(sizes.begin(), sizes.end());
@@ -152,8 +178,23 @@ void validate(const GridDemoSettings& s) {
   require(s.seed < kTrialSeedStride, "seed: must be < {}, got {}", kTrialSeedStride, s.seed);
   require(s.heldout_episodes >= 1 && s.heldout_episodes <= static_cast<int>(kTrialSeedStride / 2),
           "heldout_episodes: must be in [1, {}], got {}", kTrialSeedStride / 2, s.heldout_episodes);
-  require(s.heldout_seed < kTrialSeedStride, "heldout_seed: must be < {}, got {}",
-          kTrialSeedStride, s.heldout_seed);
+  require(s.heldout_seed < kTrialSeedStride, "heldout_seed: must be < {}, got {}", kTrialSeedStride,
+          s.heldout_seed);
+}
+
+void validate(const GridTransferSettings& s) {
+  const std::vector<std::string>& kinds = transfer_reward_kinds();
+  for (std::size_t i = 0; i < s.rewards.size(); ++i) {
+    require(std::find(kinds.begin(), kinds.end(), s.rewards[i]) != kinds.end(),
+            "rewards[{}]: unknown '{}' (expected learned, random or zero)", i, s.rewards[i]);
+    require(
+        std::find(s.rewards.begin(), s.rewards.begin() + i, s.rewards[i]) == s.rewards.begin() + i,
+        "rewards[{}]: '{}' is repeated", i, s.rewards[i]);
+  }
+  require(s.episodes >= 1 && s.episodes <= static_cast<int>(kTrialSeedStride / 2),
+          "episodes: must be in [1, {}], got {}", kTrialSeedStride / 2, s.episodes);
+  require(s.steps >= 0, "steps: must be >= 0 (0 = the env's expert preset), got {}", s.steps);
+  require(s.seed < kTrialSeedStride, "seed: must be < {}, got {}", kTrialSeedStride, s.seed);
 }
 
 void validate(const GridEvalSettings& s) {
@@ -165,15 +206,19 @@ void validate(const GridEvalSettings& s) {
 json ExperimentConfig::shared_settings() const {
   json experts_json = json::object();
   for (const std::string& env : envs) experts_json[env] = expert_path(env);
-  return {{"irl", irl},
-          {"demos", settings_to_json(demos)},
-          {"eval", settings_to_json(eval)},
-          {"experts", experts_json}};
+  json shared = {{"irl", irl},
+                 {"demos", settings_to_json(demos)},
+                 {"eval", settings_to_json(eval)},
+                 {"experts", experts_json}};
+  if (!transfer.rewards.empty()) shared["transfer"] = settings_to_json(transfer);
+  return shared;
 }
 
 json ExperimentConfig::to_json() const {
-  return {{"source", source},   {"envs", envs},   {"sizes", sizes},
-          {"methods", methods}, {"seeds", seeds}, {"shared", shared_settings()}};
+  json j = {{"source", source},   {"envs", envs},   {"sizes", sizes},
+            {"methods", methods}, {"seeds", seeds}, {"shared", shared_settings()}};
+  if (!variants.empty()) j["variants"] = json(variants);
+  return j;
 }
 
 ExperimentConfig experiment_from_json(const json& j, const std::string& source) {
@@ -181,8 +226,8 @@ ExperimentConfig experiment_from_json(const json& j, const std::string& source) 
   c.source = source;
   require(j.is_object(), "{}: must be a TOML table", source);
   check_keys(j,
-             {"envs", "sizes", "methods", "seeds", "experts_dir", "experts", "demos", "eval", "irl",
-              "out"},
+             {"envs", "sizes", "methods", "seeds", "experts_dir", "experts", "demos", "eval",
+              "transfer", "irl", "variants", "out"},
              source);
 
   c.envs = string_list(j, "envs", source);
@@ -224,23 +269,29 @@ ExperimentConfig experiment_from_json(const json& j, const std::string& source) 
     c.demos = settings_from_json<GridDemoSettings>(j.at("demos"), source + ": demos");
   if (j.contains("eval"))
     c.eval = settings_from_json<GridEvalSettings>(j.at("eval"), source + ": eval");
+  if (j.contains("transfer"))
+    c.transfer = settings_from_json<GridTransferSettings>(j.at("transfer"), source + ": transfer");
 
-  // The three start-state ranges of a trial: inside its block and pairwise disjoint, so no
-  // evaluation or held-out episode starts where a demonstration did.
+  // The start-state ranges of a trial (transfer's only when it runs): inside its block and
+  // pairwise disjoint, so no evaluation or held-out episode starts where a demonstration did.
   struct Range {
     const char* name;
     uint64_t begin, end;
   };
-  const Range ranges[] = {
+  std::vector<Range> ranges = {
       {"demos.seed + max(sizes)", c.demos.seed, c.demos.seed + static_cast<uint64_t>(max_size(c))},
       {"eval.seed + eval.episodes", c.eval.seed,
        c.eval.seed + static_cast<uint64_t>(c.eval.episodes)},
       {"demos.heldout_seed + demos.heldout_episodes", c.demos.heldout_seed,
        c.demos.heldout_seed + static_cast<uint64_t>(c.demos.heldout_episodes)}};
-  for (std::size_t a = 0; a < 3; ++a) {
+  if (!c.transfer.rewards.empty()) {
+    ranges.push_back({"transfer.seed + transfer.episodes", c.transfer.seed,
+                      c.transfer.seed + static_cast<uint64_t>(c.transfer.episodes)});
+  }
+  for (std::size_t a = 0; a < ranges.size(); ++a) {
     require(ranges[a].end <= kTrialSeedStride, "{}: {} = {} passes the trial's seed block of {}",
             source, ranges[a].name, ranges[a].end, kTrialSeedStride);
-    for (std::size_t b = a + 1; b < 3; ++b) {
+    for (std::size_t b = a + 1; b < ranges.size(); ++b) {
       require(ranges[a].end <= ranges[b].begin || ranges[b].end <= ranges[a].begin,
               "{}: start seeds overlap: [{}, {}) from {} and [{}, {}) from {}", source,
               ranges[a].begin, ranges[a].end, ranges[a].name, ranges[b].begin, ranges[b].end,
@@ -257,6 +308,29 @@ ExperimentConfig experiment_from_json(const json& j, const std::string& source) 
     }
     c.irl = j.at("irl");
     irl_config_from_json(c.irl, where);  // every error up front, not in the first cell
+  }
+  if (j.contains("variants")) {
+    const std::string where = source + ": variants";
+    const json& v = j.at("variants");
+    require(v.is_object() && !v.empty(),
+            "{}: must be a table of [variants.<name>] tables ([irl]-style overrides), got {}",
+            where, v.dump());
+    for (const auto& [name, override_table] : v.items()) {
+      require(valid_variant_name(name),
+              "{}: '{}' is not a variant name (a letter, then letters, digits, '_' or '-')", where,
+              name);
+      const std::string at = where + "." + name;
+      require(override_table.is_object(), "{}: must be a table ([irl]-style overrides), got {}", at,
+              override_table.dump());
+      for (const char* key : {"method", "seed"}) {
+        require(!override_table.contains(key), "{}.{}: set per cell by the grid (use {}s = [...])",
+                at, key, key);
+      }
+      json merged_irl = c.irl;
+      merged_irl.merge_patch(override_table);
+      irl_config_from_json(merged_irl, at);  // the merged table must be a whole valid config
+      c.variants[name] = override_table;
+    }
   }
   return c;
 }
@@ -277,16 +351,22 @@ void check_experts_exist(const ExperimentConfig& config) {
 }
 
 fs::path Cell::relative_dir() const {
-  return fs::path(env) / std::to_string(n) / method / fmt::format("seed-{}", seed);
+  const std::string leaf = variant.empty() ? method : method + "@" + variant;
+  return fs::path(env) / std::to_string(n) / leaf / fmt::format("seed-{}", seed);
 }
 
 std::vector<Cell> expand_grid(const ExperimentConfig& config) {
+  std::vector<std::string> variants;
+  for (const auto& [name, override_table] : config.variants) variants.push_back(name);
+  if (variants.empty()) variants.push_back("");  // no variant axis
   std::vector<Cell> cells;
   for (const std::string& env : config.envs) {
     for (int n : config.sizes) {
       for (const std::string& method : config.methods) {
-        for (uint64_t seed : config.seeds) {
-          cells.push_back({static_cast<int>(cells.size()), env, n, method, seed});
+        for (const std::string& variant : variants) {
+          for (uint64_t seed : config.seeds) {
+            cells.push_back({static_cast<int>(cells.size()), env, n, method, seed, variant});
+          }
         }
       }
     }
@@ -295,7 +375,15 @@ std::vector<Cell> expand_grid(const ExperimentConfig& config) {
 }
 
 IrlConfig cell_irl_config(const ExperimentConfig& config, const Cell& cell) {
-  IrlConfig c = irl_config_from_json(config.irl, config.source + ": irl");
+  json table = config.irl;
+  std::string where = config.source + ": irl";
+  if (!cell.variant.empty()) {
+    auto it = config.variants.find(cell.variant);
+    require(it != config.variants.end(), "{}: no variant '{}'", config.source, cell.variant);
+    table.merge_patch(it->second);
+    where = config.source + ": variants." + cell.variant;
+  }
+  IrlConfig c = irl_config_from_json(table, where);
   c.method = cell.method;
   c.seed = cell.seed;
   c.quiet = true;  // each run's log is in its directory; the grid prints one progress line
@@ -376,6 +464,30 @@ json run_cell(const ExperimentConfig& config, const fs::path& out, const Cell& c
     auto expert = load_policy_file(config.expert_path(cell.env));
     const EvalResult r = evaluate(*sim, *policy, expert.get(), &heldout, eval);
 
+    // Reward transfer: what the learned reward (and its controls) teach an online learner.
+    json transfer = json::object();
+    if (!config.transfer.rewards.empty() && method_learns_reward(cell.method)) {
+      for (const std::string& kind : config.transfer.rewards) {
+        TransferRunOptions o;
+        o.env_id = cell.env;
+        o.run_dir = tmp;
+        o.reward = kind;
+        o.dqn = rl::expert_preset(cell.env);
+        if (config.transfer.steps > 0) o.dqn.max_steps = config.transfer.steps;
+        o.dqn.quiet = true;
+        o.episodes = config.transfer.episodes;
+        o.seed = block_seed(cell.seed) + config.transfer.seed;
+        o.expert = config.expert_path(cell.env);
+        const json t = run_transfer(o);
+        json kept = json::object();
+        for (const char* key : {"mean_return", "std_return", "normalized_return", "expert_return",
+                                "random_return", "steps", "seed", "seconds"}) {
+          kept[key] = t.value(key, json(nullptr));
+        }
+        transfer[kind] = kept;
+      }
+    }
+
     json e = to_json(r);
     const json top3 = s.validation_top3 ? json(*s.validation_top3) : json(nullptr);
     e.update(json{{"env", cell.env},
@@ -395,6 +507,8 @@ json run_cell(const ExperimentConfig& config, const fs::path& out, const Cell& c
                     {"validation_top1", s.validation_top1},
                     {"validation_top3", top3}}},
                   {"train_seconds", train_seconds}});
+    if (!cell.variant.empty()) e["variant"] = cell.variant;
+    if (!transfer.empty()) e["transfer"] = transfer;
     e["seconds"] = seconds_since(t0);
     write_text_atomically(tmp / "eval.json", e.dump(2));
     // Replace any leftover (a cell directory whose eval.json was deleted) in one rename.

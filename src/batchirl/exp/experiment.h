@@ -1,7 +1,7 @@
 // Experiment grids (thesis §4.5.1, Figure 4.5.1): environments × demonstration sizes × methods ×
-// seeds, one batch-IRL run per cell, each evaluated by simulator rollouts against the expert and a
-// random policy on the same start states, plus top-1/top-3 action match on held-out expert
-// episodes.
+// [variants ×] seeds, one batch-IRL run per cell, each evaluated by simulator rollouts against the
+// expert and a random policy on the same start states, plus top-1/top-3 action match on held-out
+// expert episodes, and optionally the reward transfer of the cell's learned reward ([transfer]).
 #pragma once
 
 #include <cstdint>
@@ -34,11 +34,33 @@ struct GridEvalSettings {
   int episodes = 100;       // thesis: 100 evaluation episodes
   uint64_t seed = 500'000;  // offset inside the trial's seed block
 };
-// Offsets inside [0, kTrialSeedStride), counts in [1, kTrialSeedStride / 2] (Error naming the field).
+// Reward transfer of every cell whose method learns a reward (methods/run_reward.h), after its
+// evaluation: an online Double DQN trained in the simulator on the reward alone, evaluated on the
+// true return (exp/transfer.h, as `batchirl transfer`). Evaluation episode k starts from
+// reset(block + seed + k); the DQN's own training and greedy-check episodes start from its seed
+// + 1e6 and + 2e6 (rl/online_dqn.h), outside the trial's block: it is an online learner with the
+// simulator anyway, so only where its evaluation starts is part of the seed rule.
+struct GridTransferSettings {
+  std::vector<std::string> rewards;  // subset of learned, random, zero; empty = no transfer
+  int episodes = 100;                // true-return evaluation episodes
+  int64_t steps = 0;                 // online DQN env steps; 0 = the env's expert preset
+  uint64_t seed = 700'000;           // offset inside the trial's seed block
+};
+
+// Offsets inside [0, kTrialSeedStride), counts in [1, kTrialSeedStride / 2] (Error naming the
+// field).
 void validate(const GridDemoSettings& s);
 void validate(const GridEvalSettings& s);
+void validate(const GridTransferSettings& s);
 BATCHIRL_SETTINGS(GridDemoSettings, seed, heldout_episodes, heldout_seed)
 BATCHIRL_SETTINGS(GridEvalSettings, episodes, seed)
+BATCHIRL_SETTINGS(GridTransferSettings, rewards, episodes, steps, seed)
+
+// The reward kinds a [transfer] table may list, in report order.
+inline const std::vector<std::string>& transfer_reward_kinds() {
+  static const std::vector<std::string> kinds{"learned", "random", "zero"};
+  return kinds;
+}
 
 struct ExperimentConfig {
   std::vector<std::string> envs;
@@ -51,18 +73,24 @@ struct ExperimentConfig {
   std::map<std::string, std::string> experts;
   GridDemoSettings demos;
   GridEvalSettings eval;
+  GridTransferSettings transfer;
   nlohmann::json irl = nlohmann::json::object();  // the [irl] table, as irl_config_from_json reads
+  // [variants.<name>] tables: [irl]-style overrides merged over [irl] (JSON merge patch), one more
+  // grid axis. Empty: no variant axis (cells as before). Ordered by name.
+  std::map<std::string, nlohmann::json> variants;
   std::string out;     // default output directory ("" = runs/<file stem>)
   std::string source;  // file name, for messages
 
   std::string expert_path(const std::string& env) const;
   // Settings every cell shares (not the grid's axes): an output directory holds one of these.
+  // [transfer] joins only when it lists rewards, so directories made before it stay reusable.
   nlohmann::json shared_settings() const;
   nlohmann::json to_json() const;
 };
 
 // Parses and checks everything up front (unknown keys, unknown env or method, empty or repeated
-// lists, non-positive sizes, overlapping seed ranges, a bad [irl] table), naming source and field.
+// lists, non-positive sizes, overlapping seed ranges, a bad [irl], [transfer] or variant table, a
+// variant name that is not an identifier), naming source and field.
 ExperimentConfig experiment_from_json(const nlohmann::json& j, const std::string& source);
 ExperimentConfig load_experiment(const std::filesystem::path& toml_path);
 // Checks that every expert model file exists (separate so that parsing needs no files).
@@ -74,13 +102,15 @@ struct Cell {
   int n = 0;  // demonstration episodes
   std::string method;
   uint64_t seed = 0;
-  // <env>/<n>/<method>/seed-<seed>, relative to the output directory.
+  std::string variant;  // "" without a variant axis
+  // <env>/<n>/<method>[@<variant>]/seed-<seed>, relative to the output directory.
   std::filesystem::path relative_dir() const;
 };
 
-// Every cell, ordered env, then size, then method, then seed (each as listed).
+// Every cell, ordered env, then size, then method, then variant (by name), then seed (each as
+// listed).
 std::vector<Cell> expand_grid(const ExperimentConfig& config);
-// The IRL settings of one cell: [irl] with the cell's method and seed.
+// The IRL settings of one cell: [irl], merged with the cell's variant, with its method and seed.
 IrlConfig cell_irl_config(const ExperimentConfig& config, const Cell& cell);
 
 // Cached expert episodes of one (env, seed): demonstrations (the largest size; a cell of size n
@@ -93,8 +123,11 @@ std::filesystem::path heldout_path(const std::filesystem::path& out, const std::
 void prepare_demos(const ExperimentConfig& config, const std::filesystem::path& out,
                    const std::string& env, uint64_t seed);
 
-// Runs one cell into a temporary sibling directory, writes eval.json last, and renames it into
-// place (so a cell directory with eval.json is always complete). Returns eval.json's content.
+// Runs one cell into a temporary sibling directory, evaluates it, runs the [transfer] rewards if
+// its method learns one (eval.json "transfer": {kind: {mean_return, std_return,
+// normalized_return, expert_return, random_return, steps, seed, seconds}}), writes eval.json last,
+// and renames it into place (so a cell directory with eval.json is always complete). Returns
+// eval.json's content.
 nlohmann::json run_cell(const ExperimentConfig& config, const std::filesystem::path& out,
                         const Cell& cell);
 bool cell_done(const std::filesystem::path& out, const Cell& cell);

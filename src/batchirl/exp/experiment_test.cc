@@ -82,6 +82,28 @@ TEST(ExperimentGrid, CommittedGridsParse) {
   const ExperimentConfig smoke = load_experiment(kRepo / "experiments/smoke.toml");
   EXPECT_EQ(expand_grid(smoke).size(), 12u);
   EXPECT_EQ(smoke.eval.episodes, 5);
+  EXPECT_TRUE(smoke.transfer.rewards.empty());
+  EXPECT_FALSE(smoke.shared_settings().contains("transfer"));  // old output dirs stay reusable
+
+  const ExperimentConfig rt = load_experiment(kRepo / "experiments/reward-transfer.toml");
+  EXPECT_EQ(expand_grid(rt).size(), 3u * 3u * 3u * 3u);
+  EXPECT_EQ(rt.transfer.rewards, (std::vector<std::string>{"learned", "random", "zero"}));
+  EXPECT_EQ(rt.transfer.steps, 0);
+  EXPECT_EQ(rt.transfer.episodes, 100);
+
+  const ExperimentConfig ab = load_experiment(kRepo / "experiments/loop-ablation.toml");
+  const std::vector<Cell> ab_cells = expand_grid(ab);
+  EXPECT_EQ(ab_cells.size(), 3u * 2u * 5u * 3u);
+  EXPECT_EQ(ab_cells[0].relative_dir(), fs::path("CartPole-v0/1/tril+dsfn@all-iterations/seed-0"));
+  const IrlConfig no_constraint = cell_irl_config(ab, ab_cells[5]);
+  ASSERT_EQ(ab_cells[10].variant, "thesis");
+  EXPECT_EQ(ab_cells[5].variant, "no-constraint");
+  EXPECT_DOUBLE_EQ(no_constraint.dqn.bcq_threshold, 0.0);
+  const IrlConfig defaults;
+  EXPECT_DOUBLE_EQ(cell_irl_config(ab, ab_cells[10]).dqn.bcq_threshold, defaults.dqn.bcq_threshold);
+  const IrlConfig all = cell_irl_config(ab, ab_cells[0]);
+  EXPECT_DOUBLE_EQ(all.al.margin_tolerance, 0.0);
+  EXPECT_DOUBLE_EQ(all.al.accuracy_drop, 1.0);
   // The Figure 4.5.1 grid names the baselines; it parses once the pipeline knows every method.
   const json fig = load_toml_as_json(kRepo / "experiments/figure-4-5-1.toml");
   EXPECT_EQ(fig["envs"].size() * fig["sizes"].size() * fig["methods"].size() * fig["seeds"].size(),
@@ -134,9 +156,58 @@ TEST(ExperimentGrid, BadConfigsNameTheField) {
   EXPECT_TRUE(contains(with("irl", {{"tril", {{"lambada", 1}}}}), "irl.tril"));
   EXPECT_TRUE(contains(with("irl", {{"method", "bc"}}), "irl.method: set per cell"));
   EXPECT_TRUE(contains(with("experts", {{"MountainCar-v0", "x.h5"}}), "not one of envs"));
+  // [transfer]
+  EXPECT_TRUE(contains(with("transfer", {{"rewards", {"learned", "true"}}}),
+                       "grid.toml: transfer.rewards[1]: unknown 'true' (expected learned, random "
+                       "or zero)"));
+  EXPECT_TRUE(contains(with("transfer", {{"rewards", {"zero", "zero"}}}),
+                       "transfer.rewards[1]: 'zero' is repeated"));
+  EXPECT_TRUE(contains(with("transfer", {{"steps", -1}}), "transfer.steps: must be >= 0"));
+  EXPECT_TRUE(contains(with("transfer", {{"episodes", 0}}), "transfer.episodes: must be in"));
+  EXPECT_TRUE(contains(with("transfer", {{"rounds", 1}}), "transfer: unknown key 'rounds'"));
+  EXPECT_TRUE(contains(with("transfer", {{"rewards", {"learned"}}, {"seed", 500'050}}),
+                       "start seeds overlap"));
+  // Not overlapping when nothing transfers: the unused offset is not checked.
+  EXPECT_EQ(with("transfer", {{"seed", 500'050}}), "");
+  // [variants.<name>]
+  EXPECT_TRUE(contains(with("variants", {{"a b", json::object()}}),
+                       "grid.toml: variants: 'a b' is not a variant name"));
+  EXPECT_TRUE(contains(with("variants", {{"1st", json::object()}}), "'1st' is not a variant name"));
+  EXPECT_TRUE(contains(with("variants", json::object()), "variants: must be a table of"));
+  EXPECT_TRUE(contains(with("variants", {{"v", 3}}), "variants.v: must be a table"));
+  EXPECT_TRUE(contains(with("variants", {{"v", {{"dqn", {{"bcq_treshold", 0}}}}}}),
+                       "grid.toml: variants.v.dqn: unknown key 'bcq_treshold'"));
+  EXPECT_TRUE(contains(with("variants", {{"v", {{"seed", 3}}}}), "variants.v.seed: set per cell"));
+  EXPECT_TRUE(contains(with("variants", {{"v", {{"train_fraction", 2}}}}),
+                       "grid.toml: variants.v.train_fraction: must be in (0, 1)"));
   json missing = base_grid();
   missing.erase("seeds");
   EXPECT_TRUE(contains(parse_error(missing), "seeds: missing"));
+}
+
+// Variants: one more axis between method and seed; each cell's IRL settings are [irl] merged with
+// its variant (deeply: a variant's al.max_iterations keeps [irl]'s al.margin_tolerance).
+TEST(ExperimentGrid, VariantsExpandAndMerge) {
+  json j = base_grid();
+  j["methods"] = {"tril", "tril+dsfn"};
+  j["irl"] = {{"al", {{"max_iterations", 2}, {"margin_tolerance", 0.5}}}};
+  j["variants"] = {{"short", {{"al", {{"max_iterations", 1}}}}}, {"base", json::object()}};
+  const ExperimentConfig c = experiment_from_json(j, "grid.toml");
+  const std::vector<Cell> cells = expand_grid(c);
+  ASSERT_EQ(cells.size(), 2u * 2u * 2u * 2u * 2u);
+  EXPECT_EQ(cells[0].variant, "base");  // by name
+  EXPECT_EQ(cells[1].variant, "base");  // seed fastest
+  EXPECT_EQ(cells[2].variant, "short");
+  EXPECT_EQ(cells[4].method, "tril+dsfn");
+  EXPECT_EQ(cells[2].relative_dir(), fs::path("CartPole-v0/1/tril@short/seed-3"));
+  const IrlConfig base = cell_irl_config(c, cells[0]), shorter = cell_irl_config(c, cells[2]);
+  EXPECT_EQ(base.al.max_iterations, 2);
+  EXPECT_EQ(shorter.al.max_iterations, 1);
+  EXPECT_DOUBLE_EQ(shorter.al.margin_tolerance, 0.5);
+  EXPECT_EQ(shorter.seed, 3u);
+  // Variants are an axis, not a shared setting; experiment.json records them.
+  EXPECT_FALSE(c.shared_settings().contains("variants"));
+  EXPECT_EQ(c.to_json()["variants"]["short"], j["variants"]["short"]);
 }
 
 TEST(ExperimentGrid, MissingExpertIsAnError) {
@@ -435,6 +506,74 @@ TEST(ExperimentCli, BadGridFilesExitTwoBeforeRunningAnything) {
   const CliResult none = run_cli(fmt::format("report '{}'", dir.string()));
   EXPECT_EQ(none.code, 2) << none.output;
   EXPECT_NE(none.output.find("no eval.json"), std::string::npos) << none.output;
+  fs::remove_all(dir);
+}
+
+// Reward transfer and variants end to end, tiny: CartPole-v0, 1 episode, tril+dsfn (learns a
+// reward) and bc (does not) × two variants, transfer of 2000 DQN steps and 2 evaluation episodes.
+TEST(ExperimentCli, TransferAndVariantsEndToEnd) {
+  const fs::path dir = fresh_dir("grid_transfer");
+  const std::string grid =
+      "envs = [\"CartPole-v0\"]\nsizes = [1]\nmethods = [\"tril+dsfn\", \"bc\"]\nseeds = [2]\n"
+      "[demos]\nheldout_episodes = 2\n[eval]\nepisodes = 2\n"
+      "[transfer]\nrewards = [\"learned\", \"random\", \"zero\"]\nepisodes = 2\nsteps = 2000\n"
+      "[irl.tril]\nmax_iterations = 200\neval_every = 100\n"
+      "[irl.dsfn]\nmax_iterations = 100\neval_every = 100\n"
+      "[irl.dqn]\nmax_iterations = 100\nval_check_every = 100\n"
+      "[irl.al]\nmax_iterations = 1\n"
+      "[variants.loop]\nal.margin_tolerance = 0.0\n"
+      "[variants.thesis]\n";
+  write_text_atomically(dir / "grid.toml", grid);
+  const fs::path out = dir / "out";
+  const CliResult r = run_cli(fmt::format("experiment '{}' --out '{}' --jobs 2 --quiet",
+                                          (dir / "grid.toml").string(), out.string()));
+  ASSERT_EQ(r.code, 0) << r.output;
+
+  const json loop =
+      json::parse(read_text_file(out / "CartPole-v0/1/tril+dsfn@loop/seed-2/eval.json"));
+  EXPECT_EQ(loop["variant"], "loop");
+  EXPECT_EQ(loop["irl"]["stop_reason"], "max_iterations");  // margin 0: the loop ran
+  EXPECT_EQ(loop["irl"]["iterations"], 1);
+  ASSERT_TRUE(loop.contains("transfer")) << loop.dump();
+  for (const char* kind : {"learned", "random", "zero"}) {
+    const json& t = loop["transfer"][kind];
+    for (const char* key : {"mean_return", "std_return", "normalized_return", "steps", "seconds"})
+      EXPECT_TRUE(t.contains(key)) << kind << " " << key;
+    EXPECT_EQ(t["steps"], 2000) << kind;
+    EXPECT_EQ(t["seed"], 2'700'000) << kind;                 // trial 2's block + transfer.seed
+    EXPECT_GT(t["mean_return"].get<double>(), 0.0) << kind;  // CartPole: ≥ 1 per episode
+  }
+  const json bc = json::parse(read_text_file(out / "CartPole-v0/1/bc@thesis/seed-2/eval.json"));
+  EXPECT_FALSE(bc.contains("transfer"));  // bc learns no reward
+  EXPECT_EQ(bc["variant"], "thesis");
+  EXPECT_TRUE(fs::exists(out / "CartPole-v0/1/tril+dsfn@thesis/seed-2/eval.json"));
+  EXPECT_TRUE(fs::exists(out / "CartPole-v0/1/bc@loop/seed-2/eval.json"));
+
+  const std::string csv = read_text_file(out / "summary.csv");
+  EXPECT_NE(csv.find(",variant,stop_reasons,mean_iterations,returned_pi0,"
+                     "transfer_learned_normalized_mean,transfer_learned_normalized_se,"
+                     "transfer_random_normalized_mean,transfer_random_normalized_se,"
+                     "transfer_zero_normalized_mean,transfer_zero_normalized_se\n"),
+            std::string::npos)
+      << csv;
+  EXPECT_NE(csv.find(",loop,max_iterations:1,1,"), std::string::npos) << csv;
+  EXPECT_NE(csv.find(",thesis,n/a:1,,,,,,,,\n"), std::string::npos) << csv;  // bc@thesis
+  const std::string md = read_text_file(out / "summary.md");
+  EXPECT_NE(md.find("| variant |"), std::string::npos) << md;
+  EXPECT_NE(md.find("transfer zero"), std::string::npos) << md;
+  const json record = json::parse(read_text_file(out / "experiment.json"));
+  EXPECT_EQ(record["variants"]["loop"], json({{"al", {{"margin_tolerance", 0.0}}}}));
+  EXPECT_EQ(record["shared"]["transfer"]["steps"], 2000);
+
+  // A variant name keeps its meaning in an output directory; a new variant may join.
+  write_text_atomically(dir / "changed.toml",
+                        grid.substr(0, grid.find("[variants.loop]")) +
+                            "[variants.loop]\nal.margin_tolerance = 0.2\n[variants.thesis]\n");
+  const CliResult changed = run_cli(fmt::format("experiment '{}' --out '{}' --quiet",
+                                                (dir / "changed.toml").string(), out.string()));
+  EXPECT_EQ(changed.code, 2) << changed.output;
+  EXPECT_NE(changed.output.find("variant 'loop' was run with other settings"), std::string::npos)
+      << changed.output;
   fs::remove_all(dir);
 }
 
