@@ -20,6 +20,7 @@ struct TransferOptions {
   uint64_t seed = 0;
   bool json_output = false;
   bool quiet = false;
+  bool raw_scale = false;
 };
 
 void run_transfer_command(const TransferOptions& opt) {
@@ -33,6 +34,7 @@ void run_transfer_command(const TransferOptions& opt) {
   o.episodes = opt.episodes;
   o.seed = opt.seed;
   o.expert = opt.expert;
+  o.normalize_scale = !opt.raw_scale;
   const json j = run_transfer(o);
   if (opt.json_output) {
     fmt::print("{}\n", j.dump());
@@ -41,9 +43,10 @@ void run_transfer_command(const TransferOptions& opt) {
   auto num = [&](const char* key) {
     return j[key].is_null() ? std::string("n/a") : fmt::format("{:.3f}", j[key].get<double>());
   };
-  fmt::print("{} transfer of {} ({} reward, {}): {} DQN steps, {} episodes from seed {}\n",
-             j["env"].get<std::string>(), opt.run, opt.reward, j["features"].get<std::string>(),
-             j["steps"].get<int64_t>(), opt.episodes, opt.seed);
+  fmt::print(
+      "{} transfer of {} ({} reward ×{:.3g}, {}): {} DQN steps, {} episodes from seed {}\n",
+      j["env"].get<std::string>(), opt.run, opt.reward, j["reward_scale"].get<double>(),
+      j["features"].get<std::string>(), j["steps"].get<int64_t>(), opt.episodes, opt.seed);
   fmt::print("  true return {:.2f} ± {:.2f}; random {}, expert {}, normalised {}; {:.1f}s\n",
              j["mean_return"].get<double>(), j["std_return"].get<double>(), num("random_return"),
              num("expert_return"), num("normalized_return"), j["seconds"].get<double>());
@@ -69,6 +72,8 @@ void add_transfer_command(CLI::App& app) {
   cmd->add_option("--seed", t->seed, "DQN seed; evaluation episode k starts from reset(seed + k)")
       ->capture_default_str();
   cmd->add_option("--expert", t->expert, "expert model (default models/experts/ID/model.h5)");
+  cmd->add_flag("--raw-scale", t->raw_scale,
+               "train on wᵀφ as learned (default: rescaled to mean |r| = 1 on the run's batch)");
   cmd->add_flag("--json", t->json_output, "one JSON object (last line of stdout)");
   cmd->add_flag("--quiet", t->quiet, "no progress line");
   cmd->callback([t] { run_transfer_command(*t); });

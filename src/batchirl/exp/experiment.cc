@@ -481,7 +481,7 @@ json run_cell(const ExperimentConfig& config, const fs::path& out, const Cell& c
         const json t = run_transfer(o);
         json kept = json::object();
         for (const char* key : {"mean_return", "std_return", "normalized_return", "expert_return",
-                                "random_return", "steps", "seed", "seconds"}) {
+                                "random_return", "reward_scale", "steps", "seed", "seconds"}) {
           kept[key] = t.value(key, json(nullptr));
         }
         transfer[kind] = kept;

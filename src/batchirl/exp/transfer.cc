@@ -2,7 +2,9 @@
 
 #include <chrono>
 
+#include "batchirl/core/atomic_file.h"
 #include "batchirl/core/error.h"
+#include "batchirl/data/io.h"
 #include "batchirl/env/env.h"
 #include "batchirl/methods/method.h"
 #include "batchirl/methods/run_reward.h"
@@ -10,6 +12,34 @@
 namespace batchirl {
 namespace fs = std::filesystem;
 using nlohmann::json;
+
+namespace {
+
+// 1 / mean |wᵀφ(s,a)| over the (s, a) pairs of the run's dataset (1 if that mean is 0).
+double batch_reward_scale(const fs::path& run_dir, const FeatureMap& phi, const Eigen::VectorXd& w) {
+  const fs::path result_path = run_dir / "result.json";
+  json result;
+  try {
+    result = json::parse(read_text_file(result_path));
+  } catch (const json::exception& e) {
+    fail("{}: not valid JSON: {}", result_path.string(), e.what());
+  }
+  require(result.contains("data") && result["data"].is_string(),
+          "{}: data: missing (the reward's scale is measured on the run's batch)",
+          result_path.string());
+  const fs::path data_path = result["data"].get<std::string>();
+  require(fs::exists(data_path),
+          "{}: data: {} is gone; the reward's scale is measured on the run's batch (pass it back, "
+          "or turn the normalisation off)",
+          result_path.string(), data_path.string());
+  const Dataset data = load_dataset(data_path);
+  RowMatrixD f;
+  phi.features(data.observations, data.actions, f);
+  const double mean_abs = (f * w).cwiseAbs().mean();
+  return mean_abs > 0 ? 1.0 / mean_abs : 1.0;
+}
+
+}  // namespace
 
 json run_transfer(const TransferRunOptions& o) {
   const auto start = std::chrono::steady_clock::now();
@@ -27,6 +57,10 @@ json run_transfer(const TransferRunOptions& o) {
     phi = std::make_shared<ConstantFeatures>(spec.obs_dim, spec.num_actions);
     w = Eigen::VectorXd::Zero(1);
   }
+
+  double scale = 1.0;
+  if (o.normalize_scale && o.reward != "zero") scale = batch_reward_scale(o.run_dir, *phi, w);
+  w *= scale;
 
   const std::string expert_path =
       o.expert.empty() ? (fs::path("models/experts") / spec.id / "model.h5").string() : o.expert;
@@ -48,6 +82,7 @@ json run_transfer(const TransferRunOptions& o) {
   j["run"] = o.run_dir.string();
   j["method"] = rr.method;
   j["reward"] = o.reward;
+  j["reward_scale"] = scale;
   j["features"] = phi->name();
   j["seed"] = o.seed;
   j["episodes"] = o.episodes;
