@@ -1,10 +1,13 @@
 #include "batchirl/eval/evaluate.h"
 
+#include <cmath>
+
 #include "batchirl/core/error.h"
 #include "batchirl/rl/action_match.h"
 
 namespace batchirl {
 namespace {
+using nlohmann::json;
 
 void require_fits(const Policy& policy, const char* what, const EnvSpec& spec) {
   require(policy.obs_dim() == spec.obs_dim && policy.num_actions() == spec.num_actions,
@@ -31,6 +34,7 @@ RolloutSettings eval_rollout_settings(const Policy& policy, const EvalSettings& 
   r.episodes = settings.episodes;
   r.seed = settings.seed;
   r.stochastic = is_uniform_random(policy);
+  r.gamma = settings.gamma;
   return r;
 }
 
@@ -39,6 +43,12 @@ EvalResult evaluate(Env& env, const Policy& policy, const Policy* expert, const 
   const EnvSpec& spec = env.spec();
   require(settings.episodes > 0, "evaluate: episodes must be positive, got {}", settings.episodes);
   for (int k : settings.top_k) require(k >= 1, "evaluate: top-k: k must be at least 1, got {}", k);
+  require(settings.heldout_set == "test" || settings.heldout_set == "validation",
+          "evaluate: heldout_set must be test or validation, got '{}'", settings.heldout_set);
+  if (settings.gamma) {
+    require(*settings.gamma >= 0.0 && *settings.gamma <= 1.0,
+            "evaluate: gamma must be in [0, 1], got {}", *settings.gamma);
+  }
   require_fits(policy, "policy", spec);
   if (expert) require_fits(*expert, "expert", spec);
   // Before any rollout, so a wrong file fails at once rather than after minutes of simulation.
@@ -60,6 +70,21 @@ EvalResult evaluate(Env& env, const Policy& policy, const Policy* expert, const 
           normalized_return(result.policy.mean, result.random.mean, result.expert->mean);
     }
   }
+  if (settings.gamma) {
+    auto discounted = [](const ReturnStats& s) {
+      return summarize_returns(s.discounted, s.lengths);
+    };
+    DiscountedReturns d;
+    d.gamma = *settings.gamma;
+    d.policy = discounted(result.policy);
+    d.random = discounted(result.random);
+    if (result.expert) {
+      d.expert = discounted(*result.expert);
+      result.value_error = std::abs(d.expert->mean - d.policy.mean);
+    }
+    result.discounted = std::move(d);
+  }
+  result.heldout_set = settings.heldout_set;
   for (int k : settings.top_k) {
     TopKMatch t{k, std::nullopt};
     if (heldout) t.match = top_k_match(policy, *heldout, k);
@@ -78,7 +103,18 @@ nlohmann::json to_json(const EvalResult& result) {
                                                       : nlohmann::json(nullptr)},
                       {"random_return", result.random.mean},
                       {"normalized_return", value(result.normalized_return)}};
-  for (const TopKMatch& t : result.top_k) j["top" + std::to_string(t.k)] = value(t.match);
+  for (const TopKMatch& t : result.top_k) {
+    j[result.heldout_set + "_top" + std::to_string(t.k)] = value(t.match);
+    // Unlabelled, for the readers that have not moved to the labelled key yet (exp/report.cc,
+    // scripts/control-table.py); drop it when they have.
+    j["top" + std::to_string(t.k)] = value(t.match);
+  }
+  const std::optional<DiscountedReturns>& d = result.discounted;
+  j["gamma"] = d ? json(d->gamma) : json(nullptr);
+  j["discounted_return"] = d ? json(d->policy.mean) : json(nullptr);
+  j["expert_discounted_return"] = d && d->expert ? json(d->expert->mean) : json(nullptr);
+  j["random_discounted_return"] = d ? json(d->random.mean) : json(nullptr);
+  j["value_error"] = value(result.value_error);
   return j;
 }
 

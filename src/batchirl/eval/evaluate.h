@@ -1,6 +1,7 @@
 // One evaluation of a policy, shared by `batchirl demo`, `batchirl eval` and the experiment grid's
 // cells: simulator rollouts from given start seeds, the expert and a uniform random policy on the
-// same start states, the normalised return, and top-k action match on given held-out episodes.
+// same start states, the normalised return, top-k action match on given held-out episodes and,
+// with a discount, the value error of thesis Definition 2 under the true reward.
 //
 // How a policy acts (one rule for every caller and for the expert and random references alike):
 // a uniform RandomPolicy samples its actions (its argmax would always be action 0); every other
@@ -11,6 +12,7 @@
 #include <cstdint>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include "batchirl/data/dataset.h"
@@ -28,12 +30,27 @@ struct EvalSettings {
   // The top-k action matches to report (rl/action_match.h: ties get fractional credit); a k ≥ |A|
   // has no value (top-3 on a 3-action task would be 1 for every policy).
   std::vector<int> top_k = {1, 3};
+  // Which set the held-out episodes are, naming the top-k keys (<set>_top<k>): "test" (held-out
+  // expert episodes: `eval --demos`, a run's test episodes, the grids' separately recorded ones)
+  // or "validation" (a run's validation episodes, which early stopping and selection have seen).
+  std::string heldout_set = "test";
+  // When set, every rollout's discounted return Σ_t γ^t r_t (true reward, t from 0) is recorded
+  // for the policy, the expert and random, and the value error follows.
+  std::optional<double> gamma;
 };
 
 struct TopKMatch {
   int k = 1;                    // as requested (the reported name: top-k)
   std::optional<double> match;  // share of held-out transitions; none without held-out data or
                                 // when k ≥ |A|
+};
+
+// Mean discounted returns estimate E_s0[V(s0)] over the evaluation's start states.
+struct DiscountedReturns {
+  double gamma = 1.0;
+  ReturnStats policy;                 // returns hold the discounted returns; lengths as rolled out
+  std::optional<ReturnStats> expert;  // when an expert was given
+  ReturnStats random;
 };
 
 struct EvalResult {
@@ -43,7 +60,13 @@ struct EvalResult {
   // (R − R_random) / (R_expert − R_random); none without an expert or when the expert does not
   // beat random (each caller decides what to show then).
   std::optional<double> normalized_return;
-  std::vector<TopKMatch> top_k;  // one per EvalSettings::top_k, in that order
+  std::vector<TopKMatch> top_k;                 // one per EvalSettings::top_k, in that order
+  std::string heldout_set = "test";             // EvalSettings::heldout_set
+  std::optional<DiscountedReturns> discounted;  // with EvalSettings::gamma
+  // Value error (thesis Definition 2): |E_s0[V^πE(s0)] − E_s0[V^π(s0)]| with the true reward,
+  // discounted by γ, from the expert's and the policy's rollouts on the same start states; none
+  // without an expert or a gamma.
+  std::optional<double> value_error;
 
   // The match of a requested k; none if k was not requested, no held-out data was given or
   // k ≥ |A|.
@@ -61,9 +84,12 @@ RolloutSettings eval_rollout_settings(const Policy& policy, const EvalSettings& 
 EvalResult evaluate(Env& env, const Policy& policy, const Policy* expert, const Dataset* heldout,
                     const EvalSettings& settings);
 
-// mean_return, std_return, expert_return, random_return, normalized_return and top<k> per
-// requested k (null where the result has no value), as `batchirl eval --json` and the grid's
-// eval.json write them; callers add their own context keys (env, seeds, ...).
+// mean_return, std_return, expert_return, random_return, normalized_return, <set>_top<k> per
+// requested k (e.g. test_top1 or validation_top1) and the unlabelled top<k> that exp/report.cc
+// and scripts/control-table.py still read, gamma, discounted_return,
+// expert_discounted_return, random_discounted_return and value_error (null where the result has
+// no value), as `batchirl eval --json` and the grid's eval.json write them; callers add their own
+// context keys (env, seeds, ...).
 nlohmann::json to_json(const EvalResult& result);
 
 }  // namespace batchirl

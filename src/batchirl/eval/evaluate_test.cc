@@ -7,8 +7,8 @@
 #include <vector>
 
 #include "batchirl/core/error.h"
-#include "batchirl/rl/action_match.h"
 #include "batchirl/eval/collect.h"
+#include "batchirl/rl/action_match.h"
 #include "batchirl/rl/test_policies.h"
 
 namespace batchirl {
@@ -183,20 +183,126 @@ TEST(EvaluateTest, JsonHasTheKeysEvalAndTheGridWrite) {
   const RandomPolicy random(4, 2);
   const EvalResult r = evaluate(*env, random, &lean, &heldout, settings(4, 9));
   const nlohmann::json j = to_json(r);
-  EXPECT_EQ(j.size(), 7u) << j.dump();
+  EXPECT_EQ(j.size(), 14u) << j.dump();
   EXPECT_EQ(j["mean_return"], r.policy.mean);
   EXPECT_EQ(j["std_return"], r.policy.std);
   EXPECT_EQ(j["expert_return"], 200.0);
   EXPECT_EQ(j["random_return"], r.random.mean);
   EXPECT_EQ(j["normalized_return"], 0.0);
+  EXPECT_EQ(j["test_top1"], 0.5);  // held-out episodes are the test set unless told otherwise
   EXPECT_EQ(j["top1"], 0.5);
-  EXPECT_TRUE(j["top3"].is_null());  // k ≥ |A|: null, not 1
+  EXPECT_TRUE(j["test_top3"].is_null());  // k ≥ |A|: null, not 1
+  EXPECT_TRUE(j["top3"].is_null());
+  // No gamma: no discounted figures, and null rather than absent.
+  for (const char* key : {"gamma", "discounted_return", "expert_discounted_return",
+                          "random_discounted_return", "value_error"}) {
+    EXPECT_TRUE(j.at(key).is_null()) << key;
+  }
+  // The held-out set names the keys.
+  EvalSettings on_validation = settings(4, 9);
+  on_validation.heldout_set = "validation";
+  const nlohmann::json v = to_json(evaluate(*env, random, &lean, &heldout, on_validation));
+  EXPECT_EQ(v["validation_top1"], 0.5);
+  EXPECT_FALSE(v.contains("test_top1"));
   // Missing values are null, not absent.
-  const nlohmann::json none = to_json(evaluate(*env, random, nullptr, nullptr, settings(4, 9)));
-  EXPECT_EQ(none.size(), 7u) << none.dump();
-  for (const char* key : {"expert_return", "normalized_return", "top1", "top3"}) {
+  EvalSettings discounted = settings(4, 9);
+  discounted.gamma = 0.9;
+  const nlohmann::json none = to_json(evaluate(*env, random, nullptr, nullptr, discounted));
+  EXPECT_EQ(none.size(), 14u) << none.dump();
+  for (const char* key : {"expert_return", "normalized_return", "test_top1", "test_top3", "top1",
+                          "top3", "expert_discounted_return", "value_error"}) {
     EXPECT_TRUE(none.at(key).is_null()) << key;
   }
+  EXPECT_EQ(none["gamma"], 0.9);
+  EXPECT_TRUE(none["discounted_return"].is_number());
+  EXPECT_TRUE(none["random_discounted_return"].is_number());
+}
+
+// Three steps per episode; action a earns reward 1 + a, the start state is irrelevant.
+class ThreeStepEnv final : public Env {
+ public:
+  ThreeStepEnv() {
+    spec_.id = "ThreeStep-v0";
+    spec_.obs_dim = 1;
+    spec_.state_dim = 1;
+    spec_.max_episode_steps = 3;
+    spec_.obs_low = {0.0f};
+    spec_.obs_high = {3.0f};
+    spec_.set_action_space(ActionSpace::discrete(2));
+  }
+  const EnvSpec& spec() const override { return spec_; }
+  void reset(uint64_t) override { reset(); }
+  void reset(const SeedSequence&) override { reset(); }
+  void reset() override { set_elapsed(0); }
+  using Env::step;
+  StepResult step(ActionView action) override {
+    set_elapsed(elapsed_ + 1);
+    return StepResult{1.0 + action.index(), false, elapsed_ >= 3};
+  }
+  std::span<const float> observation() const override { return {&obs_, 1}; }
+  std::span<const double> state() const override { return {&state_, 1}; }
+  void set_state(std::span<const double> state, int elapsed_steps = 0) override {
+    require(state.size() == 1, "ThreeStep-v0: set_state needs 1 value");
+    set_elapsed(elapsed_steps);
+  }
+  int elapsed_steps() const override { return elapsed_; }
+
+ private:
+  void set_elapsed(int t) {
+    elapsed_ = t;
+    state_ = t;
+    obs_ = static_cast<float>(t);
+  }
+  EnvSpec spec_;
+  int elapsed_ = 0;
+  double state_ = 0;
+  float obs_ = 0;
+};
+
+TEST(EvaluateTest, DiscountedReturnsAndValueErrorAreExact) {
+  ThreeStepEnv env;
+  const ConstantPolicy low(1, 2, 0), high(1, 2, 1);  // rewards 1, 1, 1 and 2, 2, 2
+  EvalSettings s = settings(5, 0);
+  s.gamma = 0.5;
+  const EvalResult r = evaluate(env, low, &high, nullptr, s);
+  ASSERT_TRUE(r.discounted.has_value());
+  ASSERT_TRUE(r.discounted->expert.has_value());
+  EXPECT_EQ(r.discounted->gamma, 0.5);
+  EXPECT_EQ(r.discounted->policy.returns, std::vector<double>(5, 1.75));  // 1 + 0.5 + 0.25
+  EXPECT_EQ(r.discounted->expert->returns, std::vector<double>(5, 3.5));
+  EXPECT_EQ(r.discounted->policy.mean, 1.75);
+  EXPECT_EQ(r.discounted->expert->mean, 3.5);
+  EXPECT_EQ(r.policy.mean, 3.0);  // the undiscounted return is unchanged
+  ASSERT_TRUE(r.value_error.has_value());
+  EXPECT_EQ(*r.value_error, 1.75);  // |3.5 − 1.75|, the expert above the policy
+  // Random: every step's reward is 1 or 2, so each discounted return is 1.75 + 0.25·(bits).
+  for (std::size_t k = 0; k < r.random.returns.size(); ++k) {
+    const double d = r.discounted->random.returns[k];
+    EXPECT_GE(d, 1.75);
+    EXPECT_LE(d, 3.5);
+  }
+  // |·|: the same value error when the policy beats the "expert".
+  EXPECT_EQ(evaluate(env, high, &low, nullptr, s).value_error, 1.75);
+  // γ = 1 is the undiscounted return; γ = 0 the first reward.
+  s.gamma = 1.0;
+  const EvalResult one = evaluate(env, high, &low, nullptr, s);
+  EXPECT_EQ(one.discounted->policy.returns, one.policy.returns);
+  EXPECT_EQ(one.value_error, 3.0);
+  s.gamma = 0.0;
+  EXPECT_EQ(evaluate(env, high, &low, nullptr, s).discounted->policy.mean, 2.0);
+  // JSON: the three figures the thesis compares.
+  s.gamma = 0.5;
+  const nlohmann::json j = to_json(evaluate(env, low, &high, nullptr, s));
+  EXPECT_EQ(j["gamma"], 0.5);
+  EXPECT_EQ(j["discounted_return"], 1.75);
+  EXPECT_EQ(j["expert_discounted_return"], 3.5);
+  EXPECT_EQ(j["value_error"], 1.75);
+  // Without an expert: discounted returns, but no value error.
+  const EvalResult alone = evaluate(env, low, nullptr, nullptr, s);
+  EXPECT_TRUE(alone.discounted.has_value());
+  EXPECT_FALSE(alone.value_error.has_value());
+  s.gamma = 1.5;
+  EXPECT_THROW(evaluate(env, low, &high, nullptr, s), Error);
 }
 
 // Runs f, expecting a batchirl::Error whose message is one line containing `part`.

@@ -51,23 +51,34 @@ ReturnStats rollout_returns(Env& env, const Policy& policy, const RolloutSetting
   require_policy_fits(policy, env.spec(), "rollout");
   RolloutActor action_chooser(env.spec(), settings.stochastic, settings.seed);
   Pcg64 mix_rng(settings.seed + 1000000000ULL);
-  std::vector<double> returns;
+  if (settings.gamma) {
+    require(*settings.gamma >= 0.0 && *settings.gamma <= 1.0,
+            "rollout: gamma must be in [0, 1], got {}", *settings.gamma);
+  }
+  std::vector<double> returns, discounted;
   std::vector<int> lengths;
   for (int k = 0; k < settings.episodes; ++k) {
     const Policy& actor = episode_policy(policy, settings.mixture_per_episode, mix_rng);
     env.reset(settings.seed + static_cast<uint64_t>(k));
-    double total = 0.0;
+    double total = 0.0, total_discounted = 0.0, weight = 1.0;
     int steps = 0;
     while (true) {
       StepResult r = env.step(action_chooser.choose(actor, env.observation()));
       total += r.reward;
+      if (settings.gamma) {
+        total_discounted += weight * r.reward;
+        weight *= *settings.gamma;
+      }
       ++steps;
       if (r.terminated || r.truncated) break;
     }
     returns.push_back(total);
     lengths.push_back(steps);
+    if (settings.gamma) discounted.push_back(total_discounted);
   }
-  return summarize_returns(std::move(returns), std::move(lengths));
+  ReturnStats stats = summarize_returns(std::move(returns), std::move(lengths));
+  stats.discounted = std::move(discounted);
+  return stats;
 }
 
 ReturnStats summarize_returns(std::vector<double> returns, std::vector<int> lengths) {

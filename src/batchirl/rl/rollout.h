@@ -6,6 +6,7 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
@@ -24,6 +25,9 @@ struct RolloutSettings {
   // A MixturePolicy picks one component per episode with probability λ_j (Abbeel & Ng), drawn
   // from a Pcg64 seeded from `seed` + 1e9 so the start states do not depend on it.
   bool mixture_per_episode = true;
+  // When set, each episode's discounted return Σ_t γ^t r_t (t from 0) is recorded too
+  // (ReturnStats::discounted), from the same steps as the return.
+  std::optional<double> gamma;
 };
 
 struct ReturnStats {
@@ -31,6 +35,7 @@ struct ReturnStats {
   std::vector<int> lengths;
   double mean = 0.0;
   double std = 0.0;  // population standard deviation over episodes (numpy's default ddof=0)
+  std::vector<double> discounted;  // per episode, with RolloutSettings::gamma (else empty)
 };
 
 // Error (prefixed by who) unless policy fits env: the same observation width and action space
