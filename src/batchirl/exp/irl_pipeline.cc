@@ -2,6 +2,10 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
+#include <optional>
+#include <vector>
+
 #include "batchirl/core/atomic_file.h"
 #include "batchirl/core/error.h"
 #include "batchirl/core/toml_json.h"
@@ -42,8 +46,26 @@ IrlRunSummary run_irl(const Dataset& data, const std::string& data_path, const I
           "{}: the dataset has {} discrete action(s); imitation needs at least 2", data_path,
           data.num_actions);
   require(config.tril.lambda >= 0, "tril.lambda: must be >= 0, got {}", config.tril.lambda);
+  // The split comes before any file is written, so a test set the data cannot hold fails at once.
+  Split split = split_episodes(data, {config.train_fraction, config.seed, config.test_fraction});
+  // The test episodes leave the split before the method runs: its context holds train and
+  // validation only, and its dataset is their union (in source order), so nothing a method can
+  // reach (μ_E, early stopping, policy selection) depends on the test episodes.
+  const Dataset test = std::move(split.test);
+  const std::vector<int> test_episodes = std::move(split.test_episodes);
+  split.test = data.empty_like();
+  split.test_episodes.clear();
+  std::optional<Dataset> seen;
+  if (!test_episodes.empty()) {
+    std::vector<int> ids = split.train_episodes;
+    ids.insert(ids.end(), split.validation_episodes.begin(), split.validation_episodes.end());
+    std::sort(ids.begin(), ids.end());
+    seen = data.subset(ids);
+  }
+  const Dataset& method_data = seen ? *seen : data;
+
   // Errors that need only the data (e.g. an unknown env id for a basis) come before any training.
-  if (method.check) method.check(config, data, data_path);
+  if (method.check) method.check(config, method_data, data_path);
 
   const IrlConfig as_run = settings_as_run(config, method);
   if (resume && fs::exists(out_dir / "config.toml")) {
@@ -60,12 +82,11 @@ IrlRunSummary run_irl(const Dataset& data, const std::string& data_path, const I
                                     data_path, json_to_toml(to_json_value(as_run))));
   log("batchirl irl: method {} on {} ({} episodes, {} transitions), seed {}", method.name,
       data_path, data.num_episodes(), data.num_transitions(), config.seed);
+  log("split: {} train / {} validation / {} test episodes{}", split.train.num_episodes(),
+      split.validation.num_episodes(), test_episodes.size(),
+      split.overlapping ? " (one episode: train and validation overlap)" : "");
 
-  const Split split = split_episodes(data, {config.train_fraction, config.seed});
-  log("split: {} train / {} validation episodes{}", split.train.num_episodes(),
-      split.validation.num_episodes(), split.overlapping ? " (one episode: overlapping)" : "");
-
-  const MethodContext ctx{data, data_path, split, as_run, out_dir, log, resume, t0};
+  const MethodContext ctx{method_data, data_path, split, as_run, out_dir, log, resume, t0};
   const MethodResult r = method.run(ctx);
   require(r.final_policy != nullptr && r.final_policy_record.is_object(),
           "method {}: returned no final policy", method.name);
@@ -75,9 +96,12 @@ IrlRunSummary run_irl(const Dataset& data, const std::string& data_path, const I
   result["env_id"] = data.env_id;
   result["data"] = data_path;
   result["seed"] = config.seed;
+  result["train_episodes"] = split.train_episodes;
   result["validation_episodes"] = split.validation_episodes;
+  result["test_episodes"] = test_episodes;
   result["final_policy"] = r.final_policy_record;
 
+  auto value = [](const std::optional<double>& x) { return x ? json(*x) : json(nullptr); };
   IrlRunSummary summary;
   summary.method = method.name;
   summary.stop_reason = r.stop_reason;
@@ -85,17 +109,26 @@ IrlRunSummary run_irl(const Dataset& data, const std::string& data_path, const I
   summary.iterations = r.iterations;
   summary.validation_top1 = top1_accuracy(*r.final_policy, split.validation);
   summary.validation_top3 = top_k_match(*r.final_policy, split.validation, 3);
+  // Measured once, after the method has returned its policy.
+  if (test.num_episodes() > 0) {
+    summary.test_top1 = top_k_match(*r.final_policy, test, 1);
+    summary.test_top3 = top_k_match(*r.final_policy, test, 3);
+  }
   summary.seconds = ctx.elapsed_seconds();
   result["stop_reason"] = summary.stop_reason;
   result["validation_top1"] = summary.validation_top1;
-  result["validation_top3"] =
-      summary.validation_top3 ? json(*summary.validation_top3) : json(nullptr);
+  result["validation_top3"] = value(summary.validation_top3);
+  result["test_top1"] = value(summary.test_top1);
+  result["test_top3"] = value(summary.test_top3);
   result["seconds"] = summary.seconds;
   // result.json last: its presence marks a finished run.
   write_text_atomically(out_dir / "result.json", result.dump(2));
-  log("done in {:.1f}s: final policy top-1 {:.4f}, top-3 {} on validation", summary.seconds,
-      summary.validation_top1,
-      summary.validation_top3 ? fmt::format("{:.4f}", *summary.validation_top3) : "n/a");
+  auto shown = [](const std::optional<double>& x) {
+    return x ? fmt::format("{:.4f}", *x) : std::string("n/a");
+  };
+  log("done in {:.1f}s: final policy validation top-1 {:.4f}, top-3 {}; test top-1 {}, top-3 {}",
+      summary.seconds, summary.validation_top1, shown(summary.validation_top3),
+      shown(summary.test_top1), shown(summary.test_top3));
   return summary;
 }
 

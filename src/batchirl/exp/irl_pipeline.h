@@ -1,5 +1,5 @@
 // The batch-IRL pipeline from one dataset, with no environment access: checks, the run's
-// settings as run (config.toml), the train/validation split, the method (methods/method.h's
+// settings as run (config.toml), the train/validation/test split, the method (methods/method.h's
 // registry: tril+dsfn, tril, bc, lstd-mu, scirl, random, ...) and result.json. What a method does
 // lives in its own file under methods/; this file only frames it.
 #pragma once
@@ -17,23 +17,30 @@ namespace batchirl {
 
 struct IrlRunSummary {
   std::string method;
-  std::string stop_reason;                          // batch AL's, or "n/a" without a loop
-  int chosen = 0;                                   // index of the returned policy (-1 = mixture)
-  int iterations = 0;                               // IRL policies found (π_1..π_n)
-  // Held-out action match of the returned policy: top-1 is defined for every dataset the
-  // pipeline accepts (≥ 2 actions); top-3 is none when |A| ≤ 3 (null in result.json).
+  std::string stop_reason;  // batch AL's, or "n/a" without a loop
+  int chosen = 0;           // index of the returned policy (-1 = mixture)
+  int iterations = 0;       // IRL policies found (π_1..π_n)
+  // Action match of the returned policy on the validation episodes (which early stopping and
+  // policy selection have seen): top-1 is defined for every dataset the pipeline accepts (≥ 2
+  // actions); top-3 is none when |A| ≤ 3 (null in result.json).
   double validation_top1 = 0;
   std::optional<double> validation_top3;
+  // The same on the test episodes (IrlConfig::test_fraction), which the method never saw; none
+  // without test episodes (and top-3 when |A| ≤ 3).
+  std::optional<double> test_top1, test_top3;
   double seconds = 0;
 };
 
 // Runs config.method on data and writes out_dir (created; files replaced atomically):
 //   config.toml (every setting as run), log.txt, result.json (written last: its presence marks a
-//   finished run) and whatever the method writes (tril.h5, policies/, history.csv,
+//   finished run; it lists the train/validation/test episode ids and has validation_top1/3 and
+//   test_top1/3) and whatever the method writes (tril.h5, policies/, history.csv,
 //   reward_weights.json, progress.json; see each method's header).
 // resume = true continues a killed run in out_dir: the configuration must equal the one recorded
 // there, and the method's stages reuse what the killed run finished (methods/stages.h); the run
 // is deterministic, so the result equals an uninterrupted one.
+// The method sees the dataset less its test episodes and a split of train and validation only
+// (MethodContext); the test episodes are used once, for test_top1/3 of the returned policy.
 IrlRunSummary run_irl(const Dataset& data, const std::string& data_path, const IrlConfig& config,
                       const std::filesystem::path& out_dir, bool resume = false);
 

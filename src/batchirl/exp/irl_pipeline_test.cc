@@ -2,14 +2,18 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
+#include <memory>
+#include <vector>
 
 #include "batchirl/core/atomic_file.h"
 #include "batchirl/core/error.h"
 #include "batchirl/core/toml_json.h"
 #include "batchirl/data/io.h"
 #include "batchirl/methods/test_util.h"
+#include "batchirl/rl/action_match.h"
 
 namespace batchirl {
 namespace {
@@ -43,8 +47,12 @@ TEST(IrlPipelineTest, BadConfigurationsGetClearErrors) {
   EXPECT_NE(config_error("[al]\nfinal_policy = \"worst\"\n").find("final_policy"),
             std::string::npos);
   EXPECT_NE(config_error("train_fraction = 1.5\n").find("train_fraction"), std::string::npos);
-  EXPECT_NE(config_error("[dsfn]\ngamma = 0.9\n").find("c.toml: gamma: dsfn.gamma 0.9, dqn.gamma 0.99"),
-            std::string::npos);
+  EXPECT_NE(config_error("test_fraction = 1.0\n").find("c.toml: test_fraction"), std::string::npos);
+  EXPECT_NE(config_error("test_fraction = -0.1\n").find("test_fraction"), std::string::npos);
+  EXPECT_EQ(config_error("test_fraction = 0.2\n"), "");
+  EXPECT_NE(
+      config_error("[dsfn]\ngamma = 0.9\n").find("c.toml: gamma: dsfn.gamma 0.9, dqn.gamma 0.99"),
+      std::string::npos);
   EXPECT_EQ(config_error("[dsfn]\ngamma = 0.9\n[dqn]\ngamma = 0.9\n[baseline.lstd]\ngamma = 0.9\n"),
             "");
   EXPECT_NE(config_error("seed = [1\n").find("c.toml: line"), std::string::npos);
@@ -137,6 +145,86 @@ TEST(IrlPipelineTest, CliEvaluatesBaselineRunDirectories) {
 
 namespace batchirl {
 namespace {
+
+// What a method was handed, recorded by a test-only method that returns a constant policy.
+struct Seen {
+  int episodes = -1;
+  int64_t transitions = -1, split_transitions = -1, test_transitions = -1;
+  std::size_t test_ids = 99;
+};
+Seen seen;
+
+MethodResult run_spy(const MethodContext& ctx) {
+  seen.episodes = ctx.data.num_episodes();
+  seen.transitions = ctx.data.num_transitions();
+  seen.split_transitions =
+      ctx.split.train.num_transitions() + ctx.split.validation.num_transitions();
+  seen.test_transitions = ctx.split.test.num_transitions();
+  seen.test_ids = ctx.split.test_episodes.size();
+  MethodResult r;
+  r.final_policy =
+      std::make_shared<test_util::ConstantPolicy>(ctx.data.obs_dim(), ctx.data.num_actions, 1);
+  r.final_policy_record = {{"kind", "spy"}};
+  return r;
+}
+
+const bool spy_registered =
+    register_method({.name = "split-spy-test", .summary = "test only", .run = run_spy});
+
+TEST(IrlPipelineTest, TheMethodNeverSeesTheTestEpisodes) {
+  ASSERT_TRUE(spy_registered);
+  const fs::path dir = fresh_dir("test_split");
+  const Dataset data = demos(10);
+  IrlConfig c = small_config();
+  c.method = "split-spy-test";
+  c.test_fraction = 0.3;
+  run_irl(data, "d", c, dir);
+  const json result = json::parse(read_text_file(dir / "result.json"));
+  const auto train = result.at("train_episodes").get<std::vector<int>>();
+  const auto validation = result.at("validation_episodes").get<std::vector<int>>();
+  const auto test = result.at("test_episodes").get<std::vector<int>>();
+  EXPECT_EQ(test.size(), 3u);
+  EXPECT_EQ(train.size() + validation.size(), 7u);
+  std::vector<int> all = train;
+  all.insert(all.end(), validation.begin(), validation.end());
+  all.insert(all.end(), test.begin(), test.end());
+  std::sort(all.begin(), all.end());
+  EXPECT_EQ(all, (std::vector<int>{0, 1, 2, 3, 4, 5, 6, 7, 8, 9}));  // disjoint, covering
+  // The method got train ∪ validation only: its dataset, its split, no test set.
+  const Dataset held = data.subset(test);
+  EXPECT_EQ(seen.episodes, 7);
+  EXPECT_EQ(seen.transitions, data.num_transitions() - held.num_transitions());
+  EXPECT_EQ(seen.split_transitions, seen.transitions);
+  EXPECT_EQ(seen.test_transitions, 0);
+  EXPECT_EQ(seen.test_ids, 0u);
+  // Test top-k of the returned policy on the test episodes alone; top-3 undefined on 2 actions.
+  const test_util::ConstantPolicy one(4, 2, 1);
+  EXPECT_EQ(result.at("test_top1").get<double>(), top_k_match(one, held, 1).value());
+  EXPECT_TRUE(result.at("test_top3").is_null());
+  EXPECT_EQ(result.at("validation_top1").get<double>(),
+            top_k_match(one, data.subset(validation), 1).value());
+
+  // No test set (the default): the method gets the whole dataset, test top-k is null.
+  c.test_fraction = 0.0;
+  run_irl(data, "d", c, dir);
+  const json none = json::parse(read_text_file(dir / "result.json"));
+  EXPECT_TRUE(none.at("test_episodes").empty());
+  EXPECT_TRUE(none.at("test_top1").is_null());
+  EXPECT_EQ(seen.transitions, data.num_transitions());
+  // Too few episodes for a test set: an error before the run directory is written.
+  c.test_fraction = 0.3;
+  const fs::path small = fresh_dir("test_split_small");
+  try {
+    run_irl(demos(2), "d2", c, small);
+    ADD_FAILURE() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("test_fraction 0.3 needs at least 3 episodes"),
+              std::string::npos)
+        << e.what();
+  }
+  EXPECT_FALSE(fs::exists(small));
+  fs::remove_all(dir);
+}
 
 TEST(IrlPipelineTest, DiscreteMethodsRejectContinuousActions) {
   Dataset box;

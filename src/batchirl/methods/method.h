@@ -4,9 +4,11 @@
 // experiment grids and load_policy_file all read this one table, so adding a method touches no
 // other file (docs/adding-a-method.md).
 //
-// A method sees the run through MethodContext (the dataset, its train/validation split, the run's
-// settings, the run directory and log) and returns a MethodResult (the final policy, how a run
-// directory names it, and what it adds to result.json). It must not create an environment.
+// A method sees the run through MethodContext (the dataset less its test episodes, its
+// train/validation split, the run's settings, the run directory and log) and returns a
+// MethodResult (the final policy, how a run directory names it, and what it adds to result.json).
+// It must not create an environment, nor read the file at data_path (for messages only: it holds
+// the test episodes too).
 #pragma once
 
 #include <fmt/format.h>
@@ -46,9 +48,9 @@ class RunLog {
 };
 
 struct MethodContext {
-  const Dataset& data;              // the whole dataset
-  const std::string& data_path;     // as given, for messages
-  const Split& split;               // train / validation episodes (the run's split)
+  const Dataset& data;              // the dataset less its test episodes (train ∪ validation)
+  const std::string& data_path;     // as given, for messages only (never to be read)
+  const Split& split;               // train / validation episodes; test is always empty
   const IrlConfig& config;          // the run's settings, as recorded in config.toml
   const std::filesystem::path& out_dir;  // the run directory (policies/ exists)
   RunLog& log;

@@ -9,8 +9,7 @@ namespace batchirl {
 void validate(const BaselineConfig& b) {
   require(b.features == "basis" || b.features == "tril",
           "features: unknown value '{}' (expected basis or tril)", b.features);
-  require(b.pi0 == "bc" || b.pi0 == "tril", "pi0: unknown value '{}' (expected bc or tril)",
-          b.pi0);
+  require(b.pi0 == "bc" || b.pi0 == "tril", "pi0: unknown value '{}' (expected bc or tril)", b.pi0);
 }
 
 rl::OfflineDqnSettings IrlConfig::default_offline_dqn() {
@@ -24,8 +23,10 @@ rl::OfflineDqnSettings IrlConfig::default_offline_dqn() {
 
 void validate(const IrlConfig& c) {
   find_method(c.method);  // Error listing the registered methods
-  require(c.train_fraction > 0 && c.train_fraction < 1,
-          "train_fraction: must be in (0, 1), got {}", c.train_fraction);
+  require(c.train_fraction > 0 && c.train_fraction < 1, "train_fraction: must be in (0, 1), got {}",
+          c.train_fraction);
+  require(c.test_fraction >= 0 && c.test_fraction < 1, "test_fraction: must be in [0, 1), got {}",
+          c.test_fraction);
   require(c.tril.lambda >= 0, "tril.lambda: must be >= 0, got {}", c.tril.lambda);
   // One discount per run: μ^π (DSFN or LSTD-μ), μ_E and the solver's Q must mean the same
   // horizon, or max-margin compares quantities of different problems.
@@ -39,6 +40,7 @@ nlohmann::json to_json_value(const IrlConfig& c) {
   nlohmann::json j = {{"method", c.method},
                       {"seed", c.seed},
                       {"train_fraction", c.train_fraction},
+                      {"test_fraction", c.test_fraction},
                       {"features", c.features},
                       {"expert_mu", c.expert_mu},
                       {"quiet", c.quiet},

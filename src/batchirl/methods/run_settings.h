@@ -45,6 +45,9 @@ struct IrlConfig {
   std::string method = "tril+dsfn";  // a name in the method registry (methods/method.h)
   uint64_t seed = 0;                 // every stage's seed derives from it (see the methods)
   double train_fraction = 0.7;       // thesis: 70/30 split by whole episodes
+  // Episodes held out of the dataset as a test set the method never sees (data/split.h); 0: none,
+  // since the grids and `eval --demos` test on separately recorded held-out expert episodes.
+  double test_fraction = 0.0;
   il::TrilFeatureMode features = il::TrilFeatureMode::kTrunkOnehot;
   // kEmpiricalBootstrapped by default: the per-episode discounted sum from each episode's t = 0,
   // plus γ^T·μ̂(s_T) (the μ-model of π0) for episodes cut by the time limit, so μ_E has the same
@@ -66,11 +69,11 @@ struct IrlConfig {
   // TD loss 1e-2), support constraint 0.3 on π0, no progress line per solve.
   static rl::OfflineDqnSettings default_offline_dqn();
 };
-// Known method, train_fraction in (0, 1), λ ≥ 0.
+// Known method, train_fraction in (0, 1), test_fraction in [0, 1), λ ≥ 0.
 void validate(const IrlConfig& c);
 // The stage tables (method_tables are bound through the registry, see irl_config_from_json).
-BATCHIRL_SETTINGS(IrlConfig, method, seed, train_fraction, features, expert_mu, quiet, tril, dsfn,
-                  dqn, al, baseline)
+BATCHIRL_SETTINGS(IrlConfig, method, seed, train_fraction, test_fraction, features, expert_mu,
+                  quiet, tril, dsfn, dqn, al, baseline)
 
 // Every field as JSON (the run directory's config.toml) and back. Unknown keys, wrong types and
 // unknown names are errors naming `where` and the TOML path; missing keys keep their defaults.
