@@ -67,10 +67,13 @@ void run_demo(const DemoOptions& opt) {
   IrlConfig base;
   if (!opt.config.empty()) base = load_irl_config(opt.config);
   base.seed = opt.seed;
-  const Split split = split_episodes(data, {base.train_fraction, base.seed});
+  // The pipeline's split (same settings), so the table's validation set is every run's.
+  const Split split = split_episodes(data, {base.train_fraction, base.seed, base.test_fraction});
   // 3. Evaluation in the simulator (the batch constraint is relaxed only here): every row on the
-  // same start states, top-1/top-3 on the held-out validation episodes.
+  // same start states, top-1/top-3 on the validation episodes (labelled so: early stopping and
+  // policy selection have seen them).
   EvalSettings eval;
+  eval.heldout_set = "validation";
   eval.episodes = opt.eval_episodes;
   eval.seed = opt.seed + 10000;  // evaluation starts differ from the demonstrations'
   std::vector<Row> rows;
@@ -91,10 +94,11 @@ void run_demo(const DemoOptions& opt) {
 
   fmt::print("\n{} — {} demonstration episodes, {} evaluation episodes (seed {})\n", spec.id,
              opt.episodes, opt.eval_episodes, eval.seed);
-  fmt::print("{:<10} {:>17} {:>11} {:>7} {:>7} {:>8}\n", "method", "return", "normalised", "top-1",
-             "top-3", "time");
+  fmt::print("{:<10} {:>17} {:>11} {:>9} {:>9} {:>8}\n", "method", "return", "normalised",
+             "val top-1", "val top-3", "time");
   json results = json::array();
-  std::string csv = "method,mean_return,std_return,normalized_return,top1,top3,seconds\n";
+  std::string csv =
+      "method,mean_return,std_return,normalized_return,validation_top1,validation_top3,seconds\n";
   // Top-k where k ≥ |A| (or without held-out data) is n/a in the table, null in results.json
   // and an empty field in results.csv.
   auto shown = [](const std::optional<double>& x) {
@@ -109,14 +113,14 @@ void run_demo(const DemoOptions& opt) {
     // The demo's table shows 0 where the expert does not beat random (eval and the grid: null).
     const double norm = r.eval.normalized_return.value_or(0.0);
     const std::optional<double> top1 = r.eval.top(1), top3 = r.eval.top(3);
-    fmt::print("{:<10} {:>8.2f} ± {:<6.2f} {:>11.3f} {:>7} {:>7} {:>7.1f}s\n", r.name, ret.mean,
+    fmt::print("{:<10} {:>8.2f} ± {:<6.2f} {:>11.3f} {:>9} {:>9} {:>7.1f}s\n", r.name, ret.mean,
                ret.std, norm, shown(top1), shown(top3), r.seconds);
     results.push_back({{"method", r.name},
                        {"mean_return", ret.mean},
                        {"std_return", ret.std},
                        {"normalized_return", norm},
-                       {"top1", json_value(top1)},
-                       {"top3", json_value(top3)},
+                       {"validation_top1", json_value(top1)},
+                       {"validation_top3", json_value(top3)},
                        {"seconds", r.seconds}});
     csv += fmt::format("{},{},{},{},{},{},{}\n", r.name, ret.mean, ret.std, norm, csv_value(top1),
                        csv_value(top3), r.seconds);
@@ -130,7 +134,8 @@ void run_demo(const DemoOptions& opt) {
                             .dump(2));
   write_text_atomically(fs::path(opt.out) / "results.csv", csv);
   fmt::print(
-      "top-1/top-3: action match on the {} held-out validation episodes; results in {} "
+      "val top-1/top-3: action match on the {} validation episodes (seen by early stopping and "
+      "policy selection, not by training); results in {} "
       "({:.0f}s)\n",
       split.validation.num_episodes(), opt.out,
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());

@@ -1,11 +1,13 @@
-// `batchirl irl` (the batch-IRL pipeline from a dataset) and `batchirl eval` (simulator rollouts
-// and held-out action matching of a run or a single policy file).
+// `batchirl irl` (the batch-IRL pipeline from a dataset) and `batchirl eval` (simulator rollouts,
+// value error and held-out action matching of a run or a single policy file).
 #include <fmt/format.h>
 
 #include <filesystem>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <string>
+#include <vector>
 
 #include "batchirl/cli/commands.h"
 #include "batchirl/core/atomic_file.h"
@@ -13,6 +15,7 @@
 #include "batchirl/data/io.h"
 #include "batchirl/eval/evaluate.h"
 #include "batchirl/exp/irl_pipeline.h"
+#include "batchirl/methods/run_settings.h"
 
 namespace batchirl::cli {
 namespace {
@@ -37,30 +40,54 @@ void run_irl_command(const IrlOptions& opt) {
   config.quiet = config.quiet || opt.quiet;
   Dataset data = load_dataset(opt.data);
   IrlRunSummary s = run_irl(data, opt.data, config, opt.out, opt.resume);
+  auto shown = [](const std::optional<double>& x) {
+    return x ? fmt::format("{:.3f}", *x) : std::string("n/a");
+  };
   fmt::print(
       "method {}: {} IRL iterations, stop {}, chosen policy {}; validation top-1 {:.3f}, "
-      "top-3 {}; {:.1f}s -> {}\n",
-      s.method, s.iterations, s.stop_reason, s.chosen, s.validation_top1,
-      s.validation_top3 ? fmt::format("{:.3f}", *s.validation_top3) : "n/a", s.seconds, opt.out);
+      "top-3 {}; test top-1 {}, top-3 {}; {:.1f}s -> {}\n",
+      s.method, s.iterations, s.stop_reason, s.chosen, s.validation_top1, shown(s.validation_top3),
+      shown(s.test_top1), shown(s.test_top3), s.seconds, opt.out);
 }
 
 struct EvalOptions {
   std::string env_id, run, model, expert, demos;
   int episodes = 100;
   uint64_t seed = 0;
+  std::optional<double> gamma;
   bool json_output = false;
 };
 
-// Held-out demonstrations: --demos FILE, else the validation episodes of the run's dataset.
-std::optional<Dataset> held_out_demos(const EvalOptions& opt) {
-  if (!opt.demos.empty()) return load_dataset(opt.demos);
+// The episodes top-k is measured on, and which set they are (EvalSettings::heldout_set).
+struct HeldOut {
+  Dataset data;
+  std::string set;          // "test" or "validation"
+  std::string description;  // for the printed line
+};
+
+// --demos FILE (held-out expert episodes: the test set); else a run's test episodes
+// (IrlConfig::test_fraction), else its validation episodes, labelled validation since early
+// stopping and policy selection have seen them.
+std::optional<HeldOut> held_out_demos(const EvalOptions& opt) {
+  if (!opt.demos.empty()) return HeldOut{load_dataset(opt.demos), "test", "held-out " + opt.demos};
   if (opt.run.empty()) return std::nullopt;
   json result = json::parse(read_text_file(fs::path(opt.run) / "result.json"));
   const std::string data_path = result.value("data", "");
   if (data_path.empty() || !fs::exists(data_path)) return std::nullopt;
   Dataset data = load_dataset(data_path);
-  std::vector<int> ids = result.value("validation_episodes", std::vector<int>{});
-  return data.subset(ids);
+  const std::vector<int> test = result.value("test_episodes", std::vector<int>{});
+  if (!test.empty()) return HeldOut{data.subset(test), "test", "the run's test episodes"};
+  const std::vector<int> ids = result.value("validation_episodes", std::vector<int>{});
+  return HeldOut{data.subset(ids), "validation", "the run's validation episodes"};
+}
+
+// --gamma, else the discount the run was trained with (one per run: IrlConfig's dqn.gamma equals
+// dsfn's and lstd's), else none: a single policy file records no discount.
+std::optional<double> eval_gamma(const EvalOptions& opt) {
+  if (opt.gamma || opt.run.empty()) return opt.gamma;
+  const fs::path config = fs::path(opt.run) / "config.toml";
+  if (!fs::exists(config)) return std::nullopt;
+  return load_irl_config(config).dqn.gamma;
 }
 
 void run_eval_command(const EvalOptions& opt) {
@@ -79,27 +106,42 @@ void run_eval_command(const EvalOptions& opt) {
   } else {
     require(opt.expert.empty(), "eval: --expert {}: no such file", opt.expert);
   }
-  const std::optional<Dataset> demos = held_out_demos(opt);
+  const std::optional<HeldOut> heldout = held_out_demos(opt);
   EvalSettings settings;
   settings.episodes = opt.episodes;
   settings.seed = opt.seed;
-  const EvalResult r = evaluate(*env, *policy, expert.get(), demos ? &*demos : nullptr, settings);
+  settings.gamma = eval_gamma(opt);
+  if (heldout) settings.heldout_set = heldout->set;
+  const EvalResult r =
+      evaluate(*env, *policy, expert.get(), heldout ? &heldout->data : nullptr, settings);
   json out = to_json(r);
   out["env"] = spec.id;
   out["episodes"] = opt.episodes;
   out["seed"] = opt.seed;
+  out["heldout_episodes"] = heldout ? heldout->data.num_episodes() : 0;
   if (opt.json_output) {
     fmt::print("{}\n", out.dump());
     return;
   }
-  auto num = [&](const char* key) {
+  auto num = [&](const std::string& key) {
     return out[key].is_null() ? std::string("n/a") : fmt::format("{:.3f}", out[key].get<double>());
   };
   fmt::print("{}: {} episodes from seed {}: return {:.2f} ± {:.2f}\n", spec.id, opt.episodes,
              opt.seed, r.policy.mean, r.policy.std);
   fmt::print("  random {:.2f}, expert {}, normalised {}\n", r.random.mean, num("expert_return"),
              num("normalized_return"));
-  fmt::print("  held-out action match: top-1 {}, top-3 {}\n", num("top1"), num("top3"));
+  if (r.discounted) {
+    fmt::print("  discounted return (gamma {}): {:.3f}, expert {}, value error {}\n",
+               r.discounted->gamma, r.discounted->policy.mean, num("expert_discounted_return"),
+               num("value_error"));
+  }
+  if (heldout) {
+    fmt::print("  {} action match on {} ({} episodes): top-1 {}, top-3 {}\n", heldout->set,
+               heldout->description, heldout->data.num_episodes(), num(heldout->set + "_top1"),
+               num(heldout->set + "_top3"));
+  } else {
+    fmt::print("  action match: n/a (no held-out episodes: give --demos)\n");
+  }
 }
 
 }  // namespace
@@ -126,7 +168,13 @@ void add_irl_commands(CLI::App& app) {
   eval->add_option("--run", ev->run, "run directory of batchirl irl");
   eval->add_option("--model", ev->model, "a single policy file");
   eval->add_option("--expert", ev->expert, "expert model (default models/experts/ID/model.h5)");
-  eval->add_option("--demos", ev->demos, "held-out demonstrations for action matching");
+  eval->add_option("--demos", ev->demos,
+                   "held-out expert demonstrations (the test set) for action matching; default: "
+                   "a run's test episodes, else its validation episodes (labelled so)");
+  eval->add_option("--gamma", ev->gamma,
+                   "discount for the discounted return and value error (default: the run's "
+                   "gamma; none for --model)")
+      ->check(CLI::Range(0.0, 1.0));
   eval->add_option("--episodes", ev->episodes, "rollouts")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
