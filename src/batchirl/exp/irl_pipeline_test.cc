@@ -226,6 +226,50 @@ TEST(IrlPipelineTest, TheMethodNeverSeesTheTestEpisodes) {
   fs::remove_all(dir);
 }
 
+TEST(IrlPipelineTest, CliEvalLabelsTheHeldOutSetAndUsesTheRunsGamma) {
+  const fs::path dir = fresh_dir("cli_labels");
+  fs::create_directories(dir);
+  save_dataset(dir / "d.h5", demos(4));
+  const std::string cli = BATCHIRL_CLI, data = (dir / "d.h5").string();
+  auto run = [&](const std::string& args) {
+    const std::string out_file = (dir / "out.txt").string();
+    const int status = std::system((cli + " " + args + " > " + out_file + " 2>/dev/null").c_str());
+    EXPECT_EQ(WEXITSTATUS(status), 0) << args;
+    return read_text_file(out_file);
+  };
+  write_text_atomically(dir / "test.toml", "quiet = true\ntest_fraction = 0.25\n");
+  write_text_atomically(dir / "plain.toml",
+                        "quiet = true\n[dqn]\ngamma = 0.9\n[dsfn]\ngamma = 0.9\n"
+                        "[baseline.lstd]\ngamma = 0.9\n");
+  const std::string with_test = (dir / "with_test").string(), plain = (dir / "plain").string();
+  run("irl --data " + data + " --method random --config " + (dir / "test.toml").string() +
+      " --out " + with_test);
+  run("irl --data " + data + " --method random --config " + (dir / "plain.toml").string() +
+      " --out " + plain);
+  const fs::path expert =
+      fs::path(BATCHIRL_TEST_DATA) / "../../models/experts/CartPole-v0/model.h5";
+  const std::string eval =
+      "eval --env CartPole-v0 --episodes 2 --json --expert " + expert.string() + " ";
+  // A run with test episodes: top-k on them, named test; the run's gamma (default 0.99).
+  const json t = json::parse(run(eval + "--run " + with_test));
+  EXPECT_TRUE(t.at("test_top1").is_number()) << t.dump();
+  EXPECT_FALSE(t.contains("validation_top1"));
+  EXPECT_EQ(t.at("heldout_episodes"), 1);
+  EXPECT_EQ(t.at("gamma"), 0.99);
+  EXPECT_TRUE(t.at("value_error").is_number());
+  // Without: the validation episodes, named validation; the run's gamma 0.9.
+  const json v = json::parse(run(eval + "--run " + plain));
+  EXPECT_TRUE(v.at("validation_top1").is_number()) << v.dump();
+  EXPECT_FALSE(v.contains("test_top1"));
+  EXPECT_EQ(v.at("gamma"), 0.9);
+  // --demos is the test set; --gamma wins over the run's.
+  const json d = json::parse(run(eval + "--run " + plain + " --demos " + data + " --gamma 0.5"));
+  EXPECT_TRUE(d.at("test_top1").is_number());
+  EXPECT_EQ(d.at("heldout_episodes"), 4);
+  EXPECT_EQ(d.at("gamma"), 0.5);
+  fs::remove_all(dir);
+}
+
 TEST(IrlPipelineTest, DiscreteMethodsRejectContinuousActions) {
   Dataset box;
   box.env_id = "Box-test";
