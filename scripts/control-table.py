@@ -20,5 +20,5 @@ for env in ['CartPole-v0','MountainCar-v0','Acrobot-v1']:
             x=g.get((env,n,m))
             if not x: continue
             R=[r['eval']['mean_return'] for r in x]; N=[r['eval']['normalized_return'] for r in x]
-            T=[r['eval']['top1'] for r in x if r['eval']['top1'] is not None]; W=[r['wall'] for r in x]
+            T=[r['eval'].get('test_top1',r['eval'].get('top1')) for r in x if r['eval'].get('test_top1',r['eval'].get('top1')) is not None]; W=[r['wall'] for r in x]
             print(f"| {env} | {n} | {m} | {len(x)} | {ms(R)} | {ms(N)} | {ms(T) if T else 'n/a'} | {st.mean(W):.1f} |")

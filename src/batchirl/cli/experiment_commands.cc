@@ -30,10 +30,10 @@ std::string shown(const MeanSe& m) {
 }
 
 void print_table(const std::vector<ReportRow>& rows) {
-  fmt::print("{:<16} {:>6} {:<10} {:>5} {:>17} {:>19} {:>7} {:>7}\n", "env", "n", "method", "cells",
-             "normalised ± se", "return ± se", "top-1", "top-3");
+  fmt::print("{:<16} {:>6} {:<10} {:>5} {:>17} {:>19} {:>10} {:>7}\n", "env", "n", "method",
+             "cells", "normalised ± se", "return ± se", "test top-1", "top-3");
   for (const ReportRow& r : rows) {
-    fmt::print("{:<16} {:>6} {:<10} {:>5} {:>8.3f} ± {:<6.3f} {:>9.2f} ± {:<7.2f} {:>7} {:>7}\n",
+    fmt::print("{:<16} {:>6} {:<10} {:>5} {:>8.3f} ± {:<6.3f} {:>9.2f} ± {:<7.2f} {:>10} {:>7}\n",
                r.env, r.n, r.method, r.cells, r.normalized.mean, r.normalized.se,
                r.mean_return.mean, r.mean_return.se, shown(r.top1), shown(r.top3));
   }

@@ -43,10 +43,9 @@ void run_transfer_command(const TransferOptions& opt) {
   auto num = [&](const char* key) {
     return j[key].is_null() ? std::string("n/a") : fmt::format("{:.3f}", j[key].get<double>());
   };
-  fmt::print(
-      "{} transfer of {} ({} reward ×{:.3g}, {}): {} DQN steps, {} episodes from seed {}\n",
-      j["env"].get<std::string>(), opt.run, opt.reward, j["reward_scale"].get<double>(),
-      j["features"].get<std::string>(), j["steps"].get<int64_t>(), opt.episodes, opt.seed);
+  fmt::print("{} transfer of {} ({} reward ×{:.3g}, {}): {} DQN steps, {} episodes from seed {}\n",
+             j["env"].get<std::string>(), opt.run, opt.reward, j["reward_scale"].get<double>(),
+             j["features"].get<std::string>(), j["steps"].get<int64_t>(), opt.episodes, opt.seed);
   fmt::print("  true return {:.2f} ± {:.2f}; random {}, expert {}, normalised {}; {:.1f}s\n",
              j["mean_return"].get<double>(), j["std_return"].get<double>(), num("random_return"),
              num("expert_return"), num("normalized_return"), j["seconds"].get<double>());
@@ -73,7 +72,7 @@ void add_transfer_command(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--expert", t->expert, "expert model (default models/experts/ID/model.h5)");
   cmd->add_flag("--raw-scale", t->raw_scale,
-               "train on wᵀφ as learned (default: rescaled to mean |r| = 1 on the run's batch)");
+                "train on wᵀφ as learned (default: rescaled to mean |r| = 1 on the run's batch)");
   cmd->add_flag("--json", t->json_output, "one JSON object (last line of stdout)");
   cmd->add_flag("--quiet", t->quiet, "no progress line");
   cmd->callback([t] { run_transfer_command(*t); });

@@ -460,6 +460,7 @@ json run_cell(const ExperimentConfig& config, const fs::path& out, const Cell& c
     EvalSettings eval;
     eval.episodes = config.eval.episodes;
     eval.seed = block_seed(cell.seed) + config.eval.seed;
+    eval.gamma = cell_irl_config(config, cell).dqn.gamma;  // value error (Def. 2) at the run's γ
     const Dataset heldout = load_dataset(heldout_path(out, cell.env, cell.seed));
     auto expert = load_policy_file(config.expert_path(cell.env));
     const EvalResult r = evaluate(*sim, *policy, expert.get(), &heldout, eval);

@@ -86,24 +86,32 @@ TEST(ExperimentGrid, CommittedGridsParse) {
   EXPECT_FALSE(smoke.shared_settings().contains("transfer"));  // old output dirs stay reusable
 
   const ExperimentConfig rt = load_experiment(kRepo / "experiments/reward-transfer.toml");
-  EXPECT_EQ(expand_grid(rt).size(), 3u * 3u * 3u * 3u);
+  EXPECT_EQ(expand_grid(rt).size(), 3u * 2u * 3u * 3u);
   EXPECT_EQ(rt.transfer.rewards, (std::vector<std::string>{"learned", "random", "zero"}));
   EXPECT_EQ(rt.transfer.steps, 0);
   EXPECT_EQ(rt.transfer.episodes, 100);
 
+  // Variants expand in name order, seeds inside: all-iterations, no-constraint, noise, pi0-bc,
+  // pi0-uniform, thesis.
   const ExperimentConfig ab = load_experiment(kRepo / "experiments/loop-ablation.toml");
   const std::vector<Cell> ab_cells = expand_grid(ab);
-  EXPECT_EQ(ab_cells.size(), 3u * 2u * 5u * 3u);
+  EXPECT_EQ(ab_cells.size(), 3u * 2u * 3u * 6u);
   EXPECT_EQ(ab_cells[0].relative_dir(), fs::path("CartPole-v0/1/tril+dsfn@all-iterations/seed-0"));
-  const IrlConfig no_constraint = cell_irl_config(ab, ab_cells[5]);
-  ASSERT_EQ(ab_cells[10].variant, "thesis");
-  EXPECT_EQ(ab_cells[5].variant, "no-constraint");
-  EXPECT_DOUBLE_EQ(no_constraint.dqn.bcq_threshold, 0.0);
+  auto variant = [&](int k) { return cell_irl_config(ab, ab_cells[static_cast<std::size_t>(k)]); };
   const IrlConfig defaults;
-  EXPECT_DOUBLE_EQ(cell_irl_config(ab, ab_cells[10]).dqn.bcq_threshold, defaults.dqn.bcq_threshold);
-  const IrlConfig all = cell_irl_config(ab, ab_cells[0]);
-  EXPECT_DOUBLE_EQ(all.al.margin_tolerance, 0.0);
-  EXPECT_DOUBLE_EQ(all.al.accuracy_drop, 1.0);
+  EXPECT_EQ(variant(0).al.stop_rule, StopRule::kNone);
+  EXPECT_EQ(variant(0).al.max_iterations, 5);
+  ASSERT_EQ(ab_cells[3].variant, "no-constraint");
+  EXPECT_DOUBLE_EQ(variant(3).dqn.bcq_threshold, 0.0);
+  ASSERT_EQ(ab_cells[6].variant, "noise");
+  EXPECT_EQ(variant(6).al.stop_rule, defaults.al.stop_rule);
+  EXPECT_DOUBLE_EQ(variant(6).dqn.bcq_threshold, defaults.dqn.bcq_threshold);
+  EXPECT_EQ(variant(9).pi0, "bc");
+  EXPECT_EQ(variant(12).pi0, "uniform");
+  ASSERT_EQ(ab_cells[15].variant, "thesis");
+  EXPECT_EQ(variant(15).al.stop_rule, StopRule::kThesis);
+  EXPECT_EQ(variant(15).al.contrast, Contrast::kNone);
+  EXPECT_EQ(ab.transfer.rewards, (std::vector<std::string>{"learned"}));
   // The Figure 4.5.1 grid names the baselines; it parses once the pipeline knows every method.
   const json fig = load_toml_as_json(kRepo / "experiments/figure-4-5-1.toml");
   EXPECT_EQ(fig["envs"].size() * fig["sizes"].size() * fig["methods"].size() * fig["seeds"].size(),
@@ -331,11 +339,11 @@ TEST_F(SmokeGrid, EveryCellHasItsRunAndEvaluation) {
     const double r = e["mean_return"], lo = e["random_return"], hi = e["expert_return"];
     EXPECT_GT(hi, lo);
     EXPECT_NEAR(e["normalized_return"].get<double>(), (r - lo) / (hi - lo), 1e-12);
-    EXPECT_GE(e["top1"].get<double>(), 0.0);
-    EXPECT_LE(e["top1"].get<double>(), 1.0);
+    EXPECT_GE(e["test_top1"].get<double>(), 0.0);
+    EXPECT_LE(e["test_top1"].get<double>(), 1.0);
     // MountainCar has 3 actions: top-3 cannot tell policies apart, so it is null (not 1).
-    ASSERT_TRUE(e.contains("top3"));
-    EXPECT_TRUE(e["top3"].is_null());
+    ASSERT_TRUE(e.contains("test_top3"));
+    EXPECT_TRUE(e["test_top3"].is_null());
     EXPECT_TRUE(e["irl"]["validation_top3"].is_null());
   }
   // Demonstrations recorded once per (env, seed), with the largest size.
@@ -361,9 +369,10 @@ TEST_F(SmokeGrid, SummaryMatchesHandComputation) {
   std::istringstream csv(read_text_file(*out_ / "summary.csv"));
   std::string line;
   std::getline(csv, line);
-  EXPECT_EQ(line,
-            "env,n,method,cells,normalized_mean,normalized_se,return_mean,return_se,top1_mean,"
-            "top1_se,top3_mean,top3_se,variant,stop_reasons,mean_iterations,returned_pi0");
+  EXPECT_EQ(
+      line,
+      "env,n,method,cells,normalized_mean,normalized_se,return_mean,return_se,test_top1_mean,"
+      "test_top1_se,test_top3_mean,test_top3_se,variant,stop_reasons,mean_iterations,returned_pi0");
   int rows = 0;
   std::vector<std::string> order;
   while (std::getline(csv, line)) {
@@ -377,7 +386,7 @@ TEST_F(SmokeGrid, SummaryMatchesHandComputation) {
     ASSERT_EQ(std::stoi(f[3]), 2);
     ASSERT_EQ(cells.size(), 2u);
     int col = 4;
-    for (const char* key : {"normalized_return", "mean_return", "top1"}) {
+    for (const char* key : {"normalized_return", "mean_return", "test_top1"}) {
       const double a = cells[0][key], b = cells[1][key];
       const double mean = (a + b) / 2;
       // Two values: sample sd = |a − b| / √2, standard error = sd / √2 = |a − b| / 2.

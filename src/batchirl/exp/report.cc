@@ -242,8 +242,10 @@ std::vector<ReportRow> aggregate_runs(const fs::path& dir) {
     ++g.cells;
     add_value(e, "normalized_return", g.normalized, path);
     add_value(e, "mean_return", g.mean_return, path);
-    add_value(e, "top1", g.top1, path);
-    add_value(e, "top3", g.top3, path);
+    // Held-out expert episodes are the grid's test set: test_top<k> (cells written before the
+    // label existed say top<k>).
+    add_value(e, e.contains("test_top1") ? "test_top1" : "top1", g.top1, path);
+    add_value(e, e.contains("test_top3") ? "test_top3" : "top3", g.top3, path);
     add_irl(e, g, path);
     add_transfer(e, g, path);
   }
@@ -291,8 +293,9 @@ std::vector<ReportRow> aggregate_runs(const fs::path& dir) {
 std::string summary_csv(const std::vector<ReportRow>& rows) {
   const std::vector<std::string> kinds = transfer_kinds(rows);
   std::string csv =
-      "env,n,method,cells,normalized_mean,normalized_se,return_mean,return_se,top1_mean,top1_se,"
-      "top3_mean,top3_se,variant,stop_reasons,mean_iterations,returned_pi0";
+      "env,n,method,cells,normalized_mean,normalized_se,return_mean,return_se,test_top1_mean,test_"
+      "top1_se,"
+      "test_top3_mean,test_top3_se,variant,stop_reasons,mean_iterations,returned_pi0";
   for (const std::string& k : kinds) {
     csv += fmt::format(",transfer_{}_normalized_mean,transfer_{}_normalized_se", k, k);
   }

@@ -48,9 +48,9 @@ struct ReportRow {
 // else sorted.
 std::vector<ReportRow> aggregate_runs(const std::filesystem::path& dir);
 
-// env,n,method,cells,normalized_mean,normalized_se,return_mean,return_se,top1_mean,top1_se,
-// top3_mean,top3_se,variant,stop_reasons,mean_iterations,returned_pi0 and, for each transfer
-// reward kind any row has (learned, random, zero, in that order),
+// env,n,method,cells,normalized_mean,normalized_se,return_mean,return_se,test_top1_mean,test_top1_se,
+// test_top3_mean,test_top3_se,variant,stop_reasons,mean_iterations,returned_pi0 and, for each
+// transfer reward kind any row has (learned, random, zero, in that order),
 // transfer_<kind>_normalized_mean,transfer_<kind>_normalized_se — numbers in shortest
 // round-trip form, so two equal grids give equal files. Each mean and se is over the group's
 // cells that have a value (eval.json non-null: top-k with k ≥ |A| is null); a group where no cell

@@ -119,8 +119,8 @@ TEST_F(ReportDir, UndefinedTopKCellsAreLeftOut) {
   EXPECT_EQ(rows[1].top3.count, 1);
   EXPECT_DOUBLE_EQ(rows[1].top3.mean, 0.9);
   EXPECT_EQ(summary_csv(rows),
-            "env,n,method,cells,normalized_mean,normalized_se,return_mean,return_se,top1_mean,"
-            "top1_se,top3_mean,top3_se,variant,stop_reasons,mean_iterations,returned_pi0\n"
+            "env,n,method,cells,normalized_mean,normalized_se,return_mean,return_se,test_top1_mean,"
+            "test_top1_se,test_top3_mean,test_top3_se,variant,stop_reasons,mean_iterations,returned_pi0\n"
             "E-v0,1,m,2,0.5,0,1,0,0.5,0.25,,,,,,\n"
             "E-v0,2,m,2,0.5,0,1,0,0.5,0,0.9,0,,,,\n");
   // The figure draws normalised returns only: undefined top-k does not reach it.
@@ -182,8 +182,8 @@ TEST_F(ReportDir, LoopAndTransferColumns) {
   EXPECT_EQ(irl_v.returned_pi0, 0);
 
   EXPECT_EQ(summary_csv(rows),
-            "env,n,method,cells,normalized_mean,normalized_se,return_mean,return_se,top1_mean,"
-            "top1_se,top3_mean,top3_se,variant,stop_reasons,mean_iterations,returned_pi0,"
+            "env,n,method,cells,normalized_mean,normalized_se,return_mean,return_se,test_top1_mean,"
+            "test_top1_se,test_top3_mean,test_top3_se,variant,stop_reasons,mean_iterations,returned_pi0,"
             "transfer_learned_normalized_mean,transfer_learned_normalized_se,"
             "transfer_random_normalized_mean,transfer_random_normalized_se\n"
             "E-v0,1,irl,3,0.5,0,1,0,0.5,0,,,,margin:2;max_iterations:1,3,2,"
@@ -222,8 +222,8 @@ TEST_F(ReportDir, OldCellsWithoutIrlOrTransfer) {
   const std::vector<ReportRow> rows = aggregate_runs(dir_);
   ASSERT_EQ(rows.size(), 1u);
   EXPECT_EQ(summary_csv(rows),
-            "env,n,method,cells,normalized_mean,normalized_se,return_mean,return_se,top1_mean,"
-            "top1_se,top3_mean,top3_se,variant,stop_reasons,mean_iterations,returned_pi0\n"
+            "env,n,method,cells,normalized_mean,normalized_se,return_mean,return_se,test_top1_mean,"
+            "test_top1_se,test_top3_mean,test_top3_se,variant,stop_reasons,mean_iterations,returned_pi0\n"
             "E-v0,1,m,1,0.5,0,1,0,0.5,0,1,0,,,,\n");
 }
 

@@ -16,7 +16,8 @@ using nlohmann::json;
 namespace {
 
 // 1 / mean |wᵀφ(s,a)| over the (s, a) pairs of the run's dataset (1 if that mean is 0).
-double batch_reward_scale(const fs::path& run_dir, const FeatureMap& phi, const Eigen::VectorXd& w) {
+double batch_reward_scale(const fs::path& run_dir, const FeatureMap& phi,
+                          const Eigen::VectorXd& w) {
   const fs::path result_path = run_dir / "result.json";
   json result;
   try {

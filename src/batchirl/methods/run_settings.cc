@@ -25,6 +25,8 @@ void validate(const IrlConfig& c) {
   find_method(c.method);  // Error listing the registered methods
   require(c.train_fraction > 0 && c.train_fraction < 1, "train_fraction: must be in (0, 1), got {}",
           c.train_fraction);
+  require(c.test_fraction >= 0 && c.test_fraction < 1, "test_fraction: must be in [0, 1), got {}",
+          c.test_fraction);
   require(c.tril.lambda >= 0, "tril.lambda: must be >= 0, got {}", c.tril.lambda);
   // One discount per run: μ^π (DSFN or LSTD-μ), μ_E and the solver's Q must mean the same
   // horizon, or max-margin compares quantities of different problems.
