@@ -1,7 +1,9 @@
 // `batchirl demo`: the README's main job on a built-in default. From the committed CartPole-v0
-// expert it records 10 demonstration episodes, then runs behaviour cloning, TRIL and TRIL+DSFN
-// on them with no simulator access, and finally evaluates every policy in the simulator next to
-// the expert and a random policy, printing one table (also written as results.json / .csv).
+// expert it records 10 demonstration episodes, then runs behaviour cloning, TRIL, TRIL+DSFN,
+// LSTD-μ and SCIRL on them with no simulator access, evaluates every policy in the simulator next
+// to the expert and a random policy, and transfers every learned reward (an online DQN trained on
+// it alone, scored on the true return) beside the random-w and zero-reward controls, printing one
+// table (also written as results.json / .csv).
 #include <fmt/format.h>
 
 #include <chrono>
@@ -19,6 +21,9 @@
 #include "batchirl/eval/collect.h"
 #include "batchirl/eval/evaluate.h"
 #include "batchirl/exp/irl_pipeline.h"
+#include "batchirl/exp/transfer.h"
+#include "batchirl/methods/run_reward.h"
+#include "batchirl/rl/expert_preset.h"
 
 namespace batchirl::cli {
 namespace {
@@ -33,12 +38,16 @@ struct DemoOptions {
   int episodes = 10;
   int eval_episodes = 100;
   uint64_t seed = 0;
+  bool transfer = true;
+  int64_t transfer_steps = 0;  // 0 = the env's expert preset
 };
 
 struct Row {
   std::string name;
   EvalResult eval;
   double seconds = 0;
+  std::optional<double> transfer;  // normalised true return of the reward's transfer
+  std::string note;                // what produced the row when it is not obvious
 };
 
 void run_demo(const DemoOptions& opt) {
@@ -80,7 +89,23 @@ void run_demo(const DemoOptions& opt) {
   rows.push_back({"expert", evaluate(*env, *expert, expert.get(), &split.validation, eval), 0});
   const RandomPolicy random(spec.obs_dim, spec.num_actions);
   rows.push_back({"random", evaluate(*env, random, expert.get(), &split.validation, eval), 0});
-  for (const std::string m : {"bc", "tril", "tril+dsfn"}) {
+  // The learned reward's transfer (and the controls'): normalised true return, or none.
+  auto transfer = [&](const fs::path& run, const std::string& kind) -> std::optional<double> {
+    TransferRunOptions o;
+    o.env_id = spec.id;
+    o.run_dir = run;
+    o.reward = kind;
+    o.dqn = rl::expert_preset(spec.id);
+    if (opt.transfer_steps > 0) o.dqn.max_steps = opt.transfer_steps;
+    o.dqn.quiet = true;
+    o.episodes = opt.eval_episodes;
+    o.seed = opt.seed + 20000;
+    o.expert = expert_path.string();
+    const json j = run_transfer(o);
+    return j["normalized_return"].is_null() ? std::nullopt
+                                            : std::optional(j["normalized_return"].get<double>());
+  };
+  for (const std::string m : {"bc", "tril", "tril+dsfn", "lstd-mu", "scirl"}) {
     IrlConfig c = base;
     c.method = m;
     c.quiet = true;  // each run's log is in its run directory
@@ -89,16 +114,38 @@ void run_demo(const DemoOptions& opt) {
     std::fflush(stdout);
     IrlRunSummary s = run_irl(data, data_path.string(), c, run);
     auto policy = load_run_policy(run);
-    rows.push_back({m, evaluate(*env, *policy, expert.get(), &split.validation, eval), s.seconds});
+    Row row{m, evaluate(*env, *policy, expert.get(), &split.validation, eval), s.seconds};
+    if (s.iterations == 0 && (m == "tril+dsfn" || m == "lstd-mu")) row.note = "pi0 returned";
+    if (opt.transfer && method_learns_reward(m)) {
+      fmt::print("  transferring its reward ...\n");
+      std::fflush(stdout);
+      row.transfer = transfer(run, "learned");
+    }
+    rows.push_back(row);
+  }
+  if (opt.transfer) {
+    // Controls on TRIL+DSFN's φ: how much of a transfer is the task rather than the reward.
+    const fs::path run = fs::path(opt.out) / "tril+dsfn";
+    for (const std::string kind : {"random", "zero"}) {
+      fmt::print("control: {} reward ...\n", kind);
+      std::fflush(stdout);
+      Row row{kind == "random" ? "random-w" : "zero-r",
+              {},
+              0,
+              transfer(run, kind),
+              kind == "random" ? "control: random unit w, TRIL's φ" : "control: constant reward"};
+      rows.push_back(row);
+    }
   }
 
   fmt::print("\n{} — {} demonstration episodes, {} evaluation episodes (seed {})\n", spec.id,
              opt.episodes, opt.eval_episodes, eval.seed);
-  fmt::print("{:<10} {:>17} {:>11} {:>9} {:>9} {:>8}\n", "method", "return", "normalised",
-             "val top-1", "val top-3", "time");
+  fmt::print("{:<10} {:>17} {:>11} {:>9} {:>9} {:>9} {:>8}  {}\n", "method", "return", "normalised",
+             "val top-1", "val top-3", "transfer", "time", "note");
   json results = json::array();
   std::string csv =
-      "method,mean_return,std_return,normalized_return,validation_top1,validation_top3,seconds\n";
+      "method,mean_return,std_return,normalized_return,validation_top1,validation_top3,"
+      "transfer_normalized_return,seconds,note\n";
   // Top-k where k ≥ |A| (or without held-out data) is n/a in the table, null in results.json
   // and an empty field in results.csv.
   auto shown = [](const std::optional<double>& x) {
@@ -109,21 +156,34 @@ void run_demo(const DemoOptions& opt) {
     return x ? fmt::format("{}", *x) : std::string();
   };
   for (const Row& r : rows) {
+    if (r.name == "random-w" || r.name == "zero-r") {
+      // A control row has no policy of its own, only a transfer.
+      fmt::print("{:<10} {:>17} {:>11} {:>9} {:>9} {:>9} {:>8}  {}\n", r.name, "", "", "", "",
+                 shown(r.transfer), "", r.note);
+      results.push_back({{"method", r.name},
+                         {"transfer_normalized_return", json_value(r.transfer)},
+                         {"note", r.note}});
+      csv += fmt::format("{},,,,,,{},,{}\n", r.name, csv_value(r.transfer), r.note);
+      continue;
+    }
     const ReturnStats& ret = r.eval.policy;
     // The demo's table shows 0 where the expert does not beat random (eval and the grid: null).
     const double norm = r.eval.normalized_return.value_or(0.0);
     const std::optional<double> top1 = r.eval.top(1), top3 = r.eval.top(3);
-    fmt::print("{:<10} {:>8.2f} ± {:<6.2f} {:>11.3f} {:>9} {:>9} {:>7.1f}s\n", r.name, ret.mean,
-               ret.std, norm, shown(top1), shown(top3), r.seconds);
+    fmt::print("{:<10} {:>8.2f} ± {:<6.2f} {:>11.3f} {:>9} {:>9} {:>9} {:>7.1f}s  {}\n", r.name,
+               ret.mean, ret.std, norm, shown(top1), shown(top3), shown(r.transfer), r.seconds,
+               r.note);
     results.push_back({{"method", r.name},
                        {"mean_return", ret.mean},
                        {"std_return", ret.std},
                        {"normalized_return", norm},
                        {"validation_top1", json_value(top1)},
                        {"validation_top3", json_value(top3)},
-                       {"seconds", r.seconds}});
-    csv += fmt::format("{},{},{},{},{},{},{}\n", r.name, ret.mean, ret.std, norm, csv_value(top1),
-                       csv_value(top3), r.seconds);
+                       {"transfer_normalized_return", json_value(r.transfer)},
+                       {"seconds", r.seconds},
+                       {"note", r.note}});
+    csv += fmt::format("{},{},{},{},{},{},{},{},{}\n", r.name, ret.mean, ret.std, norm,
+                       csv_value(top1), csv_value(top3), csv_value(r.transfer), r.seconds, r.note);
   }
   write_text_atomically(fs::path(opt.out) / "results.json",
                         json{{"env", spec.id},
@@ -135,8 +195,9 @@ void run_demo(const DemoOptions& opt) {
   write_text_atomically(fs::path(opt.out) / "results.csv", csv);
   fmt::print(
       "val top-1/top-3: action match on the {} validation episodes (seen by early stopping and "
-      "policy selection, not by training); results in {} "
-      "({:.0f}s)\n",
+      "policy selection, not by training); transfer: normalised true return of an online DQN "
+      "trained in the simulator on the method's learned reward alone (rescaled to mean |r| = 1 on "
+      "the batch); results in {} ({:.0f}s)\n",
       split.validation.num_episodes(), opt.out,
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
 }
@@ -146,7 +207,9 @@ void run_demo(const DemoOptions& opt) {
 void add_demo_command(CLI::App& app) {
   auto opt = std::make_shared<DemoOptions>();
   CLI::App* demo = app.add_subcommand(
-      "demo", "Main job: expert demos -> BC, TRIL, TRIL+DSFN (batch) -> simulator evaluation");
+      "demo",
+      "Main job: expert demos -> BC, TRIL, TRIL+DSFN, LSTD-mu, SCIRL (batch) -> simulator "
+      "evaluation and reward transfer");
   demo->add_option("--env", opt->env_id, "Gymnasium id")->capture_default_str();
   demo->add_option("--expert", opt->expert, "expert model (default models/experts/ID/model.h5)");
   demo->add_option("--config", opt->config, "IRL settings (TOML)");
@@ -158,6 +221,10 @@ void add_demo_command(CLI::App& app) {
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
   demo->add_option("--seed", opt->seed, "seed")->capture_default_str();
+  demo->add_flag("!--no-transfer", opt->transfer, "skip the reward-transfer column");
+  demo->add_option("--transfer-steps", opt->transfer_steps,
+                   "online DQN steps per transfer (default: the env's expert preset)")
+      ->check(CLI::NonNegativeNumber);
   demo->callback([opt] { run_demo(*opt); });
 }
 
