@@ -95,22 +95,22 @@ TEST(ExperimentGrid, CommittedGridsParse) {
   // pi0-uniform, thesis.
   const ExperimentConfig ab = load_experiment(kRepo / "experiments/loop-ablation.toml");
   const std::vector<Cell> ab_cells = expand_grid(ab);
-  EXPECT_EQ(ab_cells.size(), 3u * 2u * 3u * 6u);
+  EXPECT_EQ(ab_cells.size(), 3u * 2u * 2u * 6u);
   EXPECT_EQ(ab_cells[0].relative_dir(), fs::path("CartPole-v0/1/tril+dsfn@all-iterations/seed-0"));
   auto variant = [&](int k) { return cell_irl_config(ab, ab_cells[static_cast<std::size_t>(k)]); };
   const IrlConfig defaults;
   EXPECT_EQ(variant(0).al.stop_rule, StopRule::kNone);
   EXPECT_EQ(variant(0).al.max_iterations, 5);
-  ASSERT_EQ(ab_cells[3].variant, "no-constraint");
-  EXPECT_DOUBLE_EQ(variant(3).dqn.bcq_threshold, 0.0);
-  ASSERT_EQ(ab_cells[6].variant, "noise");
-  EXPECT_EQ(variant(6).al.stop_rule, defaults.al.stop_rule);
-  EXPECT_DOUBLE_EQ(variant(6).dqn.bcq_threshold, defaults.dqn.bcq_threshold);
-  EXPECT_EQ(variant(9).pi0, "bc");
-  EXPECT_EQ(variant(12).pi0, "uniform");
-  ASSERT_EQ(ab_cells[15].variant, "thesis");
-  EXPECT_EQ(variant(15).al.stop_rule, StopRule::kThesis);
-  EXPECT_EQ(variant(15).al.contrast, Contrast::kNone);
+  ASSERT_EQ(ab_cells[2].variant, "no-constraint");
+  EXPECT_DOUBLE_EQ(variant(2).dqn.bcq_threshold, 0.0);
+  ASSERT_EQ(ab_cells[4].variant, "noise");
+  EXPECT_EQ(variant(4).al.stop_rule, defaults.al.stop_rule);
+  EXPECT_DOUBLE_EQ(variant(4).dqn.bcq_threshold, defaults.dqn.bcq_threshold);
+  EXPECT_EQ(variant(6).pi0, "bc");
+  EXPECT_EQ(variant(8).pi0, "uniform");
+  ASSERT_EQ(ab_cells[10].variant, "thesis");
+  EXPECT_EQ(variant(10).al.stop_rule, StopRule::kThesis);
+  EXPECT_EQ(variant(10).al.contrast, Contrast::kNone);
   EXPECT_EQ(ab.transfer.rewards, (std::vector<std::string>{"learned"}));
   // The Figure 4.5.1 grid names the baselines; it parses once the pipeline knows every method.
   const json fig = load_toml_as_json(kRepo / "experiments/figure-4-5-1.toml");
