@@ -86,9 +86,11 @@ void run_demo(const DemoOptions& opt) {
   eval.episodes = opt.eval_episodes;
   eval.seed = opt.seed + 10000;  // evaluation starts differ from the demonstrations'
   std::vector<Row> rows;
-  rows.push_back({"expert", evaluate(*env, *expert, expert.get(), &split.validation, eval), 0});
+  rows.push_back(
+      {"expert", evaluate(*env, *expert, expert.get(), &split.validation, eval), 0, {}, {}});
   const RandomPolicy random(spec.obs_dim, spec.num_actions);
-  rows.push_back({"random", evaluate(*env, random, expert.get(), &split.validation, eval), 0});
+  rows.push_back(
+      {"random", evaluate(*env, random, expert.get(), &split.validation, eval), 0, {}, {}});
   // The learned reward's transfer (and the controls'): normalised true return, or none.
   auto transfer = [&](const fs::path& run, const std::string& kind) -> std::optional<double> {
     TransferRunOptions o;
@@ -114,7 +116,7 @@ void run_demo(const DemoOptions& opt) {
     std::fflush(stdout);
     IrlRunSummary s = run_irl(data, data_path.string(), c, run);
     auto policy = load_run_policy(run);
-    Row row{m, evaluate(*env, *policy, expert.get(), &split.validation, eval), s.seconds};
+    Row row{m, evaluate(*env, *policy, expert.get(), &split.validation, eval), s.seconds, {}, {}};
     if (s.iterations == 0 && (m == "tril+dsfn" || m == "lstd-mu")) row.note = "pi0 returned";
     if (opt.transfer && method_learns_reward(m)) {
       fmt::print("  transferring its reward ...\n");
