@@ -372,14 +372,15 @@ TEST_F(SmokeGrid, SummaryMatchesHandComputation) {
   EXPECT_EQ(
       line,
       "env,n,method,cells,normalized_mean,normalized_se,return_mean,return_se,test_top1_mean,"
-      "test_top1_se,test_top3_mean,test_top3_se,variant,stop_reasons,mean_iterations,returned_pi0");
+      "test_top1_se,test_top3_mean,test_top3_se,variant,stop_reasons,mean_iterations,returned_pi0,"
+      "value_error_mean,value_error_se");
   int rows = 0;
   std::vector<std::string> order;
   while (std::getline(csv, line)) {
     std::vector<std::string> f;
     std::stringstream ss(line + ",");  // so that an empty last field is read
     for (std::string x; std::getline(ss, x, ',');) f.push_back(x);
-    ASSERT_EQ(f.size(), 16u) << line;
+    ASSERT_EQ(f.size(), 18u) << line;
     EXPECT_EQ(f[0], "MountainCar-v0");
     order.push_back(f[1] + " " + f[2]);
     const auto& cells = groups.at({std::stoi(f[1]), f[2]});
@@ -394,6 +395,12 @@ TEST_F(SmokeGrid, SummaryMatchesHandComputation) {
       EXPECT_NEAR(std::stod(f[col]), mean, 1e-12 * (1 + std::abs(mean))) << key << ": " << line;
       EXPECT_NEAR(std::stod(f[col + 1]), se, 1e-12 * (1 + se)) << key << ": " << line;
       col += 2;
+    }
+    // Value error (Definition 2), the last two columns.
+    {
+      const double a = cells[0]["value_error"], b = cells[1]["value_error"];
+      EXPECT_NEAR(std::stod(f[16]), (a + b) / 2, 1e-12 * (1 + std::abs(a + b))) << line;
+      EXPECT_NEAR(std::stod(f[17]), std::abs(a - b) / 2, 1e-12 * (1 + std::abs(a - b))) << line;
     }
     // Top-3 is undefined in every MountainCar cell: empty fields.
     EXPECT_EQ(f[10], "") << line;
@@ -562,11 +569,12 @@ TEST(ExperimentCli, TransferAndVariantsEndToEnd) {
   EXPECT_NE(csv.find(",variant,stop_reasons,mean_iterations,returned_pi0,"
                      "transfer_learned_normalized_mean,transfer_learned_normalized_se,"
                      "transfer_random_normalized_mean,transfer_random_normalized_se,"
-                     "transfer_zero_normalized_mean,transfer_zero_normalized_se\n"),
+                     "transfer_zero_normalized_mean,transfer_zero_normalized_se,"
+                     "value_error_mean,value_error_se\n"),
             std::string::npos)
       << csv;
   EXPECT_NE(csv.find(",loop,max_iterations:1,1,"), std::string::npos) << csv;
-  EXPECT_NE(csv.find(",thesis,n/a:1,,,,,,,,\n"), std::string::npos) << csv;  // bc@thesis
+  EXPECT_NE(csv.find(",thesis,n/a:1,,,,,,,,,0,0\n"), std::string::npos) << csv;  // bc@thesis
   const std::string md = read_text_file(out / "summary.md");
   EXPECT_NE(md.find("| variant |"), std::string::npos) << md;
   EXPECT_NE(md.find("transfer zero"), std::string::npos) << md;

@@ -32,7 +32,7 @@ void add_value(const json& e, const char* key, std::vector<double>& out, const f
 }
 
 struct CellValues {
-  std::vector<double> normalized, mean_return, top1, top3;
+  std::vector<double> normalized, mean_return, top1, top3, value_error;
   int cells = 0;
   std::map<std::string, int> stop_reasons;
   std::vector<double> iterations;  // loop cells only
@@ -248,6 +248,8 @@ std::vector<ReportRow> aggregate_runs(const fs::path& dir) {
     add_value(e, e.contains("test_top3") ? "test_top3" : "top3", g.top3, path);
     add_irl(e, g, path);
     add_transfer(e, g, path);
+    // Value error (Definition 2) at the run's γ; cells written before it existed have none.
+    if (e.contains("value_error")) add_value(e, "value_error", g.value_error, path);
   }
 
   std::vector<ReportRow> rows;
@@ -263,6 +265,7 @@ std::vector<ReportRow> aggregate_runs(const fs::path& dir) {
     r.loop_cells = static_cast<int>(g.iterations.size());
     r.iterations = mean_se(g.iterations);
     r.returned_pi0 = g.returned_pi0;
+    r.value_error = mean_se(g.value_error);
     for (const auto& [kind, values] : g.transfer_normalized) {
       r.transfer_normalized[kind] = mean_se(values);
     }
@@ -299,7 +302,7 @@ std::string summary_csv(const std::vector<ReportRow>& rows) {
   for (const std::string& k : kinds) {
     csv += fmt::format(",transfer_{}_normalized_mean,transfer_{}_normalized_se", k, k);
   }
-  csv += "\n";
+  csv += ",value_error_mean,value_error_se\n";
   for (const ReportRow& r : rows) {
     csv += fmt::format("{},{},{},{},{},{},{},{}", csv_field(r.env), r.n, csv_field(r.method),
                        r.cells, mean_se_fields(r.normalized), mean_se_fields(r.mean_return),
@@ -312,7 +315,7 @@ std::string summary_csv(const std::vector<ReportRow>& rows) {
       csv += ',';
       csv += it == r.transfer_normalized.end() ? std::string(",") : mean_se_fields(it->second);
     }
-    csv += "\n";
+    csv += "," + mean_se_fields(r.value_error) + "\n";
   }
   return csv;
 }

@@ -38,6 +38,8 @@ struct ReportRow {
   // Reward transfer's normalised return per reward kind (eval.json "transfer"); cells without
   // transfer, or with a null value, are left out of that kind's mean.
   std::map<std::string, MeanSe> transfer_normalized;
+  // Value error (thesis Definition 2): |discounted true return of the expert − of the policy|.
+  MeanSe value_error;
 
   // "method" or "method@variant": the figure's line and the tables' label.
   std::string series() const { return variant.empty() ? method : method + "@" + variant; }
@@ -51,7 +53,8 @@ std::vector<ReportRow> aggregate_runs(const std::filesystem::path& dir);
 // env,n,method,cells,normalized_mean,normalized_se,return_mean,return_se,test_top1_mean,test_top1_se,
 // test_top3_mean,test_top3_se,variant,stop_reasons,mean_iterations,returned_pi0 and, for each
 // transfer reward kind any row has (learned, random, zero, in that order),
-// transfer_<kind>_normalized_mean,transfer_<kind>_normalized_se — numbers in shortest
+// transfer_<kind>_normalized_mean,transfer_<kind>_normalized_se, then value_error_mean,
+// value_error_se — numbers in shortest
 // round-trip form, so two equal grids give equal files. Each mean and se is over the group's
 // cells that have a value (eval.json non-null: top-k with k ≥ |A| is null); a group where no cell
 // has one gets two empty fields (a missing value to CSV readers: pandas NaN, R NA), never "nan"

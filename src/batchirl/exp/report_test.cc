@@ -118,11 +118,13 @@ TEST_F(ReportDir, UndefinedTopKCellsAreLeftOut) {
   EXPECT_DOUBLE_EQ(rows[1].top1.mean, 0.5);
   EXPECT_EQ(rows[1].top3.count, 1);
   EXPECT_DOUBLE_EQ(rows[1].top3.mean, 0.9);
-  EXPECT_EQ(summary_csv(rows),
-            "env,n,method,cells,normalized_mean,normalized_se,return_mean,return_se,test_top1_mean,"
-            "test_top1_se,test_top3_mean,test_top3_se,variant,stop_reasons,mean_iterations,returned_pi0\n"
-            "E-v0,1,m,2,0.5,0,1,0,0.5,0.25,,,,,,\n"
-            "E-v0,2,m,2,0.5,0,1,0,0.5,0,0.9,0,,,,\n");
+  EXPECT_EQ(
+      summary_csv(rows),
+      "env,n,method,cells,normalized_mean,normalized_se,return_mean,return_se,test_top1_mean,"
+      "test_top1_se,test_top3_mean,test_top3_se,variant,stop_reasons,mean_iterations,returned_pi0,"
+      "value_error_mean,value_error_se\n"
+      "E-v0,1,m,2,0.5,0,1,0,0.5,0.25,,,,,,,,\n"
+      "E-v0,2,m,2,0.5,0,1,0,0.5,0,0.9,0,,,,,,\n");
   // The figure draws normalised returns only: undefined top-k does not reach it.
   const std::string gp = figure_script(rows, "f.png", "f.svg", "T");
   EXPECT_NE(gp.find("$d_0_0 << EOD\n1 0.5 0\n2 0.5 0\nEOD"), std::string::npos) << gp;
@@ -181,15 +183,17 @@ TEST_F(ReportDir, LoopAndTransferColumns) {
   EXPECT_TRUE(bc.transfer_normalized.empty());
   EXPECT_EQ(irl_v.returned_pi0, 0);
 
-  EXPECT_EQ(summary_csv(rows),
-            "env,n,method,cells,normalized_mean,normalized_se,return_mean,return_se,test_top1_mean,"
-            "test_top1_se,test_top3_mean,test_top3_se,variant,stop_reasons,mean_iterations,returned_pi0,"
-            "transfer_learned_normalized_mean,transfer_learned_normalized_se,"
-            "transfer_random_normalized_mean,transfer_random_normalized_se\n"
-            "E-v0,1,irl,3,0.5,0,1,0,0.5,0,,,,margin:2;max_iterations:1,3,2,"
-            "0.30000000000000004,0.1,0.1,0\n"
-            "E-v0,1,irl,1,0.5,0,1,0,0.5,0,,,v,max_iterations:1,2,0,0.9,0,,\n"
-            "E-v0,1,bc,2,0.5,0,1,0,0.5,0,,,,n/a:2,,,,,,\n");
+  EXPECT_EQ(
+      summary_csv(rows),
+      "env,n,method,cells,normalized_mean,normalized_se,return_mean,return_se,test_top1_mean,"
+      "test_top1_se,test_top3_mean,test_top3_se,variant,stop_reasons,mean_iterations,returned_pi0,"
+      "transfer_learned_normalized_mean,transfer_learned_normalized_se,"
+      "transfer_random_normalized_mean,transfer_random_normalized_se,value_error_mean,"
+      "value_error_se\n"
+      "E-v0,1,irl,3,0.5,0,1,0,0.5,0,,,,margin:2;max_iterations:1,3,2,"
+      "0.30000000000000004,0.1,0.1,0,,\n"
+      "E-v0,1,irl,1,0.5,0,1,0,0.5,0,,,v,max_iterations:1,2,0,0.9,0,,,,\n"
+      "E-v0,1,bc,2,0.5,0,1,0,0.5,0,,,,n/a:2,,,,,,,,\n");
 
   std::string md = summary_markdown(rows, "T");
   EXPECT_NE(md.find("| env | n | method | variant | cells | normalised return | top-1 | top-3 | "
@@ -221,10 +225,12 @@ TEST_F(ReportDir, OldCellsWithoutIrlOrTransfer) {
   cell("E-v0/1/m/seed-0", "E-v0", 1, "m", 0.5, 1, 0.5);
   const std::vector<ReportRow> rows = aggregate_runs(dir_);
   ASSERT_EQ(rows.size(), 1u);
-  EXPECT_EQ(summary_csv(rows),
-            "env,n,method,cells,normalized_mean,normalized_se,return_mean,return_se,test_top1_mean,"
-            "test_top1_se,test_top3_mean,test_top3_se,variant,stop_reasons,mean_iterations,returned_pi0\n"
-            "E-v0,1,m,1,0.5,0,1,0,0.5,0,1,0,,,,\n");
+  EXPECT_EQ(
+      summary_csv(rows),
+      "env,n,method,cells,normalized_mean,normalized_se,return_mean,return_se,test_top1_mean,"
+      "test_top1_se,test_top3_mean,test_top3_se,variant,stop_reasons,mean_iterations,returned_pi0,"
+      "value_error_mean,value_error_se\n"
+      "E-v0,1,m,1,0.5,0,1,0,0.5,0,1,0,,,,,,\n");
 }
 
 TEST_F(ReportDir, BrokenEvalJsonIsAnError) {
