@@ -90,7 +90,7 @@ $d_2_5 << EOD
 10 1.0059875961154872 0.0045710617401055744
 EOD
 set terminal pngcairo size 1560,500 enhanced font 'DejaVu Sans,11'
-set output '/work/runs/loop-ablation/figure.png'
+set output 'figure.png'
 set multiplot layout 1,3 title 'Normalised return vs demonstration episodes (mean ± 1 s.e. over seeds)' font ',15'
 set logscale x 10
 set grid xtics ytics lc rgb '#dddddd'
@@ -132,7 +132,7 @@ plot 1 with lines dt 2 lc rgb '#888888' title 'expert', 0 with lines dt 3 lc rgb
 unset multiplot
 set output
 set terminal svg size 1560,500 enhanced font 'DejaVu Sans,11' background 'white'
-set output '/work/runs/loop-ablation/figure.svg'
+set output 'figure.svg'
 set multiplot layout 1,3 title 'Normalised return vs demonstration episodes (mean ± 1 s.e. over seeds)' font ',15'
 set logscale x 10
 set grid xtics ytics lc rgb '#dddddd'

@@ -45,7 +45,7 @@ $d_2_2 << EOD
 10 -0.00036046344182391696 0.0023738010499122376
 EOD
 set terminal pngcairo size 1560,500 enhanced font 'DejaVu Sans,11'
-set output '/work/runs/reward-transfer/figure.png'
+set output 'figure.png'
 set multiplot layout 1,3 title 'Normalised return vs demonstration episodes (mean ± 1 s.e. over seeds)' font ',15'
 set logscale x 10
 set grid xtics ytics lc rgb '#dddddd'
@@ -78,7 +78,7 @@ plot 1 with lines dt 2 lc rgb '#888888' title 'expert', 0 with lines dt 3 lc rgb
 unset multiplot
 set output
 set terminal svg size 1560,500 enhanced font 'DejaVu Sans,11' background 'white'
-set output '/work/runs/reward-transfer/figure.svg'
+set output 'figure.svg'
 set multiplot layout 1,3 title 'Normalised return vs demonstration episodes (mean ± 1 s.e. over seeds)' font ',15'
 set logscale x 10
 set grid xtics ytics lc rgb '#dddddd'

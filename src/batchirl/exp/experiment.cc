@@ -495,7 +495,8 @@ json run_cell(const ExperimentConfig& config, const fs::path& out, const Cell& c
                   {"n", cell.n},
                   {"method", cell.method},
                   {"seed", cell.seed},
-                  {"demos", demo_file.string()},
+                  // Relative to the grid directory, so that results carry no machine paths.
+                  {"demos", demo_file.lexically_relative(out).string()},
                   {"demo_episodes", data.num_episodes()},
                   {"demo_transitions", data.num_transitions()},
                   {"eval_episodes", eval.episodes},

@@ -339,6 +339,8 @@ TEST_F(SmokeGrid, EveryCellHasItsRunAndEvaluation) {
     const double r = e["mean_return"], lo = e["random_return"], hi = e["expert_return"];
     EXPECT_GT(hi, lo);
     EXPECT_NEAR(e["normalized_return"].get<double>(), (r - lo) / (hi - lo), 1e-12);
+    // Paths in results are relative to the grid directory (no machine paths).
+    EXPECT_EQ(e["demos"].get<std::string>().rfind("demos/", 0), 0u) << e["demos"];
     EXPECT_GE(e["test_top1"].get<double>(), 0.0);
     EXPECT_LE(e["test_top1"].get<double>(), 1.0);
     // MountainCar has 3 actions: top-3 cannot tell policies apart, so it is null (not 1).

@@ -500,8 +500,10 @@ ReportResult write_report(const fs::path& dir) {
   png_tmp += tag;
   svg_tmp += tag;
   const fs::path script = dir / "figure.gp";
-  write_text_atomically(script, figure_script(result.rows, png, svg, kFigureTitle));
-  // The committed script names the final files; the run uses the temporary ones.
+  // The kept script names the final files beside it (run it from the grid directory), so that it
+  // carries no machine paths; the run uses the temporary ones.
+  write_text_atomically(script,
+                        figure_script(result.rows, png.filename(), svg.filename(), kFigureTitle));
   const std::string run_text = figure_script(result.rows, png_tmp, svg_tmp, kFigureTitle);
   fs::path run_script = script;
   run_script += tag;
