@@ -2,7 +2,6 @@
 
 #include <chrono>
 
-#include "batchirl/core/atomic_file.h"
 #include "batchirl/core/error.h"
 #include "batchirl/data/io.h"
 #include "batchirl/env/env.h"
@@ -16,24 +15,16 @@ using nlohmann::json;
 namespace {
 
 // 1 / mean |wᵀφ(s,a)| over the (s, a) pairs of the run's dataset (1 if that mean is 0).
-double batch_reward_scale(const fs::path& run_dir, const FeatureMap& phi,
+double batch_reward_scale(const RunReward& rr, const fs::path& run_dir, const FeatureMap& phi,
                           const Eigen::VectorXd& w) {
-  const fs::path result_path = run_dir / "result.json";
-  json result;
-  try {
-    result = json::parse(read_text_file(result_path));
-  } catch (const json::exception& e) {
-    fail("{}: not valid JSON: {}", result_path.string(), e.what());
-  }
-  require(result.contains("data") && result["data"].is_string(),
-          "{}: data: missing (the reward's scale is measured on the run's batch)",
-          result_path.string());
-  const fs::path data_path = result["data"].get<std::string>();
-  require(fs::exists(data_path),
+  const std::string result_path = (run_dir / "result.json").string();
+  require(!rr.data.empty(), "{}: data: missing (the reward's scale is measured on the run's batch)",
+          result_path);
+  require(fs::exists(rr.data),
           "{}: data: {} is gone; the reward's scale is measured on the run's batch (pass it back, "
           "or turn the normalisation off)",
-          result_path.string(), data_path.string());
-  const Dataset data = load_dataset(data_path);
+          result_path, rr.data);
+  const Dataset data = load_dataset(rr.data);
   RowMatrixD f;
   phi.features(data.observations, data.actions, f);
   const double mean_abs = (f * w).cwiseAbs().mean();
@@ -60,7 +51,7 @@ json run_transfer(const TransferRunOptions& o) {
   }
 
   double scale = 1.0;
-  if (o.normalize_scale && o.reward != "zero") scale = batch_reward_scale(o.run_dir, *phi, w);
+  if (o.normalize_scale && o.reward != "zero") scale = batch_reward_scale(rr, o.run_dir, *phi, w);
   w *= scale;
 
   const std::string expert_path =

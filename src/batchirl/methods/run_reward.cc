@@ -48,6 +48,9 @@ RunReward load_run_reward(const fs::path& run_dir, const std::string& env_id) {
           config.method);
   const json result = read_json(run_dir / "result.json", run);
   out.env_id = result.value("env_id", "");
+  out.data = result.contains("data") && result["data"].is_string()
+                 ? result["data"].get<std::string>()
+                 : std::string();
   require(env_id.empty() || out.env_id.empty() || out.env_id == env_id,
           "run {}: trained on {} data, not {}", run, out.env_id, env_id);
   if (out.env_id.empty()) out.env_id = env_id;
@@ -55,8 +58,8 @@ RunReward load_run_reward(const fs::path& run_dir, const std::string& env_id) {
   // φ, as the method built it.
   const std::string where = (run_dir / "config.toml").string();
   if (config.method == kTrilDsfnMethod) {
-    out.phi = std::make_shared<il::TrilFeatures>(il::load_tril(run_dir / "tril.h5"),
-                                                 config.features);
+    out.phi =
+        std::make_shared<il::TrilFeatures>(il::load_tril(run_dir / "tril.h5"), config.features);
   } else if (config.baseline.features == "tril") {
     const std::string file = config.baseline.pi0 == "bc" ? "tril_features.h5" : "tril.h5";
     // The baselines' own loader, as their policy files name this φ.
@@ -65,8 +68,8 @@ RunReward load_run_reward(const fs::path& run_dir, const std::string& env_id) {
         where);
   } else {
     require(!out.env_id.empty(), "run {}: result.json names no env_id for the basis", run);
-    out.phi = std::make_shared<irl::BasisFeatureMap>(
-        irl::basis_recipe_for_env(out.env_id, config.seed));
+    out.phi =
+        std::make_shared<irl::BasisFeatureMap>(irl::basis_recipe_for_env(out.env_id, config.seed));
   }
 
   // w, which must be for this φ.

@@ -15,9 +15,10 @@
 namespace batchirl {
 
 struct RunReward {
-  std::string method;   // config.toml's method
-  std::string env_id;   // result.json's env_id (the dataset's)
-  uint64_t seed = 0;    // the run's seed
+  std::string method;  // config.toml's method
+  std::string env_id;  // result.json's env_id (the dataset's)
+  uint64_t seed = 0;   // the run's seed
+  std::string data;    // result.json's data: the dataset the run learned from ("" if unnamed)
   std::shared_ptr<const FeatureMap> phi;
   Eigen::VectorXd w;
 };

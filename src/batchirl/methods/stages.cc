@@ -124,16 +124,10 @@ std::vector<BatchAlProblem::ContrastMu> contrast_stage(
 namespace {
 
 // Greedy actions (lowest index on ties) of a policy on the rows of obs.
-std::vector<int> greedy_actions(const Policy& p, const RowMatrixF& obs) {
-  RowMatrixF probs;
-  p.probabilities(obs, probs);
-  std::vector<int> a(static_cast<std::size_t>(obs.rows()));
-  for (Eigen::Index i = 0; i < obs.rows(); ++i) {
-    Eigen::Index best;
-    probs.row(i).maxCoeff(&best);
-    a[static_cast<std::size_t>(i)] = static_cast<int>(best);
-  }
-  return a;
+std::vector<int32_t> greedy_actions(const Policy& p, const RowMatrixF& obs) {
+  ActionBatch actions;
+  p.act(obs, nullptr, actions);
+  return std::move(actions.indices);
 }
 
 }  // namespace
@@ -200,7 +194,7 @@ MethodResult apprenticeship_stage(const MethodContext& ctx, const Pi0& behavior,
   RowMatrixF states(ctx.split.train.observations.rows() + ctx.split.validation.observations.rows(),
                     ctx.split.train.obs_dim());
   states << ctx.split.train.observations, ctx.split.validation.observations;
-  const std::vector<int> behavior_actions = greedy_actions(*behavior.policy, states);
+  const std::vector<int32_t> behavior_actions = greedy_actions(*behavior.policy, states);
   json support = nullptr;
   if (config.dqn.bcq_threshold > 0) {
     support = {{"threshold", config.dqn.bcq_threshold},
@@ -211,7 +205,7 @@ MethodResult apprenticeship_stage(const MethodContext& ctx, const Pi0& behavior,
 
   std::vector<json> history;
   for (const BatchAlIteration& row : al.history) {
-    const std::vector<int> acts = greedy_actions(*al.policies[row.iteration], states);
+    const std::vector<int32_t> acts = greedy_actions(*al.policies[row.iteration], states);
     std::size_t same = 0;
     for (std::size_t k = 0; k < acts.size(); ++k) same += acts[k] == behavior_actions[k] ? 1 : 0;
     const double agreement =
