@@ -22,7 +22,7 @@ double batch_reward_scale(const RunReward& rr, const fs::path& run_dir, const Fe
           result_path);
   require(fs::exists(rr.data),
           "{}: data: {} is gone; the reward's scale is measured on the run's batch (pass it back, "
-          "or turn the normalisation off)",
+          "or train on the raw scale: transfer --raw-scale)",
           result_path, rr.data);
   const Dataset data = load_dataset(rr.data);
   RowMatrixD f;
