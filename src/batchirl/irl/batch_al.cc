@@ -31,6 +31,9 @@ void validate(const BatchAlSettings& s) {
           s.bootstrap_samples);
   require(s.bootstrap_quantile > 0 && s.bootstrap_quantile <= 1,
           "bootstrap_quantile: must be in (0, 1], got {}", s.bootstrap_quantile);
+  require(s.model_rollouts >= 1, "model_rollouts: must be >= 1, got {}", s.model_rollouts);
+  require(s.model_halt_distance >= 0 && std::isfinite(s.model_halt_distance),
+          "model_halt_distance: must be a finite number >= 0, got {}", s.model_halt_distance);
   require(s.min_iterations >= 0 && s.min_iterations <= s.max_iterations,
           "min_iterations: must be in [0, max_iterations = {}], got {}", s.max_iterations,
           s.min_iterations);

@@ -51,7 +51,10 @@ enum class StopRule { kThesis, kNoise, kNone };
 //   kUniform: the uniform random policy, μ estimated off-policy by the same μ-model (Abbeel & Ng's
 //             π^(0) is random: the first hyperplane then separates the expert from chance, even
 //             when the warm start π0 already matches the expert on the batch).
-enum class Contrast { kNone, kUniform };
+//   kUniformModel: the same policy, its μ from imagined rollouts in TRIL's transition model
+//             (il/model_rollout.h says why: off-policy estimates of a policy that takes the
+//             actions the expert never took collapse); tril+dsfn only.
+enum class Contrast { kNone, kUniform, kUniformModel };
 
 struct BatchAlSettings {
   int max_iterations = 10;  // thesis §4.5.2: at most 10 IRL iterations
@@ -67,6 +70,10 @@ struct BatchAlSettings {
   int bootstrap_samples = 200;
   double bootstrap_quantile = 0.95;
   int min_iterations = 1;
+  // kUniformModel: imagined episodes, and their halt where they leave the batch's support
+  // (il/model_rollout.h; 0 = never halt).
+  int model_rollouts = 256;
+  double model_halt_distance = 0.0;
   uint64_t seed = 0;  // the bootstrap's draws (the run sets it from its own seed)
   MaxMarginMethod max_margin = MaxMarginMethod::kExact;
   FinalPolicy final_policy = FinalPolicy::kBestIrl;
@@ -77,13 +84,15 @@ BATCHIRL_ENUM(FinalPolicy, {FinalPolicy::kBestIrl, "best_irl"}, {FinalPolicy::kB
               {FinalPolicy::kMixture, "mixture"}, {FinalPolicy::kLast, "last"})
 BATCHIRL_ENUM(StopRule, {StopRule::kThesis, "thesis"}, {StopRule::kNoise, "noise"},
               {StopRule::kNone, "none"})
-BATCHIRL_ENUM(Contrast, {Contrast::kNone, "none"}, {Contrast::kUniform, "uniform"})
+BATCHIRL_ENUM(Contrast, {Contrast::kNone, "none"}, {Contrast::kUniform, "uniform"},
+              {Contrast::kUniformModel, "uniform_model"})
 // max_iterations ≥ 1, tolerances ≥ 0, match_fraction in [0, 1], bootstrap_samples ≥ 1, quantile
 // in (0, 1], 0 ≤ min_iterations ≤ max_iterations.
 void validate(const BatchAlSettings& s);
 BATCHIRL_SETTINGS(BatchAlSettings, max_iterations, stop_rule, contrast, margin_tolerance,
                   accuracy_drop, match_fraction, bootstrap_samples, bootstrap_quantile,
-                  min_iterations, seed, max_margin, final_policy)
+                  min_iterations, model_rollouts, model_halt_distance, seed, max_margin,
+                  final_policy)
 
 // What the loop is matched against: the expert's μ_E, optionally the per-episode rows it is the
 // mean of (for the bootstrap τ), and the contrast policies' μ.

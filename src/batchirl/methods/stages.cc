@@ -110,14 +110,21 @@ json load_progress(const fs::path& out_dir) {
 
 }  // namespace
 
-std::vector<BatchAlProblem::ContrastMu> contrast_stage(
-    const MethodContext& ctx, const std::function<Eigen::VectorXd(const Policy&)>& estimate) {
+std::vector<BatchAlProblem::ContrastMu> contrast_stage(const MethodContext& ctx,
+                                                       const MuEstimate& estimate,
+                                                       const MuEstimate& imagine) {
   std::vector<BatchAlProblem::ContrastMu> out;
+  const RandomPolicy uniform(ctx.data.obs_dim(), ctx.data.num_actions);
   if (ctx.config.al.contrast == Contrast::kUniform) {
-    const RandomPolicy uniform(ctx.data.obs_dim(), ctx.data.num_actions);
     out.push_back({"uniform", estimate(uniform)});
-    ctx.log("contrast uniform: |mu| = {:.4f}", out.back().mu.norm());
+  } else if (ctx.config.al.contrast == Contrast::kUniformModel) {
+    require(static_cast<bool>(imagine),
+            "[al] contrast = \"uniform_model\": method {} has no transition model (tril+dsfn "
+            "has)",
+            ctx.config.method);
+    out.push_back({"uniform", imagine(uniform)});
   }
+  for (const auto& c : out) ctx.log("contrast {}: |mu| = {:.4f}", c.name, c.mu.norm());
   return out;
 }
 

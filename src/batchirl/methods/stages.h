@@ -59,10 +59,13 @@ struct LoopStart {
   std::string file;
 };
 
-// The contrast policies of config.al.contrast with their μ (already scaled), from mu_of-like
-// estimation by the caller's estimator: today only the uniform random policy.
-std::vector<BatchAlProblem::ContrastMu> contrast_stage(
-    const MethodContext& ctx, const std::function<Eigen::VectorXd(const Policy&)>& estimate);
+// The contrast policies of config.al.contrast with their μ (already scaled): the uniform random
+// policy, by the caller's off-policy estimator (`estimate`), or by rollouts in TRIL's transition
+// model (`imagine`, from a method that has one: empty → Error naming the setting).
+using MuEstimate = std::function<Eigen::VectorXd(const Policy&)>;
+std::vector<BatchAlProblem::ContrastMu> contrast_stage(const MethodContext& ctx,
+                                                       const MuEstimate& estimate,
+                                                       const MuEstimate& imagine = {});
 
 // Batch apprenticeship learning from `start` against problem.mu_expert (thesis Algorithm 3, with
 // config.al's stop rule and contrasts), the solver constrained to `behavior`'s support: each

@@ -2,6 +2,7 @@
 
 #include <optional>
 
+#include "batchirl/il/model_rollout.h"
 #include "batchirl/irl/dsfn.h"
 #include "batchirl/irl/feature_expectations.h"
 #include "batchirl/methods/stages.h"
@@ -43,10 +44,30 @@ MethodResult run_tril_dsfn(const MethodContext& ctx) {
   ctx.log("mu_E ({}): |mu_E| = {:.4f}; |mu_E - mu_tril| = {:.4f}", enum_name(config.expert_mu),
           problem.mu_expert.norm(), (problem.mu_expert - mu_tril).norm());
   // Contrasts (the uniform policy), estimated off-policy by the same μ-model with their own seed.
-  problem.contrasts = contrast_stage(ctx, [&](const Policy& p) -> Eigen::VectorXd {
-    estimator.set_seed(dsfn_seed(0) ^ 0x9e3779b97f4a7c15ULL);
-    return scale * estimator.estimate(p);
-  });
+  // Or imagined in TRIL's transition model, from the train split's episode starts.
+  auto imagine = [&](const Policy& p) -> Eigen::VectorXd {
+    const Dataset& train = ctx.split.train;
+    RowMatrixF starts(train.num_episodes(), train.obs_dim());
+    for (int e = 0; e < train.num_episodes(); ++e)
+      starts.row(e) = train.observations.row(train.episode_begin(e));
+    il::ModelRolloutSettings m;
+    m.gamma = dsfn.gamma;
+    m.rollouts = config.al.model_rollouts;
+    m.halt_distance = config.al.model_halt_distance;
+    m.seed = dsfn_seed(0) ^ 0x51ed2701a3c2f0b9ULL;
+    const il::ModelRolloutResult r =
+        il::model_feature_expectations(pi0.model, phi, p, starts, train.observations, m);
+    ctx.log("contrast {} imagined in TRIL's model: {} rollouts, mean length {:.1f}, halted {:.2f}",
+            p.name(), m.rollouts, r.mean_length, r.halted_share);
+    return scale * r.mu;
+  };
+  problem.contrasts = contrast_stage(
+      ctx,
+      [&](const Policy& p) -> Eigen::VectorXd {
+        estimator.set_seed(dsfn_seed(0) ^ 0x9e3779b97f4a7c15ULL);
+        return scale * estimator.estimate(p);
+      },
+      imagine);
 
   // The loop's start: TRIL's π0 (the thesis), or BC / uniform for ablations.
   LoopStart start{pi0.policy, pi0.file};

@@ -2,7 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
+#include <vector>
 
 #include "batchirl/core/atomic_file.h"
 #include "batchirl/core/error.h"
@@ -89,6 +91,37 @@ TEST(TrilDsfnMethod, NoiseRuleRecordsToleranceContrastAndSupport) {
   fs::remove_all(out);
 }
 
+// The uniform contrast imagined in TRIL's transition model: its μ carries the whole discounted
+// mass of an episode that never ends (the model knows no termination), where the off-policy
+// estimate of the same policy on this expert-only batch does not; only a method with a
+// transition model accepts the setting.
+TEST(TrilDsfnMethod, ImaginedContrastCarriesTheFullDiscountedMass) {
+  Dataset data = demos(4);
+  IrlConfig c = small_config();
+  c.al = BatchAlSettings{};
+  c.al.max_iterations = 1;
+  c.al.model_rollouts = 32;
+  auto action_mass = [&](const fs::path& out) {
+    json r = json::parse(read_text_file(out / "result.json"));
+    std::vector<double> mu = r["contrasts"]["uniform"]["mu"].get<std::vector<double>>();
+    return mu[mu.size() - 2] + mu[mu.size() - 1];  // the one-hot(a) block, (1 − γ)-scaled
+  };
+  fs::path dsfn = fresh_dir("contrast_dsfn"), model = fresh_dir("contrast_model");
+  run_irl(data, "lean-4", c, dsfn);
+  c.al.contrast = Contrast::kUniformModel;
+  run_irl(data, "lean-4", c, model);
+  EXPECT_NEAR(action_mass(model), 1.0 - std::pow(0.99, 688), 1e-9);
+  EXPECT_LT(action_mass(dsfn), action_mass(model) - 0.05);
+  EXPECT_NE(read_text_file(model / "log.txt").find("imagined in TRIL's model"), std::string::npos);
+  c.method = "lstd-mu";
+  c.tril.max_iterations = 300;
+  fs::path lstd = fresh_dir("contrast_lstd");
+  EXPECT_THROW(run_irl(data, "lean-4", c, lstd), Error);
+  fs::remove_all(dsfn);
+  fs::remove_all(model);
+  fs::remove_all(lstd);
+}
+
 // Ablation starts: the loop can start from the uniform policy; the result says so.
 TEST(TrilDsfnMethod, UniformStartIsRecorded) {
   Dataset data = demos(4);
@@ -111,8 +144,10 @@ TEST(TrilDsfnMethod, UniformStartIsRecorded) {
 }
 
 TEST(TrilDsfnMethod, ResumedRunEqualsUninterruptedOne) {
-  Dataset data = collect_episodes(*make_env("CartPole-v0"), test_util::LeanCartPolePolicy(),
-                                  RolloutSettings{3, 7, false, true});
+  RolloutSettings three;
+  three.episodes = 3;
+  three.seed = 7;
+  Dataset data = collect_episodes(*make_env("CartPole-v0"), test_util::LeanCartPolePolicy(), three);
   IrlConfig c = small_config();
   c.tril.max_iterations = 800;
   c.dsfn.max_iterations = 600;
