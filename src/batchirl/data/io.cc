@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cstdio>
 
 #include "batchirl/core/error.h"
 #include "batchirl/data/csv_io.h"
@@ -42,8 +43,18 @@ const char* format_name(DatasetFormat format) {
       return "minari";
     case DatasetFormat::kCsv:
       return "csv";
+    case DatasetFormat::kMimicSepsis:
+      return "mimic-sepsis";
   }
   return "?";
+}
+
+DatasetFormat parse_format(const std::string& name) {
+  for (DatasetFormat f : {DatasetFormat::kD4rl, DatasetFormat::kMinari, DatasetFormat::kCsv,
+                          DatasetFormat::kMimicSepsis}) {
+    if (name == format_name(f)) return f;
+  }
+  fail("unknown dataset format '{}' (expected d4rl, minari, csv or mimic-sepsis)", name);
 }
 
 DatasetFormat detect_format_for_reading(const fs::path& path) {
@@ -51,7 +62,10 @@ DatasetFormat detect_format_for_reading(const fs::path& path) {
   if (fs::is_directory(path, ec)) return DatasetFormat::kMinari;
   require(fs::exists(path, ec), "{}: no such file or directory", path.string());
   const std::string ext = lower_extension(path);
-  if (ext == ".csv") return DatasetFormat::kCsv;
+  if (ext == ".csv") {
+    return is_mimic_sepsis_header(read_first_line(path)) ? DatasetFormat::kMimicSepsis
+                                                         : DatasetFormat::kCsv;
+  }
   if (ext == ".h5" || ext == ".hdf5") {
     return has_episode_groups(path) ? DatasetFormat::kMinari : DatasetFormat::kD4rl;
   }
@@ -75,14 +89,22 @@ DatasetFormat detect_format_for_writing(const fs::path& path) {
   return DatasetFormat::kMinari;
 }
 
-Dataset load_dataset(const fs::path& path) {
-  switch (detect_format_for_reading(path)) {
+Dataset load_dataset(const fs::path& path, const DatasetReadOptions& options) {
+  switch (options.format ? *options.format : detect_format_for_reading(path)) {
     case DatasetFormat::kD4rl:
       return read_d4rl(path);
     case DatasetFormat::kMinari:
       return read_minari(path);
     case DatasetFormat::kCsv:
       return read_csv(path);
+    case DatasetFormat::kMimicSepsis: {
+      MimicSepsisCohort cohort = read_mimic_sepsis(path, options.mimic_sepsis);
+      if (options.print_warnings) {
+        for (const std::string& w : cohort.warnings)
+          std::fprintf(stderr, "batchirl: warning: %s\n", w.c_str());
+      }
+      return std::move(cohort.dataset);
+    }
   }
   fail("{}: unreachable", path.string());
 }
@@ -95,7 +117,10 @@ void save_dataset(const fs::path& path, const Dataset& dataset) {
       return write_minari(path, dataset);
     case DatasetFormat::kCsv:
       return write_csv(path, dataset);
+    case DatasetFormat::kMimicSepsis:
+      break;  // never detected for writing
   }
+  fail("{}: cannot write the mimic-sepsis format (it is read-only)", path.string());
 }
 
 }  // namespace batchirl

@@ -6,12 +6,14 @@
 #include <cstdlib>
 #include <functional>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
 #include <string>
 #include <vector>
 
 #include "batchirl/core/error.h"
+#include "batchirl/data/io.h"
 #include "batchirl/data/split.h"
 #include "batchirl/data/test_util.h"
 
@@ -19,11 +21,20 @@ namespace batchirl {
 namespace {
 
 namespace fs = std::filesystem;
+using testing::cli;
+using testing::run_command;
 using testing::TempDir;
 
 const std::string kDir = std::string(BATCHIRL_TEST_DATA) + "/mimic_sepsis";
 const std::string kNormalised = kDir + "/sepsis_final_data_withTimes.csv";
 const std::string kRaw = kDir + "/sepsis_final_data_RAW_withTimes.csv";
+
+std::string q(const fs::path& p) {
+  std::string out = "'";
+  out.append(p.string());
+  out.push_back('\'');
+  return out;
+}
 
 // The file as a table of strings: an oracle independent of the reader's parser.
 struct Table {
@@ -413,6 +424,89 @@ TEST(DataMimicSepsis, SplitIsByPatient) {
     EXPECT_EQ(split_episodes(c.dataset, {.seed = seed, .test_fraction = 0.2}).test_episodes,
               s.test_episodes);
   }
+}
+
+TEST(DataMimicSepsis, LoadDatasetDetectsTheHeader) {
+  EXPECT_EQ(detect_format_for_reading(kNormalised), DatasetFormat::kMimicSepsis);
+  EXPECT_EQ(detect_format_for_reading(kRaw), DatasetFormat::kMimicSepsis);
+  EXPECT_EQ(parse_format("mimic-sepsis"), DatasetFormat::kMimicSepsis);
+  EXPECT_THROW(parse_format("mimic"), Error);
+  EXPECT_FALSE(is_mimic_sepsis_header("episode,t,obs_0,action,reward,terminated,truncated"));
+  EXPECT_TRUE(is_mimic_sepsis_header("traj,step,o:HR,a:action,r:reward"));
+  testing::expect_same_dataset(load_dataset(kNormalised), read_mimic_sepsis(kNormalised).dataset);
+  const Dataset full = load_dataset(
+      kNormalised, {.mimic_sepsis = {.task = MimicSepsisTask::kFull25}, .print_warnings = false});
+  EXPECT_EQ(full.num_actions, 25);
+  // A renamed file is read with --format.
+  TempDir tmp;
+  fs::copy_file(kNormalised, tmp / "cohort.txt");
+  EXPECT_THROW(load_dataset(tmp / "cohort.txt"), Error);
+  EXPECT_EQ(load_dataset(tmp / "cohort.txt", {.format = DatasetFormat::kMimicSepsis}).obs_dim(),
+            46);
+}
+
+TEST(DataMimicSepsisCli, InfoAndConvert) {
+  const auto info = run_command(cli() + " data info " + q(kNormalised));
+  ASSERT_EQ(info.exit_code, 0) << info.output;
+  EXPECT_NE(info.output.find("(mimic-sepsis)"), std::string::npos) << info.output;
+  EXPECT_NE(info.output.find("episodes:      40\n"), std::string::npos) << info.output;
+  EXPECT_NE(info.output.find("discrete, 5 actions"), std::string::npos) << info.output;
+  EXPECT_NE(info.output.find("cohort:        normalised file; 16 died (r = -1), 24 survived"),
+            std::string::npos)
+      << info.output;
+  const auto json = run_command(cli() + " data info --json --task full25 " + q(kRaw));
+  ASSERT_EQ(json.exit_code, 0) << json.output;
+  const nlohmann::json j = nlohmann::json::parse(json.output);
+  EXPECT_EQ(j["format"], "mimic-sepsis");
+  EXPECT_EQ(j["num_actions"], 25);
+  EXPECT_EQ(j["obs_dim"], 45);
+  EXPECT_EQ(j["mimic_sepsis"]["variant"], "raw");
+  EXPECT_EQ(j["mimic_sepsis"]["features"].size(), 45u);
+
+  TempDir tmp;
+  for (const char* out : {"c.hdf5", "c.csv", "c-v0"}) {
+    const auto r =
+        run_command(cli() + " data convert --task full25 " + q(kNormalised) + " " + q(tmp / out));
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+    testing::expect_same_dataset(
+        load_dataset(tmp / out),
+        read_mimic_sepsis(kNormalised, {.task = MimicSepsisTask::kFull25}).dataset);
+  }
+  // --task on a file that is not a cohort, an unknown task: one-line errors, exit 2.
+  const auto not_cohort = run_command(cli() + " data info --task vaso5 " + q(tmp / "c.csv"));
+  EXPECT_EQ(not_cohort.exit_code, 2) << not_cohort.output;
+  EXPECT_NE(not_cohort.output.find("apply to mimic-sepsis cohorts, this is csv"), std::string::npos)
+      << not_cohort.output;
+  const auto bad_task = run_command(cli() + " data info --task vaso4 " + q(kNormalised));
+  EXPECT_EQ(bad_task.exit_code, 2) << bad_task.output;
+  EXPECT_NE(bad_task.output.find("--task: unknown value 'vaso4' (expected vaso5 or full25)"),
+            std::string::npos)
+      << bad_task.output;
+  // A bad cohort: exit 2, nothing written, an existing output untouched.
+  Table t = Table::read(kNormalised).first(2);
+  t.set(3, t.col("o:HR"), "");
+  testing::write_file(tmp / "bad.csv", t.text());
+  testing::write_file(tmp / "keep.hdf5", "previous contents");
+  for (const char* out : {"new.hdf5", "keep.hdf5", "new-v0"}) {
+    const auto r = run_command(cli() + " data convert " + q(tmp / "bad.csv") + " " + q(tmp / out));
+    EXPECT_EQ(r.exit_code, 2) << r.output;
+    EXPECT_EQ(r.output, "batchirl: error: " + (tmp / "bad.csv").string() +
+                            ": line 5 column 13 (o:HR): empty field (pandas writes NaN as an "
+                            "empty field): ''\n");
+  }
+  EXPECT_FALSE(fs::exists(tmp / "new.hdf5"));
+  EXPECT_FALSE(fs::exists(tmp / "new-v0"));
+  EXPECT_EQ(testing::read_file(tmp / "keep.hdf5"), "previous contents");
+  // Warnings go to stderr, one line each, and the command succeeds.
+  Table w = Table::read(kNormalised).first(2);
+  w.rows.back()[w.col("r:reward")] = "0.0";
+  testing::write_file(tmp / "warn.csv", w.text());
+  const auto warned = run_command(cli() + " data info " + q(tmp / "warn.csv"));
+  EXPECT_EQ(warned.exit_code, 0) << warned.output;
+  EXPECT_NE(warned.output.find("batchirl: warning: " + (tmp / "warn.csv").string() +
+                               ": 1 trajectory end with r:reward 0"),
+            std::string::npos)
+      << warned.output;
 }
 
 }  // namespace
