@@ -20,7 +20,8 @@
 //   observation = the 47 features less o:max_dose_vaso (46): that column is the window's
 //   vasopressor dose from which the bin is cut (the bin is 0 exactly when it is 0), so it would
 //   hand the learner the answer. The fluids (o:input_4hourly, o:input_total) stay observed inputs,
-//   as in the thesis.
+//   as in the thesis. (The thesis's own 46 are Raghu et al.'s list, with Albumin, CO2, ionised
+//   calcium and Elixhauser: the count matches, the columns do not.)
 // * task full25 (AI Clinician's 5×5 grid): action = a:action (25 actions); observation = the 47
 //   less o:max_dose_vaso and o:input_4hourly (45): input_4hourly is the window's fluid volume from
 //   which the fluid bin is cut, the same leak for the fluid half of the action.
