@@ -509,5 +509,28 @@ TEST(DataMimicSepsisCli, InfoAndConvert) {
       << warned.output;
 }
 
+// The cohort goes through the batch pipeline as it is (load_dataset detects it), and the run's
+// test set is whole patients.
+TEST(DataMimicSepsisCli, IrlReadsTheCohortAndHoldsOutPatients) {
+  TempDir tmp;
+  testing::write_file(tmp / "short.toml",
+                      "test_fraction = 0.2\n[tril]\nmax_iterations = 200\neval_every = 100\n");
+  const auto r = run_command(cli() + " irl --data " + q(kNormalised) + " --method bc --config " +
+                             q(tmp / "short.toml") + " --out " + q(tmp / "run"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const nlohmann::json result =
+      nlohmann::json::parse(testing::read_file(tmp / "run" / "result.json"));
+  EXPECT_EQ(result["env_id"], "mimic-sepsis-vaso5");
+  const auto test = result["test_episodes"].get<std::vector<int>>();
+  const auto train = result["train_episodes"].get<std::vector<int>>();
+  const auto validation = result["validation_episodes"].get<std::vector<int>>();
+  EXPECT_EQ(test.size(), 8u);
+  std::set<int> all(test.begin(), test.end());
+  all.insert(train.begin(), train.end());
+  all.insert(validation.begin(), validation.end());
+  EXPECT_EQ(all.size(), 40u);  // disjoint and covering: every patient in exactly one set
+  EXPECT_FALSE(result["test_top1"].is_null());
+}
+
 }  // namespace
 }  // namespace batchirl
