@@ -32,6 +32,12 @@ class ClassicControlEnv : public Env {
   virtual StepResult advance(int action) = 0;
   // Sets the internal state (width already checked) and the observation from it.
   virtual void assign_state(std::span<const double> state) = 0;
+  // The generator of the last reset (seeded with 0 if none yet), for envs whose step draws
+  // (Sepsis-Sim-v2); the classic-control dynamics are deterministic and never call it.
+  Pcg64& rng() {
+    if (!rng_) rng_.emplace(uint64_t{0});
+    return *rng_;
+  }
 
  private:
   EnvSpec spec_;

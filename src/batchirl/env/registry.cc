@@ -1,5 +1,6 @@
 // The registered Gymnasium ids (gymnasium/envs/__init__.py at 3f0476a8): entry point, TimeLimit
-// and reward threshold, plus each env's observation Box and action space.
+// and reward threshold, plus each env's observation Box and action space; and Sepsis-Sim-v2
+// (env/sepsis_sim.h), which is not a Gymnasium env.
 #include <fmt/ranges.h>
 
 #include <cmath>
@@ -11,6 +12,7 @@
 #include "batchirl/env/cartpole.h"
 #include "batchirl/env/env.h"
 #include "batchirl/env/mountain_car.h"
+#include "batchirl/env/sepsis_sim.h"
 
 namespace batchirl {
 namespace {
@@ -65,6 +67,19 @@ const std::vector<Registration>& registry() {
                                      {1, 1, 1, 1, v1, v2},
                                      ActionSpace::discrete(3)},
                              [](EnvSpec sp) { return std::make_unique<Acrobot>(std::move(sp)); }});
+    // Not a Gymnasium env (Oberst & Sontag 2019, sim-v2 branch): observation = the 7 observed
+    // levels, state = those plus diabetes; horizon 20 as in the paper; no "solved" threshold.
+    r.push_back(
+        Registration{EnvSpec{"Sepsis-Sim-v2",
+                             sepsis::kObsDim,
+                             sepsis::kStateDim,
+                             sepsis::kNumActions,
+                             sepsis::kHorizon,
+                             0.0,
+                             {0, 0, 0, 0, 0, 0, 0},
+                             {2, 2, 1, 4, 1, 1, 1},
+                             ActionSpace::discrete(sepsis::kNumActions)},
+                     [](EnvSpec sp) { return std::make_unique<SepsisSim>(std::move(sp)); }});
     // num_actions and action_space are written side by side above; a slip fails here.
     for (Registration& reg : r) reg.spec.complete_action_space();
     return r;

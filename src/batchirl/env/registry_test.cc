@@ -18,7 +18,7 @@ namespace {
 
 TEST(EnvRegistryTest, IdsAndSpecs) {
   EXPECT_EQ(env_ids(), (std::vector<std::string>{"CartPole-v0", "CartPole-v1", "MountainCar-v0",
-                                                 "Acrobot-v1"}));
+                                                 "Acrobot-v1", "Sepsis-Sim-v2"}));
   struct Want {
     const char* id;
     int obs, state, actions, steps;
@@ -26,7 +26,8 @@ TEST(EnvRegistryTest, IdsAndSpecs) {
   };
   for (const Want& w :
        {Want{"CartPole-v0", 4, 4, 2, 200, 195.0}, Want{"CartPole-v1", 4, 4, 2, 500, 475.0},
-        Want{"MountainCar-v0", 2, 2, 3, 200, -110.0}, Want{"Acrobot-v1", 6, 4, 3, 500, -100.0}}) {
+        Want{"MountainCar-v0", 2, 2, 3, 200, -110.0}, Want{"Acrobot-v1", 6, 4, 3, 500, -100.0},
+        Want{"Sepsis-Sim-v2", 7, 8, 8, 20, 0.0}}) {
     const EnvSpec s = env_spec(w.id);
     EXPECT_EQ(s.id, w.id);
     EXPECT_EQ(s.obs_dim, w.obs);
@@ -116,7 +117,7 @@ TEST(EnvRegistryTest, UnknownIdListsKnownIds) {
   } catch (const Error& e) {
     EXPECT_STREQ(e.what(),
                  "unknown environment id 'Pendulum-v1' (known: CartPole-v0, CartPole-v1, "
-                 "MountainCar-v0, Acrobot-v1)");
+                 "MountainCar-v0, Acrobot-v1, Sepsis-Sim-v2)");
   }
   EXPECT_THROW(env_spec("cartpole-v1"), Error);
 }
