@@ -1,13 +1,21 @@
 #include "batchirl/eval/collect.h"
 
+#include <vector>
+
 #include "batchirl/core/error.h"
 
 namespace batchirl {
 
-Dataset collect_episodes(Env& env, const Policy& policy, const RolloutSettings& settings) {
+Dataset collect_episodes(Env& env, const Policy& policy, const RolloutSettings& settings,
+                         PolicyInput input) {
   require(settings.episodes > 0, "collect: episodes must be positive, got {}", settings.episodes);
   const EnvSpec& spec = env.spec();
-  require_policy_fits(policy, spec, "collect");
+  const bool sees_state = input == PolicyInput::kState;
+  // The actor's view: the env as the policy sees it (the state's width for kState).
+  EnvSpec seen = spec;
+  if (sees_state) seen.obs_dim = spec.state_dim;
+  require_policy_fits(policy, seen, sees_state ? "collect (policy on the state)" : "collect");
+  std::vector<float> state_input(sees_state ? spec.state_dim : 0);
   const bool box = spec.action_space.is_box();
   const int act_dim = spec.action_space.dim();
   Dataset data;
@@ -16,7 +24,7 @@ Dataset collect_episodes(Env& env, const Policy& policy, const RolloutSettings& 
   data.observations.resize(0, spec.obs_dim);
   data.next_observations.resize(0, spec.obs_dim);
   if (box) data.continuous_actions.resize(0, act_dim);
-  RolloutActor actor(spec, settings.stochastic, settings.seed);
+  RolloutActor actor(seen, settings.stochastic, settings.action_seed.value_or(settings.seed));
   // Reserve by the time limit so one episode does not reallocate per step.
   const int cap = spec.max_episode_steps > 0 ? spec.max_episode_steps : 1000;
   Episode ep;
@@ -36,7 +44,12 @@ Dataset collect_episodes(Env& env, const Policy& policy, const RolloutSettings& 
       }
       auto o = env.observation();
       for (int i = 0; i < spec.obs_dim; ++i) ep.observations(t, i) = o[i];
-      const ActionView action = actor.choose(policy, o);
+      if (sees_state) {
+        const auto st = env.state();
+        for (int i = 0; i < spec.state_dim; ++i) state_input[i] = static_cast<float>(st[i]);
+      }
+      const ActionView action =
+          sees_state ? actor.choose(policy, state_input) : actor.choose(policy, o);
       // The action as executed (a Box action after clipping to the env's bounds).
       if (box) {
         for (int j = 0; j < act_dim; ++j) ep.continuous_actions(t, j) = action.values()[j];

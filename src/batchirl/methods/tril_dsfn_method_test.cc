@@ -112,7 +112,7 @@ TEST(TrilDsfnMethod, UniformStartIsRecorded) {
 
 TEST(TrilDsfnMethod, ResumedRunEqualsUninterruptedOne) {
   Dataset data = collect_episodes(*make_env("CartPole-v0"), test_util::LeanCartPolePolicy(),
-                                  RolloutSettings{3, 7, false, true});
+                                  RolloutSettings{.episodes = 3, .seed = 7, .stochastic = false});
   IrlConfig c = small_config();
   c.tril.max_iterations = 800;
   c.dsfn.max_iterations = 600;

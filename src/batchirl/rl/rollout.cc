@@ -49,7 +49,8 @@ ActionView RolloutActor::choose(const Policy& policy, std::span<const float> obs
 ReturnStats rollout_returns(Env& env, const Policy& policy, const RolloutSettings& settings) {
   require(settings.episodes > 0, "rollout: episodes must be positive, got {}", settings.episodes);
   require_policy_fits(policy, env.spec(), "rollout");
-  RolloutActor action_chooser(env.spec(), settings.stochastic, settings.seed);
+  RolloutActor action_chooser(env.spec(), settings.stochastic,
+                              settings.action_seed.value_or(settings.seed));
   Pcg64 mix_rng(settings.seed + 1000000000ULL);
   if (settings.gamma) {
     require(*settings.gamma >= 0.0 && *settings.gamma <= 1.0,
