@@ -1,5 +1,6 @@
 // `batchirl expert train|eval` (online Double DQN experts, thesis §4.5.2) and `batchirl demos`
-// (greedy expert demonstrations of several sizes, Gymnasium seeds seed + k).
+// (greedy expert demonstrations of several sizes, Gymnasium seeds seed + k; or Sepsis-Sim-v2's
+// clinician, which samples its actions and sees the hidden diabetes flag).
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -18,6 +19,7 @@
 #include "batchirl/data/io.h"
 #include "batchirl/env/env.h"
 #include "batchirl/eval/collect.h"
+#include "batchirl/eval/sepsis.h"
 #include "batchirl/rl/expert_preset.h"
 #include "batchirl/rl/online_dqn.h"
 #include "batchirl/rl/q_policy.h"
@@ -158,14 +160,37 @@ std::vector<int> parse_sizes(const std::string& text) {
 }
 
 struct DemosOptions {
-  std::string env_id, model, episodes = "1,10,100,1000", out;
+  std::string env_id, model, policy, episodes = "1,10,100,1000", out;
   uint64_t seed = 0;
 };
 
+// The clinician's action draws: clear of the episodes' reset(seed + k) streams (the env draws
+// during its steps, see RolloutSettings::action_seed) and of the mixture draws' seed + 10^9.
+constexpr uint64_t kClinicianActionSeedOffset = 2'000'000'000ULL;
+
 void run_demos(const DemosOptions& opt) {
+  require(opt.model.empty() != opt.policy.empty(),
+          "demos: give exactly one of --model FILE or --policy clinician");
   const std::vector<int> sizes = parse_sizes(opt.episodes);
   std::unique_ptr<Env> env = make_env(opt.env_id);
-  const auto policy = load_expert(opt.model, env->spec());
+  std::shared_ptr<const Policy> policy;
+  RolloutSettings rs;
+  PolicyInput input = PolicyInput::kObservation;
+  if (!opt.model.empty()) {
+    policy = load_expert(opt.model, env->spec());
+  } else {
+    require(opt.policy == "clinician", "demos: --policy: unknown policy '{}' (known: clinician)",
+            opt.policy);
+    require(opt.env_id == "Sepsis-Sim-v2",
+            "demos: --policy clinician is Sepsis-Sim-v2's behaviour policy; {} has none",
+            opt.env_id);
+    // Oberst & Sontag's physician: ε-soft around the full-information optimum, acting on the
+    // full state (diabetes included) and sampling its actions.
+    policy = make_sepsis_clinician();
+    input = PolicyInput::kState;
+    rs.stochastic = true;
+    rs.action_seed = opt.seed + kClinicianActionSeedOffset;
+  }
   const std::filesystem::path dir(opt.out);
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
@@ -173,10 +198,9 @@ void run_demos(const DemosOptions& opt) {
           opt.out, ec.message());
   // Episode k always starts from reset(seed + k), so the size-n set is the first n episodes of
   // the largest one: collect once.
-  RolloutSettings rs;
   rs.episodes = *std::max_element(sizes.begin(), sizes.end());
   rs.seed = opt.seed;
-  const Dataset all = collect_episodes(*env, *policy, rs);
+  const Dataset all = collect_episodes(*env, *policy, rs, input);
   for (int n : sizes) {
     const Dataset d = all.first_n_episodes(n);
     const std::filesystem::path path = dir / fmt::format("{}-{}.h5", opt.env_id, n);
@@ -217,9 +241,11 @@ void add_expert_commands(CLI::App& app) {
 
 void add_demos_command(CLI::App& app) {
   auto d = std::make_shared<DemosOptions>();
-  CLI::App* demos = app.add_subcommand("demos", "Record greedy expert demonstrations");
+  CLI::App* demos = app.add_subcommand("demos", "Record expert or clinician demonstrations");
   demos->add_option("--env", d->env_id, "Gymnasium id")->required();
-  demos->add_option("--model", d->model, "expert model file")->required();
+  demos->add_option("--model", d->model, "expert model file (greedy); or --policy");
+  demos->add_option("--policy", d->policy,
+                    "clinician: Sepsis-Sim-v2's behaviour policy (samples; sees diabetes)");
   demos->add_option("--episodes", d->episodes, "comma-separated dataset sizes, e.g. 1,10,100");
   demos->add_option("--seed", d->seed, "episode k starts from reset(seed + k)");
   demos->add_option("--out", d->out, "output directory (one <env>-<n>.h5 per size)")->required();

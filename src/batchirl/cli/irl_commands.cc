@@ -14,6 +14,7 @@
 #include "batchirl/core/error.h"
 #include "batchirl/data/io.h"
 #include "batchirl/eval/evaluate.h"
+#include "batchirl/eval/sepsis.h"
 #include "batchirl/exp/irl_pipeline.h"
 #include "batchirl/methods/run_settings.h"
 
@@ -119,6 +120,10 @@ void run_eval_command(const EvalOptions& opt) {
   out["episodes"] = opt.episodes;
   out["seed"] = opt.seed;
   out["heldout_episodes"] = heldout ? heldout->data.num_episodes() : 0;
+  // Where the truth is known: the exact value of the policy beside the clinician's and the
+  // optimum's, computed on the enumerated MDP rather than estimated from the rollouts.
+  const bool sepsis = spec.id == "Sepsis-Sim-v2";
+  if (sepsis) out.update(sepsis_true_values_json(*policy));
   if (opt.json_output) {
     fmt::print("{}\n", out.dump());
     return;
@@ -134,6 +139,16 @@ void run_eval_command(const EvalOptions& opt) {
     fmt::print("  discounted return (gamma {}): {:.3f}, expert {}, value error {}\n",
                r.discounted->gamma, r.discounted->policy.mean, num("expert_discounted_return"),
                num("value_error"));
+  }
+  if (sepsis) {
+    fmt::print(
+        "  true value (exact, {} steps) gamma 0.99 / 1: policy {} / {}, clinician {} / {}, "
+        "optimal {} / {}, random {} / {}\n",
+        out["true_value_horizon"].get<int>(), num("true_value_gamma_0.99"),
+        num("true_value_gamma_1"), num("clinician_true_value_gamma_0.99"),
+        num("clinician_true_value_gamma_1"), num("optimal_true_value_gamma_0.99"),
+        num("optimal_true_value_gamma_1"), num("random_true_value_gamma_0.99"),
+        num("random_true_value_gamma_1"));
   }
   if (heldout) {
     fmt::print("  {} action match on {} ({} episodes): top-1 {}, top-3 {}\n", heldout->set,
