@@ -25,10 +25,11 @@ struct RolloutSettings {
   // A MixturePolicy picks one component per episode with probability λ_j (Abbeel & Ng), drawn
   // from a Pcg64 seeded from `seed` + 1e9 so the start states do not depend on it.
   bool mixture_per_episode = true;
-  // Seed of the actor's draws when set; default `seed`. The actor's Pcg64(seed) is the stream
-  // of episode 0's reset(seed): harmless for envs that draw only at reset, but an env that draws
-  // during its steps (Sepsis-Sim-v2) would see its start state correlated with the first
-  // actions, so its callers set this apart.
+  // Seed of the actor's draws when set; default `seed`. Pcg64(seed) replays the stream of
+  // episode 0's reset(seed), so a sampling actor's first draws are the ones that made that start
+  // state: the default stays because every recorded output was made with it, but new callers
+  // whose actions must not depend on the start (the sepsis clinician's cohorts, where the first
+  // draw decides diabetes) set this apart.
   std::optional<uint64_t> action_seed;
   // When set, each episode's discounted return Σ_t γ^t r_t (t from 0) is recorded too
   // (ReturnStats::discounted), from the same steps as the return.
