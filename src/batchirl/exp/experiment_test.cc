@@ -92,10 +92,10 @@ TEST(ExperimentGrid, CommittedGridsParse) {
   EXPECT_EQ(rt.transfer.episodes, 100);
 
   // Variants expand in name order, seeds inside: all-iterations, no-constraint, noise, pi0-bc,
-  // pi0-uniform, thesis.
+  // pi0-uniform, thesis, uniform-model.
   const ExperimentConfig ab = load_experiment(kRepo / "experiments/loop-ablation.toml");
   const std::vector<Cell> ab_cells = expand_grid(ab);
-  EXPECT_EQ(ab_cells.size(), 3u * 2u * 2u * 6u);
+  EXPECT_EQ(ab_cells.size(), 3u * 2u * 2u * 7u);
   EXPECT_EQ(ab_cells[0].relative_dir(), fs::path("CartPole-v0/1/tril+dsfn@all-iterations/seed-0"));
   auto variant = [&](int k) { return cell_irl_config(ab, ab_cells[static_cast<std::size_t>(k)]); };
   const IrlConfig defaults;
@@ -111,6 +111,8 @@ TEST(ExperimentGrid, CommittedGridsParse) {
   ASSERT_EQ(ab_cells[10].variant, "thesis");
   EXPECT_EQ(variant(10).al.stop_rule, StopRule::kThesis);
   EXPECT_EQ(variant(10).al.contrast, Contrast::kNone);
+  ASSERT_EQ(ab_cells[12].variant, "uniform-model");
+  EXPECT_EQ(variant(12).al.contrast, Contrast::kUniformModel);
   EXPECT_EQ(ab.transfer.rewards, (std::vector<std::string>{"learned"}));
   // The Figure 4.5.1 grid names the baselines; it parses once the pipeline knows every method.
   const json fig = load_toml_as_json(kRepo / "experiments/figure-4-5-1.toml");

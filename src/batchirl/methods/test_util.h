@@ -2,6 +2,8 @@
 // demonstrations of a hand-written balancing policy and settings small enough for seconds.
 #pragma once
 
+#include <unistd.h>
+
 #include <Eigen/Core>
 #include <filesystem>
 #include <nlohmann/json.hpp>
@@ -48,7 +50,9 @@ inline IrlConfig baseline_config(const std::string& method) {
 }
 
 inline std::filesystem::path fresh_dir(const std::string& name) {
-  std::filesystem::path d = std::filesystem::temp_directory_path() / ("batchirl_method_" + name);
+  // The process id keeps concurrent test runs (several checkouts on one machine) apart.
+  std::filesystem::path d = std::filesystem::temp_directory_path() /
+                            ("batchirl_method_" + name + "_" + std::to_string(::getpid()));
   std::filesystem::remove_all(d);
   return d;
 }
