@@ -2,6 +2,7 @@
 """Every IRL iteration of a grid's apprenticeship-loop cells, evaluated after the fact.
 
     scripts/loop-iterations.py GRID_DIR [--batchirl build/batchirl] [--out GRID_DIR/iterations.csv]
+                               [--reuse OLD_iterations.csv]
 
 For each cell of GRID_DIR whose result.json has an IRL history (tril+dsfn, lstd-mu), each π_i with a
 policy file is rolled out by `batchirl eval --model` on the cell's own evaluation start states (the
@@ -10,7 +11,9 @@ The loop itself never saw a simulator: these true returns are for the report onl
 row per (cell, iteration) with what the loop recorded (validation top-1, gap, matched, margin,
 empirical value error, agreement with TRIL's actions) beside the true normalised return, and prints
 a per-(env, n, variant) summary: mean true normalised return of π0 and of the returned policy, and
-how often the returned policy beat / tied / fell below π0.
+how often the returned policy beat / tied / fell below π0. --reuse takes the true returns of cells
+an earlier iterations.csv of the same grid already has (same binary and settings: the rollouts are
+deterministic) instead of rolling them out again.
 """
 import argparse
 import csv
@@ -25,7 +28,15 @@ def main():
     ap.add_argument("grid")
     ap.add_argument("--batchirl", default="build/batchirl")
     ap.add_argument("--out", default=None)
+    ap.add_argument("--reuse", default=None)
     a = ap.parse_args()
+    known = {}
+    if a.reuse:
+        for r in csv.DictReader(open(a.reuse)):
+            key = (r["env"], int(r["n"]), r["method"], r["variant"], int(r["seed"]),
+                   int(r["iteration"]), r["policy"])
+            v = r["true_normalized_return"]
+            known[key] = float(v) if v not in ("", "None") else None
     out = a.out or os.path.join(a.grid, "iterations.csv")
     rows = []
     for root, dirs, files in os.walk(a.grid):
@@ -39,7 +50,11 @@ def main():
         heldout = os.path.join(a.grid, "demos", ev["env"], "seed-%d-heldout.h5" % ev["seed"])
         for h in res["history"]:
             true_norm = None
-            if h["policy"]:
+            key = (ev["env"], ev["n"], ev["method"], ev.get("variant", ""), ev["seed"],
+                   h["iteration"], h["policy"] or "uniform")
+            if key in known:
+                true_norm = known[key]
+            elif h["policy"]:
                 cmd = [a.batchirl, "eval", "--env", ev["env"], "--model",
                        os.path.join(root, h["policy"]), "--episodes", str(ev["eval_episodes"]),
                        "--seed", str(ev["eval_seed"]), "--demos", heldout, "--json"]
