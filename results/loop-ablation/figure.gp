@@ -29,6 +29,11 @@ $d_0_5 << EOD
 1 1 0
 10 1 0
 EOD
+# CartPole-v0 / tril+dsfn@uniform-model: n normalized_mean normalized_se
+$d_0_6 << EOD
+1 1 0
+10 1 0
+EOD
 # MountainCar-v0 / tril+dsfn@all-iterations: n normalized_mean normalized_se
 $d_1_0 << EOD
 1 0.7831563853216821 0.022091667158842754
@@ -58,6 +63,11 @@ EOD
 $d_1_5 << EOD
 1 0.7783013033679397 0.010034079985893783
 10 0.9966231155004661 0.004003189301204079
+EOD
+# MountainCar-v0 / tril+dsfn@uniform-model: n normalized_mean normalized_se
+$d_1_6 << EOD
+1 0.7813076006542946 0.0206604190259021
+10 0.9927252518871743 0.007587900513660705
 EOD
 # Acrobot-v1 / tril+dsfn@all-iterations: n normalized_mean normalized_se
 $d_2_0 << EOD
@@ -89,6 +99,11 @@ $d_2_5 << EOD
 1 0.9763256439295924 0.027997228215968673
 10 1.0059875961154872 0.0045710617401055744
 EOD
+# Acrobot-v1 / tril+dsfn@uniform-model: n normalized_mean normalized_se
+$d_2_6 << EOD
+1 0.9709454212864543 0.029079001720017757
+10 1.000092031896319 0.007150280766754945
+EOD
 set terminal pngcairo size 1560,500 enhanced font 'DejaVu Sans,11'
 set output 'figure.png'
 set multiplot layout 1,3 title 'Normalised return vs demonstration episodes (mean ± 1 s.e. over seeds)' font ',15'
@@ -106,29 +121,32 @@ set title 'CartPole-v0' font ',13'
 unset key
 plot 1 with lines dt 2 lc rgb '#888888' title 'expert', 0 with lines dt 3 lc rgb '#888888' title 'random policy', \
   $d_0_0 using ($1*0.8770580193070292):2:3 with yerrorlines lw 2 pt 7 ps 1.1 lc rgb '#0072B2' title 'tril+dsfn@all-iterations', \
-  $d_0_1 using ($1*0.9243086009945788):2:3 with yerrorlines lw 2 pt 5 ps 1.1 lc rgb '#D55E00' title 'tril+dsfn@no-constraint', \
-  $d_0_2 using ($1*0.9741047582548549):2:3 with yerrorlines lw 2 pt 9 ps 1.1 lc rgb '#009E73' title 'tril+dsfn@noise', \
-  $d_0_3 using ($1*1.026583631304232):2:3 with yerrorlines lw 2 pt 11 ps 1.1 lc rgb '#CC79A7' title 'tril+dsfn@pi0-bc', \
-  $d_0_4 using ($1*1.0818897486445278):2:3 with yerrorlines lw 2 pt 13 ps 1.1 lc rgb '#E69F00' title 'tril+dsfn@pi0-uniform', \
-  $d_0_5 using ($1*1.140175425099138):2:3 with yerrorlines lw 2 pt 15 ps 1.1 lc rgb '#56B4E9' title 'tril+dsfn@thesis'
+  $d_0_1 using ($1*0.9162603270741789):2:3 with yerrorlines lw 2 pt 5 ps 1.1 lc rgb '#D55E00' title 'tril+dsfn@no-constraint', \
+  $d_0_2 using ($1*0.9572148803033617):2:3 with yerrorlines lw 2 pt 9 ps 1.1 lc rgb '#009E73' title 'tril+dsfn@noise', \
+  $d_0_3 using ($1*1):2:3 with yerrorlines lw 2 pt 11 ps 1.1 lc rgb '#CC79A7' title 'tril+dsfn@pi0-bc', \
+  $d_0_4 using ($1*1.0446975079232772):2:3 with yerrorlines lw 2 pt 13 ps 1.1 lc rgb '#E69F00' title 'tril+dsfn@pi0-uniform', \
+  $d_0_5 using ($1*1.091392883061106):2:3 with yerrorlines lw 2 pt 15 ps 1.1 lc rgb '#56B4E9' title 'tril+dsfn@thesis', \
+  $d_0_6 using ($1*1.140175425099138):2:3 with yerrorlines lw 2 pt 1 ps 1.1 lc rgb '#000000' title 'tril+dsfn@uniform-model'
 set title 'MountainCar-v0' font ',13'
 set key center right box opaque font ',10' spacing 1.1
 plot 1 with lines dt 2 lc rgb '#888888' title 'expert', 0 with lines dt 3 lc rgb '#888888' title 'random policy', \
   $d_1_0 using ($1*0.8770580193070292):2:3 with yerrorlines lw 2 pt 7 ps 1.1 lc rgb '#0072B2' title 'tril+dsfn@all-iterations', \
-  $d_1_1 using ($1*0.9243086009945788):2:3 with yerrorlines lw 2 pt 5 ps 1.1 lc rgb '#D55E00' title 'tril+dsfn@no-constraint', \
-  $d_1_2 using ($1*0.9741047582548549):2:3 with yerrorlines lw 2 pt 9 ps 1.1 lc rgb '#009E73' title 'tril+dsfn@noise', \
-  $d_1_3 using ($1*1.026583631304232):2:3 with yerrorlines lw 2 pt 11 ps 1.1 lc rgb '#CC79A7' title 'tril+dsfn@pi0-bc', \
-  $d_1_4 using ($1*1.0818897486445278):2:3 with yerrorlines lw 2 pt 13 ps 1.1 lc rgb '#E69F00' title 'tril+dsfn@pi0-uniform', \
-  $d_1_5 using ($1*1.140175425099138):2:3 with yerrorlines lw 2 pt 15 ps 1.1 lc rgb '#56B4E9' title 'tril+dsfn@thesis'
+  $d_1_1 using ($1*0.9162603270741789):2:3 with yerrorlines lw 2 pt 5 ps 1.1 lc rgb '#D55E00' title 'tril+dsfn@no-constraint', \
+  $d_1_2 using ($1*0.9572148803033617):2:3 with yerrorlines lw 2 pt 9 ps 1.1 lc rgb '#009E73' title 'tril+dsfn@noise', \
+  $d_1_3 using ($1*1):2:3 with yerrorlines lw 2 pt 11 ps 1.1 lc rgb '#CC79A7' title 'tril+dsfn@pi0-bc', \
+  $d_1_4 using ($1*1.0446975079232772):2:3 with yerrorlines lw 2 pt 13 ps 1.1 lc rgb '#E69F00' title 'tril+dsfn@pi0-uniform', \
+  $d_1_5 using ($1*1.091392883061106):2:3 with yerrorlines lw 2 pt 15 ps 1.1 lc rgb '#56B4E9' title 'tril+dsfn@thesis', \
+  $d_1_6 using ($1*1.140175425099138):2:3 with yerrorlines lw 2 pt 1 ps 1.1 lc rgb '#000000' title 'tril+dsfn@uniform-model'
 set title 'Acrobot-v1' font ',13'
 unset key
 plot 1 with lines dt 2 lc rgb '#888888' title 'expert', 0 with lines dt 3 lc rgb '#888888' title 'random policy', \
   $d_2_0 using ($1*0.8770580193070292):2:3 with yerrorlines lw 2 pt 7 ps 1.1 lc rgb '#0072B2' title 'tril+dsfn@all-iterations', \
-  $d_2_1 using ($1*0.9243086009945788):2:3 with yerrorlines lw 2 pt 5 ps 1.1 lc rgb '#D55E00' title 'tril+dsfn@no-constraint', \
-  $d_2_2 using ($1*0.9741047582548549):2:3 with yerrorlines lw 2 pt 9 ps 1.1 lc rgb '#009E73' title 'tril+dsfn@noise', \
-  $d_2_3 using ($1*1.026583631304232):2:3 with yerrorlines lw 2 pt 11 ps 1.1 lc rgb '#CC79A7' title 'tril+dsfn@pi0-bc', \
-  $d_2_4 using ($1*1.0818897486445278):2:3 with yerrorlines lw 2 pt 13 ps 1.1 lc rgb '#E69F00' title 'tril+dsfn@pi0-uniform', \
-  $d_2_5 using ($1*1.140175425099138):2:3 with yerrorlines lw 2 pt 15 ps 1.1 lc rgb '#56B4E9' title 'tril+dsfn@thesis'
+  $d_2_1 using ($1*0.9162603270741789):2:3 with yerrorlines lw 2 pt 5 ps 1.1 lc rgb '#D55E00' title 'tril+dsfn@no-constraint', \
+  $d_2_2 using ($1*0.9572148803033617):2:3 with yerrorlines lw 2 pt 9 ps 1.1 lc rgb '#009E73' title 'tril+dsfn@noise', \
+  $d_2_3 using ($1*1):2:3 with yerrorlines lw 2 pt 11 ps 1.1 lc rgb '#CC79A7' title 'tril+dsfn@pi0-bc', \
+  $d_2_4 using ($1*1.0446975079232772):2:3 with yerrorlines lw 2 pt 13 ps 1.1 lc rgb '#E69F00' title 'tril+dsfn@pi0-uniform', \
+  $d_2_5 using ($1*1.091392883061106):2:3 with yerrorlines lw 2 pt 15 ps 1.1 lc rgb '#56B4E9' title 'tril+dsfn@thesis', \
+  $d_2_6 using ($1*1.140175425099138):2:3 with yerrorlines lw 2 pt 1 ps 1.1 lc rgb '#000000' title 'tril+dsfn@uniform-model'
 unset multiplot
 set output
 set terminal svg size 1560,500 enhanced font 'DejaVu Sans,11' background 'white'
@@ -148,28 +166,31 @@ set title 'CartPole-v0' font ',13'
 unset key
 plot 1 with lines dt 2 lc rgb '#888888' title 'expert', 0 with lines dt 3 lc rgb '#888888' title 'random policy', \
   $d_0_0 using ($1*0.8770580193070292):2:3 with yerrorlines lw 2 pt 7 ps 1.1 lc rgb '#0072B2' title 'tril+dsfn@all-iterations', \
-  $d_0_1 using ($1*0.9243086009945788):2:3 with yerrorlines lw 2 pt 5 ps 1.1 lc rgb '#D55E00' title 'tril+dsfn@no-constraint', \
-  $d_0_2 using ($1*0.9741047582548549):2:3 with yerrorlines lw 2 pt 9 ps 1.1 lc rgb '#009E73' title 'tril+dsfn@noise', \
-  $d_0_3 using ($1*1.026583631304232):2:3 with yerrorlines lw 2 pt 11 ps 1.1 lc rgb '#CC79A7' title 'tril+dsfn@pi0-bc', \
-  $d_0_4 using ($1*1.0818897486445278):2:3 with yerrorlines lw 2 pt 13 ps 1.1 lc rgb '#E69F00' title 'tril+dsfn@pi0-uniform', \
-  $d_0_5 using ($1*1.140175425099138):2:3 with yerrorlines lw 2 pt 15 ps 1.1 lc rgb '#56B4E9' title 'tril+dsfn@thesis'
+  $d_0_1 using ($1*0.9162603270741789):2:3 with yerrorlines lw 2 pt 5 ps 1.1 lc rgb '#D55E00' title 'tril+dsfn@no-constraint', \
+  $d_0_2 using ($1*0.9572148803033617):2:3 with yerrorlines lw 2 pt 9 ps 1.1 lc rgb '#009E73' title 'tril+dsfn@noise', \
+  $d_0_3 using ($1*1):2:3 with yerrorlines lw 2 pt 11 ps 1.1 lc rgb '#CC79A7' title 'tril+dsfn@pi0-bc', \
+  $d_0_4 using ($1*1.0446975079232772):2:3 with yerrorlines lw 2 pt 13 ps 1.1 lc rgb '#E69F00' title 'tril+dsfn@pi0-uniform', \
+  $d_0_5 using ($1*1.091392883061106):2:3 with yerrorlines lw 2 pt 15 ps 1.1 lc rgb '#56B4E9' title 'tril+dsfn@thesis', \
+  $d_0_6 using ($1*1.140175425099138):2:3 with yerrorlines lw 2 pt 1 ps 1.1 lc rgb '#000000' title 'tril+dsfn@uniform-model'
 set title 'MountainCar-v0' font ',13'
 set key center right box opaque font ',10' spacing 1.1
 plot 1 with lines dt 2 lc rgb '#888888' title 'expert', 0 with lines dt 3 lc rgb '#888888' title 'random policy', \
   $d_1_0 using ($1*0.8770580193070292):2:3 with yerrorlines lw 2 pt 7 ps 1.1 lc rgb '#0072B2' title 'tril+dsfn@all-iterations', \
-  $d_1_1 using ($1*0.9243086009945788):2:3 with yerrorlines lw 2 pt 5 ps 1.1 lc rgb '#D55E00' title 'tril+dsfn@no-constraint', \
-  $d_1_2 using ($1*0.9741047582548549):2:3 with yerrorlines lw 2 pt 9 ps 1.1 lc rgb '#009E73' title 'tril+dsfn@noise', \
-  $d_1_3 using ($1*1.026583631304232):2:3 with yerrorlines lw 2 pt 11 ps 1.1 lc rgb '#CC79A7' title 'tril+dsfn@pi0-bc', \
-  $d_1_4 using ($1*1.0818897486445278):2:3 with yerrorlines lw 2 pt 13 ps 1.1 lc rgb '#E69F00' title 'tril+dsfn@pi0-uniform', \
-  $d_1_5 using ($1*1.140175425099138):2:3 with yerrorlines lw 2 pt 15 ps 1.1 lc rgb '#56B4E9' title 'tril+dsfn@thesis'
+  $d_1_1 using ($1*0.9162603270741789):2:3 with yerrorlines lw 2 pt 5 ps 1.1 lc rgb '#D55E00' title 'tril+dsfn@no-constraint', \
+  $d_1_2 using ($1*0.9572148803033617):2:3 with yerrorlines lw 2 pt 9 ps 1.1 lc rgb '#009E73' title 'tril+dsfn@noise', \
+  $d_1_3 using ($1*1):2:3 with yerrorlines lw 2 pt 11 ps 1.1 lc rgb '#CC79A7' title 'tril+dsfn@pi0-bc', \
+  $d_1_4 using ($1*1.0446975079232772):2:3 with yerrorlines lw 2 pt 13 ps 1.1 lc rgb '#E69F00' title 'tril+dsfn@pi0-uniform', \
+  $d_1_5 using ($1*1.091392883061106):2:3 with yerrorlines lw 2 pt 15 ps 1.1 lc rgb '#56B4E9' title 'tril+dsfn@thesis', \
+  $d_1_6 using ($1*1.140175425099138):2:3 with yerrorlines lw 2 pt 1 ps 1.1 lc rgb '#000000' title 'tril+dsfn@uniform-model'
 set title 'Acrobot-v1' font ',13'
 unset key
 plot 1 with lines dt 2 lc rgb '#888888' title 'expert', 0 with lines dt 3 lc rgb '#888888' title 'random policy', \
   $d_2_0 using ($1*0.8770580193070292):2:3 with yerrorlines lw 2 pt 7 ps 1.1 lc rgb '#0072B2' title 'tril+dsfn@all-iterations', \
-  $d_2_1 using ($1*0.9243086009945788):2:3 with yerrorlines lw 2 pt 5 ps 1.1 lc rgb '#D55E00' title 'tril+dsfn@no-constraint', \
-  $d_2_2 using ($1*0.9741047582548549):2:3 with yerrorlines lw 2 pt 9 ps 1.1 lc rgb '#009E73' title 'tril+dsfn@noise', \
-  $d_2_3 using ($1*1.026583631304232):2:3 with yerrorlines lw 2 pt 11 ps 1.1 lc rgb '#CC79A7' title 'tril+dsfn@pi0-bc', \
-  $d_2_4 using ($1*1.0818897486445278):2:3 with yerrorlines lw 2 pt 13 ps 1.1 lc rgb '#E69F00' title 'tril+dsfn@pi0-uniform', \
-  $d_2_5 using ($1*1.140175425099138):2:3 with yerrorlines lw 2 pt 15 ps 1.1 lc rgb '#56B4E9' title 'tril+dsfn@thesis'
+  $d_2_1 using ($1*0.9162603270741789):2:3 with yerrorlines lw 2 pt 5 ps 1.1 lc rgb '#D55E00' title 'tril+dsfn@no-constraint', \
+  $d_2_2 using ($1*0.9572148803033617):2:3 with yerrorlines lw 2 pt 9 ps 1.1 lc rgb '#009E73' title 'tril+dsfn@noise', \
+  $d_2_3 using ($1*1):2:3 with yerrorlines lw 2 pt 11 ps 1.1 lc rgb '#CC79A7' title 'tril+dsfn@pi0-bc', \
+  $d_2_4 using ($1*1.0446975079232772):2:3 with yerrorlines lw 2 pt 13 ps 1.1 lc rgb '#E69F00' title 'tril+dsfn@pi0-uniform', \
+  $d_2_5 using ($1*1.091392883061106):2:3 with yerrorlines lw 2 pt 15 ps 1.1 lc rgb '#56B4E9' title 'tril+dsfn@thesis', \
+  $d_2_6 using ($1*1.140175425099138):2:3 with yerrorlines lw 2 pt 1 ps 1.1 lc rgb '#000000' title 'tril+dsfn@uniform-model'
 unset multiplot
 set output
