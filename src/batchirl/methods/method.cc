@@ -90,12 +90,29 @@ json default_method_tables() {
 json bind_method_table(const std::string& name, const json& value, const std::string& where) {
   for (const MethodSpec& m : table())
     if (m.settings && m.settings->table == name)
-      return m.settings->bind(value, where + (where.find(':') == std::string::npos ? ": " : ".") +
-                                         name);
+      return m.settings->bind(value,
+                              where + (where.find(':') == std::string::npos ? ": " : ".") + name);
   fail("{}: unknown key '{}'", where, name);
 }
 
-std::shared_ptr<const Policy> load_policy_file(const fs::path& path) {
+namespace {
+
+// A support-constrained policy names its behaviour model, which may name its own: `chain` holds
+// the files being loaded, so a file naming itself or a cycle is an Error, not a stack overflow.
+constexpr std::size_t kMaxBehaviorChain = 8;
+
+std::shared_ptr<const Policy> load_policy_chain(const fs::path& path,
+                                                std::vector<fs::path>& chain) {
+  std::error_code ec;
+  fs::path key = fs::weakly_canonical(path, ec);
+  if (ec) key = path.lexically_normal();
+  for (const fs::path& seen : chain)
+    require(seen != key, "{}: metadata: behavior: names a model already in its own chain ({})",
+            chain.back().string(), path.string());
+  require(chain.size() < kMaxBehaviorChain,
+          "{}: metadata: behavior: more than {} behaviour models in a chain", path.string(),
+          kMaxBehaviorChain);
+  chain.push_back(key);
   if (path.extension() == ".json") {
     const json j = parse_json_file(path);
     const std::string kind = j.is_object() ? j.value("kind", "") : "";
@@ -118,12 +135,20 @@ std::shared_ptr<const Policy> load_policy_file(const fs::path& path) {
     // An offline-DQN policy restricted to its behaviour model's support.
     require(meta["behavior"].is_string() && meta.value("bcq_threshold", 0.0) > 0,
             "{}: metadata: behavior / bcq_threshold malformed", path.string());
-    auto behavior = load_policy_file(path.parent_path() / meta["behavior"].get<std::string>());
+    auto behavior =
+        load_policy_chain(path.parent_path() / meta["behavior"].get<std::string>(), chain);
     return std::make_shared<rl::SupportConstrainedPolicy>(rl::QPolicy::load(path), behavior,
                                                           meta.value("bcq_threshold", 0.0));
   }
   // Q-networks (experts, IRL policies) carry kind "dqn" or no kind at all.
   return rl::QPolicy::load(path);
+}
+
+}  // namespace
+
+std::shared_ptr<const Policy> load_policy_file(const fs::path& path) {
+  std::vector<fs::path> chain;
+  return load_policy_chain(path, chain);
 }
 
 std::shared_ptr<const Policy> load_run_policy(const fs::path& run_dir) {
@@ -137,8 +162,7 @@ std::shared_ptr<const Policy> load_run_policy(const fs::path& run_dir) {
   const json& fp = result["final_policy"];
   const std::string kind = fp.value("kind", "");
   if (kind == "file") {
-    require(fp.contains("path") && fp["path"].is_string(), "{}: final_policy.path: missing",
-            where);
+    require(fp.contains("path") && fp["path"].is_string(), "{}: final_policy.path: missing", where);
     return load_policy_file(run_dir / fp["path"].get<std::string>());
   }
   if (kind == "mixture") {

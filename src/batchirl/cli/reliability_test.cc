@@ -1,0 +1,127 @@
+// Hostile inputs (issue 13): each test crafts a small bad file (or uses one under
+// tests/data/hostile) and checks the one-line Error / exit code 2, or that nothing was damaged.
+#include <H5Cpp.h>
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <thread>
+
+#include "batchirl/cli/cli_test_util.h"
+#include "batchirl/core/atomic_file.h"
+#include "batchirl/core/dir_lock.h"
+#include "batchirl/core/error.h"
+#include "batchirl/core/limits.h"
+#include "batchirl/data/csv_io.h"
+#include "batchirl/data/d4rl_io.h"
+#include "batchirl/data/io.h"
+#include "batchirl/data/minari_io.h"
+#include "batchirl/methods/method.h"
+#include "batchirl/methods/run_settings.h"
+#include "batchirl/methods/test_util.h"
+#include "batchirl/nn/model_io.h"
+#include "batchirl/rl/dqn_settings.h"
+
+namespace batchirl {
+namespace {
+namespace fs = std::filesystem;
+using nlohmann::json;
+using test_util::run_cli;
+
+const fs::path kRepo = fs::path(BATCHIRL_TEST_DATA).parent_path().parent_path();
+const fs::path kHostile = fs::path(BATCHIRL_TEST_DATA) / "hostile";
+
+fs::path fresh(const std::string& name) {
+  fs::path d = fs::temp_directory_path() / fmt::format("batchirl_rel_{}_{}", name, ::getpid());
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+// The message of the Error f throws ("" if none; other exceptions fail the test).
+template <typename F>
+std::string error_of(F&& f) {
+  try {
+    f();
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+std::string bytes_of(const fs::path& p) { return read_text_file(p); }
+
+nn::Network<float> small_network(int hidden = 16) {
+  nn::Architecture arch;
+  arch.input_dim = 4;
+  arch.parts = {nn::mlp_part("q", {hidden}, 2)};
+  return nn::Network<float>(arch, uint64_t{1});
+}
+
+void save_with_metadata(const fs::path& path, const json& meta) {
+  nn::ModelExtras extras;
+  extras.metadata = meta.dump();
+  nn::save_model(path, small_network(), extras);
+}
+
+// Replaces a root string attribute of an HDF5 file.
+void set_root_string_attr(const fs::path& path, const std::string& name, const std::string& value) {
+  H5::H5File f(path.string(), H5F_ACC_RDWR);
+  if (f.attrExists(name)) f.removeAttr(name);
+  H5::StrType type(H5::PredType::C_S1, H5T_VARIABLE);
+  H5::Attribute a = f.createAttribute(name, type, H5::DataSpace(H5S_SCALAR));
+  a.write(type, value);
+}
+
+Dataset demos() { return test_util::lean_demos(2); }
+
+// --- Crash ---------------------------------------------------------------------------------------
+
+TEST(Hostile, BehaviourModelCyclesAreErrorsNotStackOverflows) {
+  const fs::path dir = fresh("cycle");
+  save_with_metadata(dir / "self.h5",
+                     {{"kind", "dqn"}, {"behavior", "self.h5"}, {"bcq_threshold", 0.3}});
+  save_with_metadata(dir / "a.h5", {{"kind", "dqn"}, {"behavior", "b.h5"}, {"bcq_threshold", 0.3}});
+  save_with_metadata(dir / "b.h5",
+                     {{"kind", "dqn"}, {"behavior", "./a.h5"}, {"bcq_threshold", 0.3}});
+  EXPECT_NE(error_of([&] { load_policy_file(dir / "self.h5"); }).find("already in its own chain"),
+            std::string::npos);
+  EXPECT_NE(error_of([&] { load_policy_file(dir / "a.h5"); }).find("already in its own chain"),
+            std::string::npos);
+  const auto r = run_cli(
+      fmt::format("eval --env CartPole-v0 --model '{}' --episodes 1", (dir / "self.h5").string()),
+      dir);
+  EXPECT_EQ(r.code, 2) << r.output;
+  fs::remove_all(dir);
+}
+
+// --- Damage --------------------------------------------------------------------------------------
+
+// --- Locks ---------------------------------------------------------------------------------------
+
+// --- Exit 3 where the input is at fault; hangs; resource limits ----------------------------------
+
+// --- Accepted silently ---------------------------------------------------------------------------
+
+// --- Wrong class of error ------------------------------------------------------------------------
+
+// --- Silent corruption ---------------------------------------------------------------------------
+
+// Flips one byte in the middle of the first occurrence of `needle` in the file.
+void flip_inside(const fs::path& path, const std::string& needle) {
+  std::string bytes = bytes_of(path);
+  const std::size_t at = bytes.find(needle);
+  ASSERT_NE(at, std::string::npos);
+  bytes[at + needle.size() / 2] ^= 0x5a;
+  std::ofstream(path, std::ios::binary | std::ios::trunc) << bytes;
+}
+
+// --- Reproducible bytes --------------------------------------------------------------------------
+
+}  // namespace
+}  // namespace batchirl
