@@ -102,6 +102,48 @@ TEST(Hostile, BehaviourModelCyclesAreErrorsNotStackOverflows) {
 
 // --- Damage --------------------------------------------------------------------------------------
 
+TEST(Hostile, LateCheckedSettingsLeaveAFinishedRunUntouched) {
+  const fs::path dir = fresh("damage");
+  save_dataset(dir / "d.h5", demos());
+  const fs::path run = dir / "run";
+  const auto first = run_cli(fmt::format("irl --data '{}' --method random --out '{}' --quiet",
+                                         (dir / "d.h5").string(), run.string()),
+                             dir);
+  ASSERT_EQ(first.code, 0) << first.output;
+  std::map<std::string, std::string> before;
+  for (const auto& e : fs::recursive_directory_iterator(run))
+    if (e.is_regular_file()) before[e.path().string()] = bytes_of(e.path());
+  const std::vector<std::string> configs = {
+      "[al]\nmax_iterations = -1\n",
+      "[dsfn]\nhidden = [-64, 64]\n",
+      "[dsfn]\ngamma = 2.0\n[dqn]\ngamma = 2.0\n[baseline.lstd]\ngamma = 2.0\n",
+      "[dsfn]\nhidden = [70000, 70000]\neval_every = 0\n",
+  };
+  for (const std::string& text : configs) {
+    write_text_atomically(dir / "bad.toml", text);
+    const auto r =
+        run_cli(fmt::format("irl --data '{}' --method random --out '{}' --config '{}'",
+                            (dir / "d.h5").string(), run.string(), (dir / "bad.toml").string()),
+                dir);
+    EXPECT_EQ(r.code, 2) << text << r.output;
+    EXPECT_NE(r.output.find("batchirl: error: "), std::string::npos) << r.output;
+    std::map<std::string, std::string> after;
+    for (const auto& e : fs::recursive_directory_iterator(run))
+      if (e.is_regular_file()) after[e.path().string()] = bytes_of(e.path());
+    EXPECT_TRUE(after == before) << "run directory changed for: " << text;
+  }
+  // A bad DSFN setting is refused before anything is written even for a method without DSFN.
+  IrlConfig c;
+  c.method = "random";
+  c.dsfn.hidden = {0};
+  c.quiet = true;
+  const fs::path fresh_run = dir / "never";
+  EXPECT_NE(error_of([&] { run_irl(demos(), "lean", c, fresh_run); }).find("dsfn.hidden"),
+            std::string::npos);
+  EXPECT_FALSE(fs::exists(fresh_run));
+  fs::remove_all(dir);
+}
+
 // --- Locks ---------------------------------------------------------------------------------------
 
 // --- Exit 3 where the input is at fault; hangs; resource limits ----------------------------------

@@ -26,8 +26,10 @@ IrlConfig settings_as_run(const IrlConfig& config, const MethodSpec& method) {
   c.tril.train_fraction = config.train_fraction;
   c.tril.quiet = config.quiet;
   if (method.configure) method.configure(c);
-  il::validate(c.tril);
-  rl::validate(c.dqn);
+  // Every setting of every stage is checked here, before anything is written: a value only a
+  // late stage would refuse (a DSFN width, an [al] count) must not cost a finished run directory
+  // its config.toml, log.txt or tril.h5. Reading the settings back runs each table's validate.
+  irl_config_from_json(to_json_value(c), "settings");
   return c;
 }
 

@@ -6,6 +6,7 @@
 #include <utility>
 
 #include "batchirl/core/error.h"
+#include "batchirl/core/limits.h"
 #include "batchirl/core/progress.h"
 #include "batchirl/core/rng.h"
 #include "batchirl/data/normalizer.h"
@@ -42,21 +43,6 @@ void check_data(const Dataset& data, const char* which, const FeatureMap& phi, c
     require(data.actions[i] >= 0 && data.actions[i] < data.num_actions,
             "dsfn: {} data: actions[{}] = {} outside [0, {})", which, i, data.actions[i],
             data.num_actions);
-}
-
-void check_settings(const DsfnSettings& s) {
-  require(std::isfinite(s.gamma) && s.gamma >= 0.0 && s.gamma < 1.0,
-          "dsfn: settings.gamma = {} must be in [0, 1)", s.gamma);
-  require(s.batch_size > 0, "dsfn: settings.batch_size = {} must be positive", s.batch_size);
-  require(s.tau > 0.0 && s.tau <= 1.0, "dsfn: settings.tau = {} must be in (0, 1]", s.tau);
-  require(s.max_iterations >= 0, "dsfn: settings.max_iterations = {} must be >= 0",
-          s.max_iterations);
-  require(s.eval_every > 0, "dsfn: settings.eval_every = {} must be positive", s.eval_every);
-  require(std::isfinite(s.delta) && s.delta >= 0.0, "dsfn: settings.delta = {} must be >= 0",
-          s.delta);
-  require(s.grad_clip >= 0.0, "dsfn: settings.grad_clip = {} must be >= 0", s.grad_clip);
-  require(s.adam.lr > 0.0, "dsfn: settings.adam.lr = {} must be positive", s.adam.lr);
-  for (int w : s.hidden) require(w > 0, "dsfn: settings.hidden has a width {} <= 0", w);
 }
 
 // Everything an iteration reads, computed once per fit: normalised s and s′, φ(s,a) (float, the
@@ -126,6 +112,23 @@ double split_loss(nn::Network<float>& net, const Prepared& p, double gamma, doub
 }
 
 }  // namespace
+
+void validate(const DsfnSettings& s) {
+  require(std::isfinite(s.gamma) && s.gamma >= 0.0 && s.gamma < 1.0,
+          "gamma: must be in [0, 1), got {}", s.gamma);
+  require(s.batch_size > 0, "batch_size: must be positive, got {}", s.batch_size);
+  require(s.tau > 0.0 && s.tau <= 1.0, "tau: must be in (0, 1], got {}", s.tau);
+  require(s.max_iterations >= 0, "max_iterations: must be >= 0, got {}", s.max_iterations);
+  require(s.eval_every > 0, "eval_every: must be positive, got {}", s.eval_every);
+  require(std::isfinite(s.delta) && s.delta >= 0.0, "delta: must be >= 0, got {}", s.delta);
+  require(s.grad_clip >= 0.0, "grad_clip: must be >= 0, got {}", s.grad_clip);
+  require(std::isfinite(s.head_gain) && s.head_gain > 0, "head_gain: must be > 0, got {}",
+          s.head_gain);
+  require(s.adam.lr > 0.0, "adam.lr: must be positive, got {}", s.adam.lr);
+  for (int w : s.hidden)
+    require(w > 0 && w <= limits::kMaxLayerWidth, "hidden: width {} is not in [1, {}]", w,
+            limits::kMaxLayerWidth);
+}
 
 void dsfn_td_targets(const RowMatrixF& phi, const RowMatrixF& next_probs,
                      const RowMatrixF& next_head, std::span<const uint8_t> terminated, double gamma,
@@ -197,7 +200,11 @@ double DsfnModel::td_loss(const Dataset& data, const FeatureMap& phi, const Poli
 DsfnModel Dsfn::fit(const Dataset& train, const Dataset& val, const FeatureMap& phi,
                     const Policy& pi, const DsfnSettings& s) {
   const auto start = std::chrono::steady_clock::now();
-  check_settings(s);
+  try {
+    validate(s);
+  } catch (const Error& e) {
+    fail("dsfn: settings.{}", e.what());
+  }
   check_data(train, "train", phi, pi);
   check_data(val, "validation", phi, pi);
   require(phi.dim() > 0, "dsfn: feature map \"{}\" has dim {}", phi.name(), phi.dim());

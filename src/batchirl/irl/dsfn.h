@@ -19,10 +19,10 @@
 #include "batchirl/core/types.h"
 #include "batchirl/data/dataset.h"
 #include "batchirl/irl/mu_model.h"
-#include "batchirl/rl/feature_map.h"
 #include "batchirl/nn/adam.h"
 #include "batchirl/nn/model_io.h"
 #include "batchirl/nn/network.h"
+#include "batchirl/rl/feature_map.h"
 #include "batchirl/rl/policy.h"
 
 namespace batchirl::irl {
@@ -56,6 +56,10 @@ struct DsfnSettings {
   uint64_t seed = 0;       // network initialisation and batch draws
   bool quiet = true;       // false: progress line on stderr (set by the run, not recorded)
 };
+// gamma in [0, 1), positive batch_size, eval_every, lr and hidden widths (<=
+// limits::kMaxLayerWidth), tau in (0, 1]; read with the settings (core/settings.h) and again before
+// a fit.
+void validate(const DsfnSettings& s);
 BATCHIRL_SETTINGS(DsfnSettings, hidden, head_gain, adam, batch_size, gamma, tau, max_iterations,
                   delta, eval_every, scale_by_one_minus_gamma, grad_clip, seed)
 
