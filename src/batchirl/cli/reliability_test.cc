@@ -146,6 +146,52 @@ TEST(Hostile, LateCheckedSettingsLeaveAFinishedRunUntouched) {
 
 // --- Locks ---------------------------------------------------------------------------------------
 
+TEST(Hostile, ASecondProcessOnOneOutDirectoryIsRefused) {
+  const fs::path dir = fresh("lock");
+  save_dataset(dir / "d.h5", demos());
+  const fs::path run = dir / "run";
+  {
+    const DirLock held(run, "irl --out");
+    EXPECT_EQ(read_text_file(run / DirLock::kFileName), fmt::format("{}\n", ::getpid()));
+    // Another holder, even in this process, is refused (flock is per open file).
+    EXPECT_NE(error_of([&] {
+                DirLock again(run, "irl --out");
+              }).find("locked by another batchirl process"),
+              std::string::npos);
+    const auto r = run_cli(fmt::format("irl --data '{}' --method random --out '{}' --quiet",
+                                       (dir / "d.h5").string(), run.string()),
+                           dir);
+    EXPECT_EQ(r.code, 2) << r.output;
+    EXPECT_NE(r.output.find(fmt::format("irl --out: locked by another batchirl process (pid {})",
+                                        ::getpid())),
+              std::string::npos)
+        << r.output;
+    EXPECT_FALSE(fs::exists(run / "result.json"));
+    // The grid command takes the same lock on its --out (run from the repository, where the
+    // smoke grid's experts are).
+    const int status = std::system(
+        fmt::format(
+            "cd '{}' && '{}' experiment experiments/smoke.toml --out '{}' --quiet > '{}' 2>&1",
+            kRepo.string(), BATCHIRL_CLI, run.string(), (dir / "grid.txt").string())
+            .c_str());
+    const std::string g = read_text_file(dir / "grid.txt");
+    EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 2) << g;
+    EXPECT_NE(g.find("experiment --out: locked by another batchirl process"), std::string::npos)
+        << g;
+  }
+  EXPECT_FALSE(fs::exists(run / DirLock::kFileName));  // released and removed
+  // A stale lock (its owner killed: the file stays, the flock went with the process) is taken
+  // over, and the run succeeds.
+  write_text_atomically(run / DirLock::kFileName, "999999999\n");
+  const auto r = run_cli(fmt::format("irl --data '{}' --method random --out '{}' --quiet",
+                                     (dir / "d.h5").string(), run.string()),
+                         dir);
+  EXPECT_EQ(r.code, 0) << r.output;
+  EXPECT_TRUE(fs::exists(run / "result.json"));
+  EXPECT_FALSE(fs::exists(run / DirLock::kFileName));
+  fs::remove_all(dir);
+}
+
 // --- Exit 3 where the input is at fault; hangs; resource limits ----------------------------------
 
 // --- Accepted silently ---------------------------------------------------------------------------

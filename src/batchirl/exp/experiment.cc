@@ -7,9 +7,11 @@
 #include <algorithm>
 #include <cctype>
 #include <chrono>
+#include <optional>
 #include <set>
 
 #include "batchirl/core/atomic_file.h"
+#include "batchirl/core/dir_lock.h"
 #include "batchirl/core/error.h"
 #include "batchirl/core/progress.h"
 #include "batchirl/core/toml_json.h"
@@ -536,8 +538,11 @@ ExperimentResult run_experiment(const ExperimentConfig& config, const Experiment
           "experiment: --jobs {} under mpirun: use more ranks (mpirun -n K) instead", options.jobs);
   check_experts_exist(config);
   const int rank = cluster.rank(), size = cluster.size();
+  // One job per grid directory (core/dir_lock.h): rank 0 holds the lock for the job, its local
+  // workers and the other ranks run under it.
+  std::optional<DirLock> lock;
   if (rank == 0) {
-    fs::create_directories(out);
+    lock.emplace(out, "experiment --out");
     record_experiment(config, out);
   }
   cluster.barrier();

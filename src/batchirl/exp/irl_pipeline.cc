@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "batchirl/core/atomic_file.h"
+#include "batchirl/core/dir_lock.h"
 #include "batchirl/core/error.h"
 #include "batchirl/core/toml_json.h"
 #include "batchirl/data/split.h"
@@ -70,6 +71,8 @@ IrlRunSummary run_irl(const Dataset& data, const std::string& data_path, const I
   if (method.check) method.check(config, method_data, data_path);
 
   const IrlConfig as_run = settings_as_run(config, method);
+  // One process per run directory (core/dir_lock.h); held until the run returns.
+  const DirLock lock(out_dir, "irl --out");
   if (resume && fs::exists(out_dir / "config.toml")) {
     IrlConfig before = load_irl_config(out_dir / "config.toml");
     before.quiet = as_run.quiet;  // progress output may differ between the runs
