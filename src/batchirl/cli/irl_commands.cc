@@ -12,6 +12,7 @@
 #include "batchirl/cli/commands.h"
 #include "batchirl/core/atomic_file.h"
 #include "batchirl/core/error.h"
+#include "batchirl/core/json_read.h"
 #include "batchirl/data/io.h"
 #include "batchirl/eval/evaluate.h"
 #include "batchirl/eval/sepsis.h"
@@ -72,14 +73,17 @@ struct HeldOut {
 std::optional<HeldOut> held_out_demos(const EvalOptions& opt) {
   if (!opt.demos.empty()) return HeldOut{load_dataset(opt.demos), "test", "held-out " + opt.demos};
   if (opt.run.empty()) return std::nullopt;
-  json result = json::parse(read_text_file(fs::path(opt.run) / "result.json"));
-  const std::string data_path = result.value("data", "");
-  if (data_path.empty() || !fs::exists(data_path)) return std::nullopt;
-  Dataset data = load_dataset(data_path);
-  const std::vector<int> test = result.value("test_episodes", std::vector<int>{});
-  if (!test.empty()) return HeldOut{data.subset(test), "test", "the run's test episodes"};
-  const std::vector<int> ids = result.value("validation_episodes", std::vector<int>{});
-  return HeldOut{data.subset(ids), "validation", "the run's validation episodes"};
+  const std::string where = (fs::path(opt.run) / "result.json").string();
+  return reading_json(where, [&]() -> std::optional<HeldOut> {
+    json result = json::parse(read_text_file(where));
+    const std::string data_path = result.value("data", "");
+    if (data_path.empty() || !fs::exists(data_path)) return std::nullopt;
+    Dataset data = load_dataset(data_path);
+    const std::vector<int> test = result.value("test_episodes", std::vector<int>{});
+    if (!test.empty()) return HeldOut{data.subset(test), "test", "the run's test episodes"};
+    const std::vector<int> ids = result.value("validation_episodes", std::vector<int>{});
+    return HeldOut{data.subset(ids), "validation", "the run's validation episodes"};
+  });
 }
 
 // --gamma, else the discount the run was trained with (one per run: IrlConfig's dqn.gamma equals

@@ -194,7 +194,155 @@ TEST(Hostile, ASecondProcessOnOneOutDirectoryIsRefused) {
 
 // --- Exit 3 where the input is at fault; hangs; resource limits ----------------------------------
 
+TEST(Hostile, HugeDeclaredDatasetSizesAreErrorsBeforeAllocating) {
+  const fs::path dir = fresh("huge");
+  // observations declared (1e9, 4) float32 but never written: 16 GB of fill values.
+  {
+    H5::H5File f((dir / "huge.h5").string(), H5F_ACC_TRUNC);
+    hsize_t dims[2] = {1000000000, 4};
+    f.createDataSet("observations", H5::PredType::IEEE_F32LE, H5::DataSpace(2, dims));
+  }
+  const std::string e = error_of([&] { load_dataset(dir / "huge.h5"); });
+  EXPECT_NE(e.find("observations"), std::string::npos) << e;
+  EXPECT_NE(e.find("over the cap"), std::string::npos) << e;
+  // Within the caps but stored in no bytes: (1e6, 64).
+  {
+    H5::H5File f((dir / "hollow.h5").string(), H5F_ACC_TRUNC);
+    hsize_t dims[2] = {1000000, 64};
+    f.createDataSet("observations", H5::PredType::IEEE_F32LE, H5::DataSpace(2, dims));
+  }
+  EXPECT_NE(error_of([&] { load_dataset(dir / "hollow.h5"); }).find("the file stores only"),
+            std::string::npos);
+  const auto r = run_cli(fmt::format("data info '{}'", (dir / "huge.h5").string()), dir);
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_EQ(r.output.find("internal error"), std::string::npos) << r.output;
+  fs::remove_all(dir);
+}
+
+TEST(Hostile, DeclaredActionCountsAreCapped) {
+  const fs::path dir = fresh("actions");
+  const Dataset d = demos();
+  for (const int64_t n : {int64_t{2000000000}, int64_t{-5}}) {
+    write_d4rl(dir / "d.h5", d);
+    {
+      H5::H5File f((dir / "d.h5").string(), H5F_ACC_RDWR);
+      H5::Group meta = f.openGroup("metadata");
+      meta.unlink("num_actions");
+      H5::DataSet s =
+          meta.createDataSet("num_actions", H5::PredType::STD_I64LE, H5::DataSpace(H5S_SCALAR));
+      s.write(&n, H5::PredType::NATIVE_INT64);
+    }
+    const std::string e = error_of([&] { load_dataset(dir / "d.h5"); });
+    EXPECT_NE(e.find("metadata/num_actions"), std::string::npos) << e;
+    // A CSV header's num_actions alike.
+    std::string csv = to_csv(d);
+    const std::size_t at = csv.find("num_actions=");
+    ASSERT_NE(at, std::string::npos);
+    csv.replace(at, csv.find('\n', at) - at, fmt::format("num_actions={}", n));
+    write_text_atomically(dir / "d.csv", csv);
+    EXPECT_NE(error_of([&] { load_dataset(dir / "d.csv"); }).find("num_actions"),
+              std::string::npos);
+  }
+  // No metadata, one label 1e6: not 1 000 001 actions.
+  std::string csv = to_csv(d);
+  csv.erase(csv.find("# num_actions="),
+            csv.find('\n', csv.find("# num_actions=")) + 1 - csv.find("# num_actions="));
+  write_text_atomically(dir / "plain.csv", csv);
+  const Dataset plain = load_dataset(dir / "plain.csv");
+  ASSERT_EQ(plain.num_actions, 2);
+  Dataset big = plain;
+  big.actions[0] = 1000000;
+  big.num_actions = 1000001;
+  std::string bad = to_csv(big);
+  bad.erase(bad.find("# num_actions="),
+            bad.find('\n', bad.find("# num_actions=")) + 1 - bad.find("# num_actions="));
+  write_text_atomically(dir / "label.csv", bad);
+  const std::string e = error_of([&] { load_dataset(dir / "label.csv"); });
+  EXPECT_NE(e.find(fmt::format("over the cap of {} actions", limits::kMaxActions)),
+            std::string::npos)
+      << e;
+  fs::remove_all(dir);
+}
+
+TEST(Hostile, HugeArchitecturesAreErrorsBeforeAllocating) {
+  const fs::path dir = fresh("arch");
+  nn::save_model(dir / "m.h5", small_network());
+  json arch = nn::to_json(small_network().architecture());
+  // 70000 x 70000: ~20 GB of weights; and a huge output layer.
+  arch["parts"][0]["layers"][0]["out"] = 70000;
+  auto& layers = arch["parts"][0]["layers"];
+  const json first = layers[0];
+  layers.insert(layers.begin() + 1, first);  // 70000 -> 70000 -> 2
+  set_root_string_attr(dir / "m.h5", "architecture", arch.dump());
+  const auto t0 = std::chrono::steady_clock::now();
+  std::string e = error_of([&] { nn::load_model<float>(dir / "m.h5"); });
+  EXPECT_NE(e.find("parameters"), std::string::npos) << e;
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, std::chrono::seconds(2));
+  arch = nn::to_json(small_network().architecture());
+  arch["parts"][0]["layers"][1]["out"] = 2000000000;
+  set_root_string_attr(dir / "m.h5", "architecture", arch.dump());
+  e = error_of([&] { nn::load_model<float>(dir / "m.h5"); });
+  EXPECT_NE(e.find(fmt::format("over the cap of {}", limits::kMaxLayerWidth)), std::string::npos)
+      << e;
+  const auto r = run_cli(
+      fmt::format("eval --env CartPole-v0 --model '{}' --episodes 1", (dir / "m.h5").string()),
+      dir);
+  EXPECT_EQ(r.code, 2) << r.output;
+  fs::remove_all(dir);
+}
+
+TEST(Hostile, TypeWrongResultJsonNamesTheFile) {
+  const fs::path dir = fresh("result");
+  const fs::path run = dir / "run";
+  IrlConfig c;
+  c.method = "random";
+  c.quiet = true;
+  // A real data file, so that eval reads the episode lists too.
+  const Dataset data = demos();
+  save_dataset(dir / "d.h5", data);
+  run_irl(data, (dir / "d.h5").string(), c, run);
+  const json good = json::parse(read_text_file(run / "result.json"));
+  const std::string where = (run / "result.json").string();
+  {
+    json bad = good;
+    bad["final_policy"]["kind"] = 5;
+    write_text_atomically(run / "result.json", bad.dump());
+    const std::string e = error_of([&] { load_run_policy(run); });
+    EXPECT_NE(e.find(where + ": final_policy.kind"), std::string::npos) << e;
+  }
+  for (const auto& [pointer, value] :
+       std::vector<std::pair<std::string, json>>{{"/final_policy/kind", 5},
+                                                 {"/data", 5},
+                                                 {"/test_episodes", "x"},
+                                                 {"/validation_episodes", {"a"}}}) {
+    json bad = good;
+    bad[json::json_pointer(pointer)] = value;
+    write_text_atomically(run / "result.json", bad.dump());
+    const auto r =
+        run_cli(fmt::format("eval --env CartPole-v0 --run '{}' --episodes 1", run.string()), dir);
+    EXPECT_EQ(r.code, 2) << pointer << r.output;
+    EXPECT_NE(r.output.find("batchirl: error: " + where), std::string::npos) << r.output;
+    EXPECT_EQ(r.output.find("[json.exception"), std::string::npos) << r.output;
+  }
+  fs::remove_all(dir);
+}
+
 // --- Accepted silently ---------------------------------------------------------------------------
+
+TEST(Hostile, MinariCountsMustBeIntegersWithinTheirCaps) {
+  const fs::path dir = fresh("minari");
+  write_minari(dir / "m", demos());
+  const fs::path meta_path = minari_data_dir(dir / "m") / "metadata.json";
+  const json meta = json::parse(read_text_file(meta_path));
+  for (const json& steps : {json(1e30), json(-3), json(uint64_t{1} << 62)}) {
+    json bad = meta;
+    bad["total_steps"] = steps;
+    write_text_atomically(meta_path, bad.dump());
+    const std::string e = error_of([&] { load_dataset(dir / "m"); });
+    EXPECT_NE(e.find("total_steps"), std::string::npos) << steps << ": " << e;
+  }
+  fs::remove_all(dir);
+}
 
 // --- Wrong class of error ------------------------------------------------------------------------
 

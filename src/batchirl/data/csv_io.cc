@@ -146,7 +146,14 @@ Dataset read_csv(const std::filesystem::path& path) {
     try {
       if (key == "env_id") ds.env_id = value;
       if (key == "action_kind") kind = parse_action_kind(value);
-      if (key == "num_actions") num_actions = std::stoll(value);
+      if (key == "num_actions") {
+        std::size_t used = 0;
+        num_actions = std::stoll(value, &used);
+        require(used == value.size(), "{}: line {}: bad num_actions '{}'", src, line_no, value);
+        checked_num_actions(num_actions, fmt::format("{}: line {}", src, line_no), "num_actions");
+      }
+    } catch (const Error&) {
+      throw;
     } catch (const std::exception& e) {
       fail("{}: line {}: bad {} '{}': {}", src, line_no, key, value, e.what());
     }
@@ -256,8 +263,7 @@ Dataset read_csv(const std::filesystem::path& path) {
   ds.next_observations = Eigen::Map<RowMatrixF>(next_obs.data(), n, d);
   if (ds.action_kind == ActionKind::kDiscrete) {
     ds.actions = discrete_actions_from_floats(disc, static_cast<int>(num_actions), src, "action");
-    ds.num_actions = num_actions > 0 ? static_cast<int>(num_actions)
-                                     : *std::max_element(ds.actions.begin(), ds.actions.end()) + 1;
+    ds.num_actions = resolve_num_actions(static_cast<int>(num_actions), ds.actions);
   } else {
     ds.continuous_actions = Eigen::Map<RowMatrixF>(cont.data(), n, k);
   }

@@ -125,11 +125,9 @@ Dataset read_d4rl(const std::filesystem::path& path) {
   if (ds.action_kind == ActionKind::kDiscrete) {
     require(act.row_width() == 1, "{}: discrete actions must have shape ({},) or ({}, 1)", src, n,
             n);
-    int64_t num_actions = meta.num_actions;
-    actions =
-        discrete_actions_from_floats(act.values, static_cast<int>(num_actions), src, "actions");
-    if (num_actions <= 0) num_actions = *std::max_element(actions.begin(), actions.end()) + 1;
-    ds.num_actions = static_cast<int>(num_actions);
+    const int num_actions = checked_num_actions(meta.num_actions, src, "metadata/num_actions");
+    actions = discrete_actions_from_floats(act.values, num_actions, src, "actions");
+    ds.num_actions = resolve_num_actions(num_actions, actions);
   } else {
     const int64_t k = static_cast<int64_t>(act.row_width());
     cont.resize(n, k);

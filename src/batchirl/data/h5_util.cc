@@ -4,6 +4,7 @@
 #include <system_error>
 
 #include "batchirl/core/error.h"
+#include "batchirl/core/limits.h"
 
 namespace batchirl::h5 {
 
@@ -12,6 +13,12 @@ namespace {
 std::string detail(const H5::Exception& e) {
   std::string msg = e.getDetailMsg();
   return msg.empty() ? std::string(e.getFuncName()) : msg;
+}
+
+std::string shape_text(const std::vector<hsize_t>& dims) {
+  std::string s = "(";
+  for (std::size_t i = 0; i < dims.size(); ++i) s += (i ? ", " : "") + std::to_string(dims[i]);
+  return s + ")";
 }
 
 template <typename T>
@@ -146,8 +153,27 @@ Array<T> read_numeric(const H5::Group& loc, const std::string& name, std::string
             "{}: '{}' is not numeric (HDF5 type class {})", source, name, static_cast<int>(cls));
     Array<T> out;
     out.dims = dims_of(ds);
+    // Sizes a file declares are checked before anything of that size is allocated: against the
+    // caps (core/limits.h) and against what the file really stores.
     hsize_t count = 1;
-    for (hsize_t d : out.dims) count *= d;
+    for (std::size_t i = 0; i < out.dims.size(); ++i) {
+      const hsize_t d = out.dims[i];
+      const int64_t cap = i == 0 ? limits::kMaxTransitions : limits::kMaxObsDim;
+      require(d <= static_cast<hsize_t>(cap), "{}: '{}': dimension {} is {}, over the cap of {}",
+              source, name, i, d, cap);
+      count *= d;  // no overflow: each factor is capped and the product is checked as it grows
+      require(count <= static_cast<hsize_t>(limits::kMaxArrayValues),
+              "{}: '{}': shape {} is over the cap of {} values per array", source, name,
+              shape_text(out.dims), limits::kMaxArrayValues);
+    }
+    const hsize_t declared_bytes = count * ds.getDataType().getSize();
+    const hsize_t stored = ds.getStorageSize();
+    const bool filtered = ds.getCreatePlist().getNfilters() > 0;
+    // Unfiltered data is stored in full; compression (deflate tops out near 1000:1) cannot
+    // explain a file that stores less than 1/65536 of what it declares.
+    require(filtered ? declared_bytes / 65536 <= stored : declared_bytes <= stored,
+            "{}: '{}': declares shape {} ({} bytes) but the file stores only {} bytes", source,
+            name, shape_text(out.dims), declared_bytes, stored);
     out.values.resize(count);
     if (count > 0) ds.read(out.values.data(), native_type<T>());
     return out;

@@ -12,6 +12,7 @@
 
 #include "batchirl/core/atomic_file.h"
 #include "batchirl/core/error.h"
+#include "batchirl/core/limits.h"
 #include "batchirl/data/h5_util.h"
 #include "batchirl/data/validation.h"
 
@@ -108,8 +109,21 @@ MinariMeta read_meta(const fs::path& file) {
       const std::string f = j.at("data_format").get<std::string>();
       require(f == "hdf5", "{}: data_format is '{}'; only \"hdf5\" is supported", src, f);
     }
-    if (j.contains("total_episodes")) m.total_episodes = j.at("total_episodes").get<int64_t>();
-    if (j.contains("total_steps")) m.total_steps = j.at("total_steps").get<int64_t>();
+    // Counts must be JSON integers within their caps (a float such as 1e30 would convert to
+    // garbage).
+    auto count = [&](const nlohmann::json& v, const char* key, int64_t cap) {
+      require(v.is_number_integer(), "{}: {}: must be an integer, got {}", src, key, v.dump());
+      require(!v.is_number_unsigned() || v.get<uint64_t>() <= static_cast<uint64_t>(cap),
+              "{}: {}: {} is over the cap of {}", src, key, v.dump(), cap);
+      const int64_t n = v.get<int64_t>();
+      require(n >= 0, "{}: {}: must be >= 0, got {}", src, key, n);
+      require(n <= cap, "{}: {}: {} is over the cap of {}", src, key, n, cap);
+      return n;
+    };
+    if (j.contains("total_episodes"))
+      m.total_episodes = count(j.at("total_episodes"), "total_episodes", limits::kMaxTransitions);
+    if (j.contains("total_steps"))
+      m.total_steps = count(j.at("total_steps"), "total_steps", limits::kMaxTransitions);
     // Spaces and env_spec are JSON documents stored as strings.
     auto sub = [&](const char* key) {
       const nlohmann::json& v = j.at(key);
@@ -132,9 +146,16 @@ MinariMeta read_meta(const fs::path& file) {
       m.has_action_space = true;
       if (type == "Discrete") {
         m.action_kind = ActionKind::kDiscrete;
-        m.num_actions = space.at("n").get<int64_t>();
-        m.action_start = space.contains("start") ? space.at("start").get<int64_t>() : 0;
+        require(space.at("n").is_number_integer(), "{}: action_space.n: must be an integer, got {}",
+                src, space.at("n").dump());
+        m.num_actions = count(space.at("n"), "action_space.n", limits::kMaxActions);
         require(m.num_actions > 0, "{}: action_space: n = {} must be > 0", src, m.num_actions);
+        if (space.contains("start")) {
+          require(space.at("start").is_number_integer(),
+                  "{}: action_space.start: must be an integer, got {}", src,
+                  space.at("start").dump());
+          m.action_start = space.at("start").get<int64_t>();
+        }
       } else if (type == "Box") {
         m.action_kind = ActionKind::kContinuous;
         if (space.contains("low") || space.contains("high")) {
@@ -326,9 +347,7 @@ Dataset read_minari(const fs::path& path) {
     ds.episode_starts.push_back(row);
   }
   if (ds.action_kind == ActionKind::kDiscrete) {
-    ds.num_actions = meta.num_actions > 0
-                         ? static_cast<int>(meta.num_actions)
-                         : *std::max_element(ds.actions.begin(), ds.actions.end()) + 1;
+    ds.num_actions = resolve_num_actions(static_cast<int>(meta.num_actions), ds.actions);
   }
   validate(ds, src);
   return ds;

@@ -1,9 +1,11 @@
 #include "batchirl/data/validation.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
 #include "batchirl/core/error.h"
+#include "batchirl/core/limits.h"
 
 namespace batchirl {
 
@@ -125,9 +127,25 @@ std::vector<int32_t> discrete_actions_from_floats(std::span<const double> values
       }
       fail("{}: {} row {}: action {} is negative or too large", source, field, i, v);
     }
+    if (num_actions <= 0 && v >= static_cast<double>(limits::kMaxActions)) {
+      fail("{}: {} row {}: action {} is over the cap of {} actions", source, field, i, v,
+           limits::kMaxActions);
+    }
     out[i] = static_cast<int32_t>(v);
   }
   return out;
+}
+
+int checked_num_actions(int64_t declared, std::string_view source, std::string_view field) {
+  require(declared >= 0, "{}: {}: {} actions, must be >= 1", source, field, declared);
+  require(declared <= limits::kMaxActions, "{}: {}: {} actions is over the cap of {}", source,
+          field, declared, limits::kMaxActions);
+  return static_cast<int>(declared);
+}
+
+int resolve_num_actions(int declared, const std::vector<int32_t>& actions) {
+  if (declared > 0 || actions.empty()) return declared;
+  return *std::max_element(actions.begin(), actions.end()) + 1;
 }
 
 }  // namespace batchirl

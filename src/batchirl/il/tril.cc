@@ -4,13 +4,14 @@
 #include <cmath>
 
 #include "batchirl/core/error.h"
+#include "batchirl/core/limits.h"
 #include "batchirl/core/progress.h"
 #include "batchirl/core/rng.h"
 #include "batchirl/data/normalizer.h"
 #include "batchirl/data/split.h"
 #include "batchirl/data/validation.h"
-#include "batchirl/rl/action_match.h"
 #include "batchirl/nn/losses.h"
+#include "batchirl/rl/action_match.h"
 
 namespace batchirl::il {
 
@@ -62,7 +63,12 @@ double number_from(const json& j, double if_null) {
 }  // namespace
 
 void validate(const TrilSettings& s) {
-  for (int h : s.hidden) require(h > 0, "tril settings: hidden widths must be > 0, got {}", h);
+  for (int h : s.hidden)
+    require(h > 0 && h <= limits::kMaxLayerWidth,
+            "tril settings: hidden widths must be in [1, {}], got {}", limits::kMaxLayerWidth, h);
+  require(s.feature_dim <= limits::kMaxLayerWidth,
+          "tril settings: feature_dim {} is over the cap of {}", s.feature_dim,
+          limits::kMaxLayerWidth);
   require(s.feature_dim > 0, "tril settings: feature_dim must be > 0, got {}", s.feature_dim);
   require(std::isfinite(s.head_gain) && s.head_gain > 0,
           "tril settings: head_gain must be > 0, got {}", s.head_gain);
@@ -481,7 +487,8 @@ TrilModel load_tril(const std::filesystem::path& path) {
     fail("{}: metadata: {}", where, e.what());
   }
   require(meta.contains("settings"), "{}: metadata.settings: missing", where);
-  model.settings = settings_from_json<TrilSettings>(meta.at("settings"), where + ": metadata.settings");
+  model.settings =
+      settings_from_json<TrilSettings>(meta.at("settings"), where + ": metadata.settings");
   nn::Architecture expected;
   try {
     expected = tril_architecture(model.settings, model.obs_dim, model.num_actions);

@@ -4,6 +4,7 @@
 
 #include "batchirl/core/atomic_file.h"
 #include "batchirl/core/error.h"
+#include "batchirl/core/json_read.h"
 #include "batchirl/il/tril.h"
 #include "batchirl/nn/model_io.h"
 #include "batchirl/rl/offline_dqn.h"
@@ -113,35 +114,37 @@ std::shared_ptr<const Policy> load_policy_chain(const fs::path& path,
           "{}: metadata: behavior: more than {} behaviour models in a chain", path.string(),
           kMaxBehaviorChain);
   chain.push_back(key);
-  if (path.extension() == ".json") {
-    const json j = parse_json_file(path);
-    const std::string kind = j.is_object() ? j.value("kind", "") : "";
-    for (const MethodSpec& m : table()) {
-      auto it = m.policy_files.find(kind);
-      if (it != m.policy_files.end()) return it->second(j, path);
+  return reading_json(path.string(), [&]() -> std::shared_ptr<const Policy> {
+    if (path.extension() == ".json") {
+      const json j = parse_json_file(path);
+      const std::string kind = j.is_object() ? j.value("kind", "") : "";
+      for (const MethodSpec& m : table()) {
+        auto it = m.policy_files.find(kind);
+        if (it != m.policy_files.end()) return it->second(j, path);
+      }
+      fail("{}: kind: unknown policy kind '{}'", path.string(), kind);
     }
-    fail("{}: kind: unknown policy kind '{}'", path.string(), kind);
-  }
-  nn::LoadedModel<float> loaded = nn::load_model<float>(path);
-  std::string kind;
-  json meta;
-  try {
-    meta = json::parse(loaded.extras.metadata);
-    if (meta.is_object()) kind = meta.value("kind", "");
-  } catch (const json::exception&) {
-  }
-  if (kind == "tril") return std::make_shared<il::TrilPolicy>(il::load_tril(path));
-  if (kind == "dqn" && meta.contains("behavior")) {
-    // An offline-DQN policy restricted to its behaviour model's support.
-    require(meta["behavior"].is_string() && meta.value("bcq_threshold", 0.0) > 0,
-            "{}: metadata: behavior / bcq_threshold malformed", path.string());
-    auto behavior =
-        load_policy_chain(path.parent_path() / meta["behavior"].get<std::string>(), chain);
-    return std::make_shared<rl::SupportConstrainedPolicy>(rl::QPolicy::load(path), behavior,
-                                                          meta.value("bcq_threshold", 0.0));
-  }
-  // Q-networks (experts, IRL policies) carry kind "dqn" or no kind at all.
-  return rl::QPolicy::load(path);
+    nn::LoadedModel<float> loaded = nn::load_model<float>(path);
+    std::string kind;
+    json meta;
+    try {
+      meta = json::parse(loaded.extras.metadata);
+      if (meta.is_object()) kind = meta.value("kind", "");
+    } catch (const json::exception&) {
+    }
+    if (kind == "tril") return std::make_shared<il::TrilPolicy>(il::load_tril(path));
+    if (kind == "dqn" && meta.contains("behavior")) {
+      // An offline-DQN policy restricted to its behaviour model's support.
+      require(meta["behavior"].is_string() && meta.value("bcq_threshold", 0.0) > 0,
+              "{}: metadata: behavior / bcq_threshold malformed", path.string());
+      auto behavior =
+          load_policy_chain(path.parent_path() / meta["behavior"].get<std::string>(), chain);
+      return std::make_shared<rl::SupportConstrainedPolicy>(rl::QPolicy::load(path), behavior,
+                                                            meta.value("bcq_threshold", 0.0));
+    }
+    // Q-networks (experts, IRL policies) carry kind "dqn" or no kind at all.
+    return rl::QPolicy::load(path);
+  });
 }
 
 }  // namespace
@@ -157,30 +160,37 @@ std::shared_ptr<const Policy> load_run_policy(const fs::path& run_dir) {
           run_dir.string());
   const json result = parse_json_file(result_path);
   const std::string where = result_path.string();
-  require(result.contains("final_policy") && result["final_policy"].is_object(),
-          "{}: final_policy: missing", where);
+  require(
+      result.is_object() && result.contains("final_policy") && result["final_policy"].is_object(),
+      "{}: final_policy: missing", where);
   const json& fp = result["final_policy"];
-  const std::string kind = fp.value("kind", "");
-  if (kind == "file") {
-    require(fp.contains("path") && fp["path"].is_string(), "{}: final_policy.path: missing", where);
-    return load_policy_file(run_dir / fp["path"].get<std::string>());
-  }
-  if (kind == "mixture") {
-    std::vector<std::shared_ptr<const Policy>> components;
-    try {
-      for (const auto& p : fp.at("paths"))
-        components.push_back(load_policy_file(run_dir / p.get<std::string>()));
-      return std::make_shared<MixturePolicy>(components,
-                                             fp.at("weights").get<std::vector<double>>());
-    } catch (const json::exception&) {
-      fail("{}: final_policy: paths / weights malformed", where);
+  require(!fp.contains("kind") || fp["kind"].is_string(), "{}: final_policy.kind: not a string",
+          where);
+  // A field of the wrong type anywhere below is an Error naming the file, not nlohmann's text.
+  return reading_json(where + ": final_policy", [&]() -> std::shared_ptr<const Policy> {
+    const std::string kind = fp.value("kind", "");
+    if (kind == "file") {
+      require(fp.contains("path") && fp["path"].is_string(), "{}: final_policy.path: missing",
+              where);
+      return load_policy_file(run_dir / fp["path"].get<std::string>());
     }
-  }
-  for (const MethodSpec& m : table()) {
-    auto it = m.policy_records.find(kind);
-    if (it != m.policy_records.end()) return it->second(fp, run_dir, where);
-  }
-  fail("{}: final_policy.kind: unknown '{}'", where, kind);
+    if (kind == "mixture") {
+      std::vector<std::shared_ptr<const Policy>> components;
+      try {
+        for (const auto& p : fp.at("paths"))
+          components.push_back(load_policy_file(run_dir / p.get<std::string>()));
+        return std::make_shared<MixturePolicy>(components,
+                                               fp.at("weights").get<std::vector<double>>());
+      } catch (const json::exception&) {
+        fail("{}: final_policy: paths / weights malformed", where);
+      }
+    }
+    for (const MethodSpec& m : table()) {
+      auto it = m.policy_records.find(kind);
+      if (it != m.policy_records.end()) return it->second(fp, run_dir, where);
+    }
+    fail("{}: final_policy.kind: unknown '{}'", where, kind);
+  });
 }
 
 }  // namespace batchirl

@@ -4,6 +4,7 @@
 
 #include "batchirl/core/atomic_file.h"
 #include "batchirl/core/error.h"
+#include "batchirl/core/json_read.h"
 #include "batchirl/core/settings.h"
 #include "batchirl/il/tril.h"
 #include "batchirl/irl/basis_feature_map.h"
@@ -47,7 +48,9 @@ RunReward load_run_reward(const fs::path& run_dir, const std::string& env_id) {
   require(method_learns_reward(config.method), "run {}: method {} learns no reward", run,
           config.method);
   const json result = read_json(run_dir / "result.json", run);
-  out.env_id = result.value("env_id", "");
+  require(result.is_object(), "{}: not a JSON object", (run_dir / "result.json").string());
+  out.env_id = reading_json((run_dir / "result.json").string() + ": env_id",
+                            [&] { return result.value("env_id", std::string()); });
   out.data = result.contains("data") && result["data"].is_string()
                  ? result["data"].get<std::string>()
                  : std::string();
@@ -83,9 +86,10 @@ RunReward load_run_reward(const fs::path& run_dir, const std::string& env_id) {
   } catch (const json::exception&) {
     fail("{}: w: not a list of numbers", wwhere);
   }
-  require(rw.value("features", out.phi->name()) == out.phi->name(),
-          "{}: features '{}' but the run's φ is '{}'", wwhere, rw.value("features", ""),
-          out.phi->name());
+  const std::string features =
+      reading_json(wwhere + ": features", [&] { return rw.value("features", out.phi->name()); });
+  require(features == out.phi->name(), "{}: features '{}' but the run's φ is '{}'", wwhere,
+          features, out.phi->name());
   require(static_cast<int>(w.size()) == out.phi->dim(), "{}: w has {} values but φ ({}) has {}",
           wwhere, w.size(), out.phi->name(), out.phi->dim());
   out.w = Eigen::Map<const Eigen::VectorXd>(w.data(), static_cast<Eigen::Index>(w.size()));

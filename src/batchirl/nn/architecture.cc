@@ -1,9 +1,11 @@
 #include "batchirl/nn/architecture.h"
 
 #include <cmath>
+#include <map>
 #include <set>
 
 #include "batchirl/core/error.h"
+#include "batchirl/core/limits.h"
 
 namespace batchirl::nn {
 namespace {
@@ -78,7 +80,15 @@ std::string_view to_string(Init i) { return i == Init::kNormc ? "normc" : "gloro
 
 void Architecture::validate(std::string_view where) const {
   require(input_dim > 0, "{}: input_dim must be positive, got {}", where, input_dim);
+  require(input_dim <= limits::kMaxLayerWidth, "{}: input_dim {} is over the cap of {}", where,
+          input_dim, limits::kMaxLayerWidth);
   require(!parts.empty(), "{}: no parts", where);
+  require(static_cast<int64_t>(parts.size()) <= limits::kMaxLayers,
+          "{}: {} parts is over the cap of {}", where, parts.size(), limits::kMaxLayers);
+  // Output width of each part seen so far, for the parameter count (checked before any network
+  // of this shape is allocated).
+  std::map<std::string, int64_t> part_out;
+  int64_t parameters = 0;
   std::set<std::string> seen;
   for (std::size_t p = 0; p < parts.size(); ++p) {
     const PartSpec& part = parts[p];
@@ -89,14 +99,32 @@ void Architecture::validate(std::string_view where) const {
     require(part.source.empty() || (seen.count(part.source) && part.source != part.name),
             "{}: parts[{}].source \"{}\" is not an earlier part", where, p, part.source);
     require(part.extra_dim >= 0, "{}: parts[{}].extra_dim must be >= 0", where, p);
+    require(part.extra_dim <= limits::kMaxLayerWidth,
+            "{}: parts[{}].extra_dim {} is over the cap of {}", where, p, part.extra_dim,
+            limits::kMaxLayerWidth);
     require(!part.layers.empty(), "{}: parts[{}] has no layers", where, p);
+    require(static_cast<int64_t>(part.layers.size()) <= limits::kMaxLayers,
+            "{}: parts[{}] has {} layers, over the cap of {}", where, p, part.layers.size(),
+            limits::kMaxLayers);
+    int64_t in =
+        (part.source.empty() ? int64_t{input_dim} : part_out[part.source]) + part.extra_dim;
     for (std::size_t l = 0; l < part.layers.size(); ++l) {
       const LayerSpec& layer = part.layers[l];
       require(layer.out > 0, "{}: parts[{}].layers[{}].out must be positive, got {}", where, p, l,
               layer.out);
+      require(layer.out <= limits::kMaxLayerWidth,
+              "{}: parts[{}].layers[{}].out {} is over the cap of {}", where, p, l, layer.out,
+              limits::kMaxLayerWidth);
+      parameters += in * layer.out + layer.out;
+      require(parameters <= limits::kMaxParameters,
+              "{}: parts[{}].layers[{}]: the network would have more than the cap of {} "
+              "parameters",
+              where, p, l, limits::kMaxParameters);
+      in = layer.out;
       require(layer.gain > 0 && std::isfinite(layer.gain),
               "{}: parts[{}].layers[{}].gain must be positive", where, p, l);
     }
+    part_out[part.name] = in;
   }
   std::set<std::string> vseen;
   for (std::size_t v = 0; v < vectors.size(); ++v) {
@@ -105,6 +133,9 @@ void Architecture::validate(std::string_view where) const {
     require(vseen.insert(vectors[v].name).second, "{}: vectors[{}].name \"{}\" is used twice",
             where, v, vectors[v].name);
     require(vectors[v].size > 0, "{}: vectors[{}].size must be positive", where, v);
+    require(vectors[v].size <= limits::kMaxLayerWidth,
+            "{}: vectors[{}].size {} is over the cap of {}", where, v, vectors[v].size,
+            limits::kMaxLayerWidth);
     require(std::isfinite(vectors[v].init), "{}: vectors[{}].init must be finite", where, v);
   }
 }

@@ -1,6 +1,7 @@
 #include "batchirl/rl/dqn_settings.h"
 
 #include "batchirl/core/error.h"
+#include "batchirl/core/limits.h"
 #include "batchirl/core/toml_json.h"
 
 namespace batchirl::rl {
@@ -14,6 +15,9 @@ void positive(bool ok, const char* field) {
 void validate(const QLearningSettings& s) {
   require(!s.hidden.empty(), "dqn settings: hidden must list at least one layer width");
   for (int h : s.hidden) positive(h > 0, "every hidden width");
+  for (int h : s.hidden)
+    require(h <= limits::kMaxLayerWidth, "dqn settings: hidden: width {} is over the cap of {}", h,
+            limits::kMaxLayerWidth);
   positive(s.lr > 0, "lr");
   positive(s.adam_eps > 0, "adam_eps");
   positive(s.batch_size > 0, "batch_size");
@@ -29,6 +33,9 @@ void validate(const QLearningSettings& s) {
 void validate(const OnlineDqnSettings& s) {
   validate(static_cast<const QLearningSettings&>(s));
   positive(s.buffer_capacity > 0, "buffer_capacity");
+  require(s.buffer_capacity <= limits::kMaxBufferCapacity,
+          "dqn settings: buffer_capacity {} is over the cap of {}", s.buffer_capacity,
+          limits::kMaxBufferCapacity);
   positive(s.max_steps > 0, "max_steps");
   require(s.learning_starts >= 0, "dqn settings: learning_starts must be >= 0");
   positive(s.train_every > 0, "train_every");
