@@ -291,6 +291,16 @@ TEST(Hostile, HugeArchitecturesAreErrorsBeforeAllocating) {
   fs::remove_all(dir);
 }
 
+TEST(Hostile, ModelScalarTypeMustBeFloat32OrFloat64) {
+  const fs::path dir = fresh("scalar");
+  // scalar = "float128" is not a model batchirl wrote.
+  nn::save_model(dir / "s.h5", small_network());
+  set_root_string_attr(dir / "s.h5", "scalar", "float128");
+  EXPECT_NE(error_of([&] { nn::load_model<float>(dir / "s.h5"); }).find("scalar"),
+            std::string::npos);
+  fs::remove_all(dir);
+}
+
 TEST(Hostile, TypeWrongResultJsonNamesTheFile) {
   const fs::path dir = fresh("result");
   const fs::path run = dir / "run";
@@ -341,6 +351,17 @@ TEST(Hostile, MinariCountsMustBeIntegersWithinTheirCaps) {
     const std::string e = error_of([&] { load_dataset(dir / "m"); });
     EXPECT_NE(e.find("total_steps"), std::string::npos) << steps << ": " << e;
   }
+  fs::remove_all(dir);
+}
+
+TEST(Hostile, CsvObservationColumnsMustNotHaveGaps) {
+  const fs::path dir = fresh("gap");
+  std::string csv = to_csv(demos());
+  // obs_0, obs_1, obs_2, obs_3 → obs_0, obs_5, obs_2, obs_3: obs_1 missing.
+  csv.replace(csv.find(",obs_1,"), 7, ",obs_5,");
+  write_text_atomically(dir / "gap.csv", csv);
+  const std::string e = error_of([&] { load_dataset(dir / "gap.csv"); });
+  EXPECT_NE(e.find("column 'obs_5' but no obs_1"), std::string::npos) << e;
   fs::remove_all(dir);
 }
 

@@ -179,6 +179,21 @@ Dataset read_csv(const std::filesystem::path& path) {
   const std::vector<int> c_obs = numbered_columns(cols, "obs_");
   const std::vector<int> c_next = numbered_columns(cols, "next_obs_");
   require(!c_obs.empty(), "{}: line {}: header has no obs_0 column", src, header_line);
+  // Numbered columns run 0, 1, 2, ... without a gap: obs_0, obs_2 would otherwise read as one
+  // column and drop obs_2 silently.
+  for (const auto& [name, c] : cols) {
+    for (const auto& [prefix, found] :
+         {std::pair<std::string, const std::vector<int>*>{"obs_", &c_obs},
+          std::pair<std::string, const std::vector<int>*>{"next_obs_", &c_next}}) {
+      if (name.rfind(prefix, 0) != 0 || name.size() == prefix.size() ||
+          name.find_first_not_of("0123456789", prefix.size()) != std::string::npos)
+        continue;
+      require(std::find(found->begin(), found->end(), c) != found->end(),
+              "{}: line {}: column '{}' but no {}{} (numbered columns must run 0, 1, 2, ... "
+              "without a gap)",
+              src, header_line, name, prefix, found->size());
+    }
+  }
   require(c_next.size() == c_obs.size(), "{}: line {}: {} obs_ columns but {} next_obs_ columns",
           src, header_line, c_obs.size(), c_next.size());
   std::vector<int> c_act;

@@ -230,6 +230,10 @@ LoadedModel<T> load_model(const std::filesystem::path& path) {
     nlohmann::json arch_json = nlohmann::json::parse(arch_text, nullptr, false);
     require(!arch_json.is_discarded(), "{}: architecture attribute is not valid JSON", p);
     const Architecture arch = architecture_from_json(arch_json, p + ": architecture");
+    field = "scalar";
+    const std::string scalar = r.string_attr("scalar", /*optional=*/true);
+    require(scalar.empty() || scalar == "float32" || scalar == "float64",
+            "{}: scalar: \"{}\" is not supported (expected float32 or float64)", p, scalar);
     LoadedModel<T> model{Network<T>(arch), {}};
     Network<T>& net = model.network;
     for (int part = 0; part < net.num_parts(); ++part) {
