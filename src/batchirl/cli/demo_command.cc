@@ -218,15 +218,15 @@ void add_demo_command(CLI::App& app) {
   demo->add_option("--out", opt->out, "output directory")->capture_default_str();
   demo->add_option("--episodes", opt->episodes, "demonstration episodes")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(kPositive);
   demo->add_option("--eval-episodes", opt->eval_episodes, "evaluation episodes")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
-  demo->add_option("--seed", opt->seed, "seed")->capture_default_str();
+      ->check(kPositive);
+  demo->add_option("--seed", opt->seed, "seed")->check(kSeedCheck)->capture_default_str();
   demo->add_flag("!--no-transfer", opt->transfer, "skip the reward-transfer column");
   demo->add_option("--transfer-steps", opt->transfer_steps,
                    "online DQN steps per transfer (default: the env's expert preset)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(kNonNegative);
   demo->callback([opt] { run_demo(*opt); });
 }
 

@@ -89,8 +89,9 @@ void add_env_commands(CLI::App& app) {
       ->capture_default_str();
   rollout->add_option("--episodes", roll->episodes, "number of episodes")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(kPositive);
   rollout->add_option("--seed", roll->seed, "episode k starts from reset(seed + k)")
+      ->check(kSeedCheck)
       ->capture_default_str();
   rollout->add_flag("--stochastic", roll->stochastic, "sample actions from the policy");
   rollout->add_option("--out", roll->out, "output dataset (.h5 D4RL, .csv, or a Minari directory)")

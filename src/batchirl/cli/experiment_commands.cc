@@ -85,7 +85,7 @@ void add_experiment_commands(CLI::App& app) {
   cmd->add_option("--out", opt->out, "output directory (default: the file's out, else runs/STEM)");
   cmd->add_option("--jobs", opt->jobs, "cells in parallel (local processes)")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(kPositive);
   cmd->add_flag("--quiet", opt->quiet, "no progress line");
   cmd->callback([opt] { run_experiment_command(*opt); });
 

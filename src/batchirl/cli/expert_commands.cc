@@ -221,7 +221,8 @@ void add_expert_commands(CLI::App& app) {
   train->add_option("--env", t->env_id, "Gymnasium id, e.g. CartPole-v0")->required();
   train->add_option("--out", t->out, "output directory (model.h5, summary.json, config.toml)")
       ->required();
-  train->add_option("--seed", t->seed, "seed of the network, replay and exploration");
+  train->add_option("--seed", t->seed, "seed of the network, replay and exploration")
+      ->check(kSeedCheck);
   train->add_option("--max-steps", t->max_steps, "environment steps (default: the env's preset)");
   train->add_option("--config", t->config, "TOML file of DQN settings over the env's preset");
   train->add_option("--eval-seed", t->eval_seed, "final 100-episode evaluation: reset(seed + k)");
@@ -234,7 +235,7 @@ void add_expert_commands(CLI::App& app) {
   eval->add_option("--env", e->env_id, "Gymnasium id")->required();
   eval->add_option("--model", e->model, "model file (nn/model_io HDF5)")->required();
   eval->add_option("--episodes", e->episodes, "episodes (reset(seed + k))");
-  eval->add_option("--seed", e->seed, "seed of the first episode");
+  eval->add_option("--seed", e->seed, "seed of the first episode")->check(kSeedCheck);
   eval->add_flag("--json", e->json, "print one JSON object");
   eval->callback([e] { run_eval(*e); });
 }
@@ -247,7 +248,7 @@ void add_demos_command(CLI::App& app) {
   demos->add_option("--policy", d->policy,
                     "clinician: Sepsis-Sim-v2's behaviour policy (samples; sees diabetes)");
   demos->add_option("--episodes", d->episodes, "comma-separated dataset sizes, e.g. 1,10,100");
-  demos->add_option("--seed", d->seed, "episode k starts from reset(seed + k)");
+  demos->add_option("--seed", d->seed, "episode k starts from reset(seed + k)")->check(kSeedCheck);
   demos->add_option("--out", d->out, "output directory (one <env>-<n>.h5 per size)")->required();
   demos->callback([d] { run_demos(*d); });
 }

@@ -173,7 +173,7 @@ void add_irl_commands(CLI::App& app) {
   cmd->add_option("--method", irl->method,
                   fmt::format("{} (default tril+dsfn)", method_names_text()));
   cmd->add_option("--config", irl->config, "TOML settings (see experiments/)");
-  cmd->add_option("--seed", irl->seed, "seed of every stage");
+  cmd->add_option("--seed", irl->seed, "seed of every stage")->check(kSeedCheck);
   cmd->add_option("--out", irl->out, "run directory")->required();
   cmd->add_flag("--quiet", irl->quiet, "no progress lines");
   cmd->add_flag("--resume", irl->resume,
@@ -193,11 +193,10 @@ void add_irl_commands(CLI::App& app) {
   eval->add_option("--gamma", ev->gamma,
                    "discount for the discounted return and value error (default: the run's "
                    "gamma; none for --model)")
-      ->check(CLI::Range(0.0, 1.0));
-  eval->add_option("--episodes", ev->episodes, "rollouts")
-      ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(kUnitInterval);
+  eval->add_option("--episodes", ev->episodes, "rollouts")->capture_default_str()->check(kPositive);
   eval->add_option("--seed", ev->seed, "episode k starts from reset(seed + k)")
+      ->check(kSeedCheck)
       ->capture_default_str();
   eval->add_flag("--json", ev->json_output, "one JSON object");
   eval->callback([ev] { run_eval_command(*ev); });

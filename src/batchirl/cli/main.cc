@@ -3,6 +3,7 @@
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <exception>
+#include <string>
 
 #include "batchirl/cli/commands.h"
 #include "batchirl/core/error.h"
@@ -28,7 +29,12 @@ int main(int argc, char** argv) {
   } catch (const CLI::CallForVersion& e) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
-    app.exit(e);
+    // CLI11's own errors in batchirl's one-line form (its text may span lines).
+    std::string what = e.what();
+    for (char& c : what)
+      if (c == '\n') c = ' ';
+    while (!what.empty() && what.back() == ' ') what.pop_back();
+    std::fprintf(stderr, "batchirl: error: command line: %s (see --help)\n", what.c_str());
     return 2;
   } catch (const batchirl::Error& e) {
     std::fprintf(stderr, "batchirl: error: %s\n", e.what());

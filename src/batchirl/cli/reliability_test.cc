@@ -339,6 +339,34 @@ TEST(Hostile, TypeWrongResultJsonNamesTheFile) {
 
 // --- Accepted silently ---------------------------------------------------------------------------
 
+TEST(Hostile, OutOfRangeSeedsAndSettingsAreRefused) {
+  const fs::path dir = fresh("seeds");
+  for (const char* seed : {"-1", "18446744073709551616", "1.5", "x"}) {
+    const auto r = run_cli(fmt::format("irl --data nowhere.h5 --method random --out '{}' --seed {}",
+                                       (dir / "out").string(), seed),
+                           dir);
+    EXPECT_EQ(r.code, 2) << seed << r.output;
+    EXPECT_NE(r.output.find("batchirl: error: command line: --seed"), std::string::npos)
+        << r.output;
+    EXPECT_FALSE(fs::exists(dir / "out"));
+  }
+  const auto ok = run_cli("env verify --env CartPole-v0 --help", dir);
+  EXPECT_EQ(ok.code, 0);
+  auto toml_error = [&](const std::string& text) {
+    write_text_atomically(dir / "c.toml", text);
+    return error_of([&] { load_irl_config(dir / "c.toml"); });
+  };
+  EXPECT_NE(toml_error("seed = -1\n").find("seed: must be >= 0"), std::string::npos);
+  EXPECT_NE(toml_error("[dsfn]\nbatch_size = 64.5\n").find("dsfn.batch_size"), std::string::npos);
+  EXPECT_NE(toml_error("[tril]\nhidden = [200000]\n").find("tril.hidden"), std::string::npos);
+  write_text_atomically(dir / "dqn.toml", "buffer_capacity = 4000000000000\n");
+  EXPECT_NE(error_of([&] {
+              rl::load_online_dqn_settings_toml(dir / "dqn.toml", {});
+            }).find("buffer_capacity: 4000000000000 is over the cap"),
+            std::string::npos);
+  fs::remove_all(dir);
+}
+
 TEST(Hostile, MinariCountsMustBeIntegersWithinTheirCaps) {
   const fs::path dir = fresh("minari");
   write_minari(dir / "m", demos());
@@ -366,6 +394,31 @@ TEST(Hostile, CsvObservationColumnsMustNotHaveGaps) {
 }
 
 // --- Wrong class of error ------------------------------------------------------------------------
+
+TEST(Hostile, ReferenceCsvWithNanIsMalformedNotAMismatch) {
+  const fs::path dir = fresh("verify");
+  const auto r = run_cli(
+      fmt::format("env verify --env CartPole-v1 '{}'", (kHostile / "verify_nan.csv").string()),
+      dir);
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("line 3: column 'next_state_2': 'nan' is not a finite number"),
+            std::string::npos)
+      << r.output;
+  fs::remove_all(dir);
+}
+
+TEST(Hostile, CommandLineErrorsAreOneLine) {
+  const fs::path dir = fresh("cli");
+  for (const std::string args : {"irl", "eval --env CartPole-v0 --model m.h5 --episodes 0",
+                                 "eval --env CartPole-v0 --model m.h5 --gamma 2", "frobnicate"}) {
+    const auto r = run_cli(args, dir);
+    EXPECT_EQ(r.code, 2) << args << r.output;
+    EXPECT_EQ(r.output.rfind("batchirl: error: command line: ", 0), 0u) << args << r.output;
+    EXPECT_EQ(r.output.find('\n'), r.output.size() - 1) << args << r.output;
+    EXPECT_EQ(r.output.find("1797"), std::string::npos) << r.output;
+  }
+  fs::remove_all(dir);
+}
 
 // --- Silent corruption ---------------------------------------------------------------------------
 

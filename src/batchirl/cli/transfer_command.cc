@@ -64,11 +64,12 @@ void add_transfer_command(CLI::App& app) {
                   "learned (wᵀφ of the run), random (a random unit w, same φ) or zero")
       ->capture_default_str();
   cmd->add_option("--steps", t->steps, "online DQN env steps (default: the env's expert preset)")
-      ->check(CLI::PositiveNumber);
+      ->check(kPositive);
   cmd->add_option("--episodes", t->episodes, "evaluation rollouts")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(kPositive);
   cmd->add_option("--seed", t->seed, "DQN seed; evaluation episode k starts from reset(seed + k)")
+      ->check(kSeedCheck)
       ->capture_default_str();
   cmd->add_option("--expert", t->expert, "expert model (default models/experts/ID/model.h5)");
   cmd->add_flag("--raw-scale", t->raw_scale,

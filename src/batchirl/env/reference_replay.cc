@@ -4,6 +4,7 @@
 
 #include <bit>
 #include <charconv>
+#include <cmath>
 #include <map>
 #include <optional>
 #include <string_view>
@@ -96,6 +97,9 @@ class Row {
     auto [end, ec] = std::from_chars(f.data(), f.data() + f.size(), v);
     require(!f.empty() && ec == std::errc() && end == f.data() + f.size(),
             "{}: column '{}': '{}' is not a number", where_, names_[col], f);
+    // A reference trajectory is finite: NaN or inf is a malformed file (exit 2), not a mismatch.
+    require(std::isfinite(v), "{}: column '{}': '{}' is not a finite number", where_, names_[col],
+            f);
     return v;
   }
   int integer(int col) const {
