@@ -431,7 +431,49 @@ void flip_inside(const fs::path& path, const std::string& needle) {
   std::ofstream(path, std::ios::binary | std::ios::trunc) << bytes;
 }
 
+TEST(Hostile, FlippedBytesInModelsAndDatasetsAreDetected) {
+  const fs::path dir = fresh("flip");
+  const nn::Network<float> net = small_network(64);
+  nn::save_model(dir / "m.h5", net);
+  ASSERT_NO_THROW(nn::load_model<float>(dir / "m.h5"));
+  auto w = net.weight(0, 0);
+  flip_inside(dir / "m.h5", std::string(reinterpret_cast<const char*>(w.data()),
+                                        static_cast<std::size_t>(w.size()) * sizeof(float)));
+  const std::string e = error_of([&] { nn::load_model<float>(dir / "m.h5"); });
+  EXPECT_NE(e.find("parts/q/layers/0/W"), std::string::npos) << e;
+
+  // A Minari file (uncompressed, so the observations' bytes are in the file as they are).
+  const Dataset d = demos();
+  write_minari(dir / "m", d);
+  ASSERT_NO_THROW(load_dataset(dir / "m"));
+  flip_inside(
+      minari_data_dir(dir / "m") / "main_data.hdf5",
+      std::string(reinterpret_cast<const char*>(d.observations.data()), 40 * sizeof(float)));
+  const std::string de = error_of([&] { load_dataset(dir / "m"); });
+  EXPECT_NE(de.find("observations"), std::string::npos) << de;
+  fs::remove_all(dir);
+}
+
 // --- Reproducible bytes --------------------------------------------------------------------------
+
+TEST(Hostile, RewrittenFilesAreByteIdentical) {
+  const fs::path dir = fresh("bytes");
+  const nn::Network<float> net = small_network();
+  const Dataset d = demos();
+  nn::save_model(dir / "a.h5", net);
+  save_dataset(dir / "a_data.h5", d);
+  write_minari(dir / "a_minari", d);
+  // HDF5 stamps object headers in seconds: a second apart, tracked times would differ.
+  std::this_thread::sleep_for(std::chrono::milliseconds(1100));
+  nn::save_model(dir / "b.h5", net);
+  save_dataset(dir / "b_data.h5", d);
+  write_minari(dir / "b_minari", d);
+  EXPECT_TRUE(bytes_of(dir / "a.h5") == bytes_of(dir / "b.h5"));
+  EXPECT_TRUE(bytes_of(dir / "a_data.h5") == bytes_of(dir / "b_data.h5"));
+  EXPECT_TRUE(bytes_of(minari_data_dir(dir / "a_minari") / "main_data.hdf5") ==
+              bytes_of(minari_data_dir(dir / "b_minari") / "main_data.hdf5"));
+  fs::remove_all(dir);
+}
 
 }  // namespace
 }  // namespace batchirl

@@ -208,7 +208,7 @@ void write_d4rl(const std::filesystem::path& path, const Dataset& ds) {
   const hsize_t d = static_cast<hsize_t>(ds.obs_dim());
   write_atomically(path, [&](const std::filesystem::path& tmp) {
     try {
-      H5::H5File file(tmp.string(), H5F_ACC_TRUNC);
+      H5::H5File file = h5::create_file(tmp);
       const h5::WriteOptions gz{.gzip = true};
       h5::write_floats(file, "observations", ds.observations.data(), {n, d}, gz);
       h5::write_floats(file, "next_observations", ds.next_observations.data(), {n, d}, gz);
@@ -231,7 +231,7 @@ void write_d4rl(const std::filesystem::path& path, const Dataset& ds) {
       }
       h5::write_bools(file, "terminals", ds.terminated, gz);
       h5::write_bools(file, "timeouts", ds.truncated, gz);
-      H5::Group meta = file.createGroup("metadata");
+      H5::Group meta = h5::create_group(file, "metadata");
       h5::write_string(meta, "env_id", ds.env_id);
       h5::write_string(meta, "action_kind", action_kind_name(ds.action_kind));
       h5::write_int32_scalar(meta, "num_actions", ds.num_actions);

@@ -50,10 +50,19 @@ std::vector<hsize_t> dims_of(const H5::DataSet& ds) {
   return dims;
 }
 
+H5::DSetCreatPropList untimed_dataset_props() {
+  H5::DSetCreatPropList props;
+  H5Pset_obj_track_times(props.getId(), false);
+  return props;
+}
+
 H5::DSetCreatPropList create_props(const std::vector<hsize_t>& dims, const WriteOptions& opt,
                                    std::size_t element_bytes) {
-  H5::DSetCreatPropList props;
-  if (!opt.gzip && !opt.resizable) return props;
+  H5::DSetCreatPropList props = untimed_dataset_props();
+  // A chunk cannot be empty, so an array with a zero dimension stays contiguous (no checksum:
+  // it holds no data); resizable ones get chunks of one row.
+  const bool empty = std::find(dims.begin(), dims.end(), hsize_t{0}) != dims.end();
+  if (dims.empty() || (empty && !opt.resizable)) return props;
   // Chunks of about 1 MiB of whole rows (at least one row).
   std::vector<hsize_t> chunk = dims;
   hsize_t row_bytes = element_bytes;
@@ -62,6 +71,7 @@ H5::DSetCreatPropList create_props(const std::vector<hsize_t>& dims, const Write
   chunk[0] = std::max<hsize_t>(1, std::min(dims[0], rows));
   for (std::size_t i = 1; i < chunk.size(); ++i) chunk[i] = std::max<hsize_t>(chunk[i], 1);
   props.setChunk(static_cast<int>(chunk.size()), chunk.data());
+  props.setFletcher32();
   if (opt.gzip) props.setDeflate(4);
   return props;
 }
@@ -89,6 +99,32 @@ H5::EnumType bool_enum() {
 }  // namespace
 
 void quiet() { H5::Exception::dontPrint(); }
+
+H5::FileCreatPropList file_create_props() {
+  H5::FileCreatPropList fcpl;
+  H5Pset_obj_track_times(fcpl.getId(), false);  // the root group's header
+  return fcpl;
+}
+
+H5::H5File create_file(const std::filesystem::path& path, const H5::FileCreatPropList& fcpl) {
+  H5Pset_obj_track_times(fcpl.getId(), false);
+  // Object headers of format 2 (HDF5 1.8+) carry checksums of their own, so the metadata is
+  // checked on read as the data is.
+  H5::FileAccPropList fapl;
+  H5Pset_libver_bounds(fapl.getId(), H5F_LIBVER_V18, H5F_LIBVER_LATEST);
+  return H5::H5File(path.string(), H5F_ACC_TRUNC, fcpl, fapl);
+}
+
+H5::Group create_group(H5::Group& loc, const std::string& name) {
+  const hid_t gcpl = H5Pcreate(H5P_GROUP_CREATE);
+  H5Pset_obj_track_times(gcpl, false);
+  const hid_t id = H5Gcreate2(loc.getId(), name.c_str(), H5P_DEFAULT, gcpl, H5P_DEFAULT);
+  H5Pclose(gcpl);
+  if (id < 0) throw H5::GroupIException("create_group", "cannot create group " + name);
+  H5::Group g(id);
+  H5Gclose(id);  // H5::Group(id) took its own reference
+  return g;
+}
 
 H5::H5File open_for_reading(const std::filesystem::path& path) {
   quiet();
@@ -284,14 +320,16 @@ void write_string(H5::Group& loc, const std::string& name, const std::string& va
   // np.string_ layout: fixed length, NUL-padded, ASCII; HDF5 needs a size of at least 1.
   H5::StrType type(H5::PredType::C_S1, std::max<std::size_t>(value.size(), 1));
   type.setStrpad(H5T_STR_NULLPAD);
-  H5::DataSet ds = loc.createDataSet(name, type, H5::DataSpace(H5S_SCALAR));
+  H5::DataSet ds =
+      loc.createDataSet(name, type, H5::DataSpace(H5S_SCALAR), untimed_dataset_props());
   std::string padded = value;
   padded.resize(std::max<std::size_t>(value.size(), 1), '\0');
   ds.write(padded.data(), type);
 }
 
 void write_int32_scalar(H5::Group& loc, const std::string& name, int32_t value) {
-  H5::DataSet ds = loc.createDataSet(name, H5::PredType::STD_I32LE, H5::DataSpace(H5S_SCALAR));
+  H5::DataSet ds = loc.createDataSet(name, H5::PredType::STD_I32LE, H5::DataSpace(H5S_SCALAR),
+                                     untimed_dataset_props());
   ds.write(&value, H5::PredType::NATIVE_INT32);
 }
 

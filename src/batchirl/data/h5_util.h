@@ -50,6 +50,16 @@ std::string read_string_attr(const H5::H5Object& obj, const std::string& name,
                              std::string_view source);
 int64_t read_int_attr(const H5::H5Object& obj, const std::string& name, std::string_view source);
 
+// Files and groups as batchirl creates them: no object time tracking (HDF5 would stamp every
+// object header with its creation time, so identical runs would differ in bytes). create_file
+// keeps the given property list's other settings (e.g. Minari's link creation order).
+H5::FileCreatPropList file_create_props();
+H5::H5File create_file(const std::filesystem::path& path,
+                       const H5::FileCreatPropList& fcpl = file_create_props());
+H5::Group create_group(H5::Group& loc, const std::string& name);
+
+// Every non-empty array batchirl writes is chunked with a Fletcher32 checksum, which HDF5 checks
+// on every read: a flipped byte in the data is an Error, not a silently different number.
 struct WriteOptions {
   bool gzip = false;       // deflate level 4 (D4RL's writers compress)
   bool resizable = false;  // maxshape=(None, ...) as Minari's writer creates them

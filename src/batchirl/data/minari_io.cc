@@ -396,13 +396,13 @@ void write_main_file(const fs::path& file_path, const Dataset& ds) {
   H5::FileCreatPropList fcpl;
   // Keep episode_{i} in creation order, as Minari's writer does (track_order=True).
   H5Pset_link_creation_order(fcpl.getId(), H5P_CRT_ORDER_TRACKED | H5P_CRT_ORDER_INDEXED);
-  H5::H5File file(file_path.string(), H5F_ACC_TRUNC, fcpl);
+  H5::H5File file = h5::create_file(file_path, fcpl);
   const h5::WriteOptions opt{.resizable = true};
   const hsize_t d = static_cast<hsize_t>(ds.obs_dim());
   for (int e = 0; e < ds.num_episodes(); ++e) {
     const int64_t b = ds.episode_begin(e), t = ds.episode_length(e);
     const hsize_t ht = static_cast<hsize_t>(t);
-    H5::Group g = file.createGroup(fmt::format("episode_{}", e));
+    H5::Group g = h5::create_group(file, fmt::format("episode_{}", e));
     h5::write_int64_attr(g, "id", e);
     h5::write_int64_attr(g, "total_steps", t);
     RowMatrixF obs(t + 1, d);

@@ -30,12 +30,32 @@ void write_string_attr(H5::H5Object& obj, const char* name, const std::string& v
   attr.write(type, value);
 }
 
+// No object time tracking (identical models are identical bytes) and a Fletcher32 checksum on
+// every array, which HDF5 verifies on read: a flipped byte in a weight is an Error. One chunk
+// per array (at most 2^27 parameters, nn/architecture.h's cap, fit HDF5's 4 GiB chunk limit).
 template <typename T>
 void write_dataset(H5::Group& group, const char* name, const T* data, std::vector<hsize_t> dims,
                    const H5::PredType& ftype, const H5::PredType& mtype) {
   H5::DataSpace space(static_cast<int>(dims.size()), dims.data());
-  H5::DataSet ds = group.createDataSet(name, ftype, space);
+  H5::DSetCreatPropList props;
+  H5Pset_obj_track_times(props.getId(), false);
+  if (std::find(dims.begin(), dims.end(), hsize_t{0}) == dims.end()) {
+    props.setChunk(static_cast<int>(dims.size()), dims.data());
+    props.setFletcher32();
+  }
+  H5::DataSet ds = group.createDataSet(name, ftype, space, props);
   ds.write(data, mtype);
+}
+
+H5::Group create_group(H5::Group& loc, const std::string& name) {
+  const hid_t gcpl = H5Pcreate(H5P_GROUP_CREATE);
+  H5Pset_obj_track_times(gcpl, false);
+  const hid_t id = H5Gcreate2(loc.getId(), name.c_str(), H5P_DEFAULT, gcpl, H5P_DEFAULT);
+  H5Pclose(gcpl);
+  if (id < 0) throw H5::GroupIException("create_group", "cannot create group " + name);
+  H5::Group g(id);
+  H5Gclose(id);  // H5::Group(id) took its own reference
+  return g;
 }
 
 // Reading: every check throws Error("<file>: <field>: ...").
@@ -159,7 +179,12 @@ void save_model(const std::filesystem::path& path, const Network<T>& network,
   H5::Exception::dontPrint();
   write_atomically(path, [&](const std::filesystem::path& tmp) {
     try {
-      H5::H5File file(tmp.string(), H5F_ACC_TRUNC);
+      H5::FileCreatPropList fcpl;
+      H5Pset_obj_track_times(fcpl.getId(), false);
+      // Object headers of format 2 (HDF5 1.8+) carry checksums of their own.
+      H5::FileAccPropList fapl;
+      H5Pset_libver_bounds(fapl.getId(), H5F_LIBVER_V18, H5F_LIBVER_LATEST);
+      H5::H5File file(tmp.string(), H5F_ACC_TRUNC, fcpl, fapl);
       write_string_attr(file, "format", kModelFormat);
       {
         H5::Attribute attr = file.createAttribute("format_version", H5::PredType::STD_I64LE,
@@ -170,12 +195,12 @@ void save_model(const std::filesystem::path& path, const Network<T>& network,
       write_string_attr(file, "architecture", to_json(arch).dump());
       write_string_attr(file, "scalar", std::is_same_v<T, float> ? "float32" : "float64");
       write_string_attr(file, "metadata", extras.metadata);
-      H5::Group parts = file.createGroup("parts");
+      H5::Group parts = create_group(file, "parts");
       for (int p = 0; p < network.num_parts(); ++p) {
-        H5::Group part = parts.createGroup(arch.parts[p].name);
-        H5::Group layers = part.createGroup("layers");
+        H5::Group part = create_group(parts, arch.parts[p].name);
+        H5::Group layers = create_group(part, "layers");
         for (int l = 0; l < network.num_layers(p); ++l) {
-          H5::Group layer = layers.createGroup(std::to_string(l));
+          H5::Group layer = create_group(layers, std::to_string(l));
           auto w = network.weight(p, l);  // row-major in × out: the dataset's own order
           write_dataset(layer, "W", w.data(),
                         {static_cast<hsize_t>(w.rows()), static_cast<hsize_t>(w.cols())},
@@ -185,14 +210,14 @@ void save_model(const std::filesystem::path& path, const Network<T>& network,
                         mem_type<T>());
         }
       }
-      H5::Group vectors = file.createGroup("vectors");
+      H5::Group vectors = create_group(file, "vectors");
       for (const VectorSpec& v : arch.vectors) {
         auto values = network.vector(v.name);
         write_dataset(vectors, v.name.c_str(), values.data(), {static_cast<hsize_t>(v.size)},
                       file_type<T>(), mem_type<T>());
       }
       if (extras.normalizer) {
-        H5::Group norm = file.createGroup("normalizer");
+        H5::Group norm = create_group(file, "normalizer");
         const Normalizer& n = *extras.normalizer;
         const hsize_t d = static_cast<hsize_t>(arch.input_dim);
         write_dataset(norm, "mean", n.mean.data(), {d}, H5::PredType::IEEE_F64LE,

@@ -14,7 +14,7 @@ constexpr const char* kCheckpointFormat = "batchirl-dqn-checkpoint";
 }  // namespace
 
 DqnCheckpointWriter::DqnCheckpointWriter(const std::filesystem::path& path, const std::string& mode)
-    : file_(path.string(), H5F_ACC_TRUNC), root_(file_.openGroup("/")) {
+    : file_(h5::create_file(path)), root_(file_.openGroup("/")) {
   text("format", kCheckpointFormat);
   text("mode", mode);
 }
