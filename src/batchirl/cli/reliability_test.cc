@@ -21,6 +21,7 @@
 #include "batchirl/data/d4rl_io.h"
 #include "batchirl/data/io.h"
 #include "batchirl/data/minari_io.h"
+#include "batchirl/exp/irl_pipeline.h"
 #include "batchirl/methods/method.h"
 #include "batchirl/methods/run_settings.h"
 #include "batchirl/methods/test_util.h"
@@ -141,6 +142,47 @@ TEST(Hostile, LateCheckedSettingsLeaveAFinishedRunUntouched) {
   EXPECT_NE(error_of([&] { run_irl(demos(), "lean", c, fresh_run); }).find("dsfn.hidden"),
             std::string::npos);
   EXPECT_FALSE(fs::exists(fresh_run));
+  fs::remove_all(dir);
+}
+
+// A method that fails after it has written into its run directory (test only).
+MethodResult run_fails_late(const MethodContext& ctx) {
+  write_text_atomically(ctx.out_dir / "policies" / "half.txt", "half a run");
+  write_text_atomically(ctx.out_dir / "result.json", "{}");
+  fail("fails-late-test: failed after writing");
+}
+const bool kFailsLateRegistered = register_method({.name = "fails-late-test",
+                                                   .summary = "test only: fails after writing",
+                                                   .run = run_fails_late});
+
+TEST(Hostile, AFailedRunOverAFinishedOneLeavesItWhole) {
+  ASSERT_TRUE(kFailsLateRegistered);
+  const fs::path dir = fresh("replace");
+  const fs::path run = dir / "run";
+  IrlConfig c;
+  c.method = "random";
+  c.quiet = true;
+  const Dataset data = demos();
+  run_irl(data, "lean", c, run);
+  std::map<std::string, std::string> before;
+  for (const auto& e : fs::recursive_directory_iterator(run))
+    if (e.is_regular_file()) before[e.path().string()] = bytes_of(e.path());
+  IrlConfig late = c;
+  late.method = "fails-late-test";
+  EXPECT_NE(error_of([&] { run_irl(data, "lean", late, run); }).find("failed after writing"),
+            std::string::npos);
+  std::map<std::string, std::string> after;
+  for (const auto& e : fs::recursive_directory_iterator(run))
+    if (e.is_regular_file()) after[e.path().string()] = bytes_of(e.path());
+  EXPECT_TRUE(after == before) << "the finished run was touched by the failed one";
+  // Nothing is left beside it, and a successful rerun replaces it as a whole.
+  EXPECT_EQ(std::distance(fs::directory_iterator(dir), fs::directory_iterator()), 1);
+  write_text_atomically(run / "stale.txt", "from before");
+  c.seed = 5;
+  run_irl(data, "lean", c, run);
+  EXPECT_FALSE(fs::exists(run / "stale.txt"));
+  EXPECT_EQ(json::parse(read_text_file(run / "result.json"))["seed"], 5);
+  EXPECT_EQ(std::distance(fs::directory_iterator(dir), fs::directory_iterator()), 1);
   fs::remove_all(dir);
 }
 
@@ -389,7 +431,7 @@ TEST(Hostile, CsvObservationColumnsMustNotHaveGaps) {
   csv.replace(csv.find(",obs_1,"), 7, ",obs_5,");
   write_text_atomically(dir / "gap.csv", csv);
   const std::string e = error_of([&] { load_dataset(dir / "gap.csv"); });
-  EXPECT_NE(e.find("column 'obs_5' but no obs_1"), std::string::npos) << e;
+  EXPECT_NE(e.find("but no obs_1 (numbered columns must run 0, 1, 2"), std::string::npos) << e;
   fs::remove_all(dir);
 }
 

@@ -1,6 +1,7 @@
 #include "batchirl/exp/irl_pipeline.h"
 
 #include <fmt/format.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <optional>
@@ -33,6 +34,63 @@ IrlConfig settings_as_run(const IrlConfig& config, const MethodSpec& method) {
   irl_config_from_json(to_json_value(c), "settings");
   return c;
 }
+
+// Where a run writes: out_dir itself, or (replace = true and out_dir holds anything but its lock)
+// a hidden sibling ".<name>.partial.<pid>" that commit() swaps in for out_dir. Destroyed without
+// commit(), it removes the sibling and leaves out_dir as it was.
+class StagedDir {
+ public:
+  StagedDir(const fs::path& out_dir, bool replace)
+      : target_(fs::absolute(out_dir).lexically_normal()) {
+    if (!target_.has_filename()) target_ = target_.parent_path();
+    bool occupied = false;
+    std::error_code ec;
+    for (const auto& e : fs::directory_iterator(out_dir, ec))
+      if (e.path().filename() != DirLock::kFileName) occupied = true;
+    if (!replace || !occupied) {
+      dir_ = target_ = out_dir;  // in place, the path as given
+      return;
+    }
+    const std::string name = target_.filename().string();
+    const long pid = static_cast<long>(::getpid());
+    dir_ = target_.parent_path() / fmt::format(".{}.partial.{}", name, pid);
+    old_ = target_.parent_path() / fmt::format(".{}.old.{}", name, pid);
+    fs::remove_all(dir_);
+    fs::remove_all(old_);
+  }
+  ~StagedDir() {
+    if (staged() && !committed_) {
+      std::error_code ec;
+      fs::remove_all(dir_, ec);
+    }
+  }
+  StagedDir(const StagedDir&) = delete;
+  StagedDir& operator=(const StagedDir&) = delete;
+
+  const fs::path& dir() const { return dir_; }
+
+  // Two renames: the old run aside, the new one in its place; then the old one is removed.
+  void commit() const {
+    if (!staged()) return;
+    std::error_code ec;
+    fs::rename(target_, old_, ec);
+    require(!ec, "{}: cannot move the previous run aside: {}", target_.string(), ec.message());
+    fs::rename(dir_, target_, ec);
+    if (ec) {
+      std::error_code back;
+      fs::rename(old_, target_, back);
+      fail("{}: cannot move the new run into place: {}", target_.string(), ec.message());
+    }
+    committed_ = true;
+    fs::remove_all(old_, ec);
+  }
+
+ private:
+  bool staged() const { return dir_ != target_; }
+
+  fs::path target_, dir_, old_;
+  mutable bool committed_ = false;
+};
 
 }  // namespace
 
@@ -80,9 +138,14 @@ IrlRunSummary run_irl(const Dataset& data, const std::string& data_path, const I
             "{}: resume: the configuration differs from the one recorded there",
             (out_dir / "config.toml").string());
   }
-  fs::create_directories(out_dir / "policies");
-  RunLog log(out_dir / "log.txt", config.quiet);
-  write_text_atomically(out_dir / "config.toml",
+  // A fresh run over a directory that already holds one is written beside it and swapped in at
+  // the end, so the old run stays whole until the new one is (and stays whole if it fails). A
+  // fresh run into an empty directory, and --resume, work in place.
+  const StagedDir staged(out_dir, !resume);
+  const fs::path& dir = staged.dir();
+  fs::create_directories(dir / "policies");
+  RunLog log(dir / "log.txt", config.quiet);
+  write_text_atomically(dir / "config.toml",
                         fmt::format("# batchirl irl: configuration as run\n# data = {}\n{}",
                                     data_path, json_to_toml(to_json_value(as_run))));
   log("batchirl irl: method {} on {} ({} episodes, {} transitions), seed {}", method.name,
@@ -91,7 +154,7 @@ IrlRunSummary run_irl(const Dataset& data, const std::string& data_path, const I
       split.validation.num_episodes(), test_episodes.size(),
       split.overlapping ? " (one episode: train and validation overlap)" : "");
 
-  const MethodContext ctx{method_data, data_path, split, as_run, out_dir, log, resume, t0};
+  const MethodContext ctx{method_data, data_path, split, as_run, dir, log, resume, t0};
   const MethodResult r = method.run(ctx);
   require(r.final_policy != nullptr && r.final_policy_record.is_object(),
           "method {}: returned no final policy", method.name);
@@ -127,13 +190,14 @@ IrlRunSummary run_irl(const Dataset& data, const std::string& data_path, const I
   result["test_top3"] = value(summary.test_top3);
   result["seconds"] = summary.seconds;
   // result.json last: its presence marks a finished run.
-  write_text_atomically(out_dir / "result.json", result.dump(2));
+  write_text_atomically(dir / "result.json", result.dump(2));
   auto shown = [](const std::optional<double>& x) {
     return x ? fmt::format("{:.4f}", *x) : std::string("n/a");
   };
   log("done in {:.1f}s: final policy validation top-1 {:.4f}, top-3 {}; test top-1 {}, top-3 {}",
       summary.seconds, summary.validation_top1, shown(summary.validation_top3),
       shown(summary.test_top1), shown(summary.test_top3));
+  staged.commit();
   return summary;
 }
 
