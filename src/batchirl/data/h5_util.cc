@@ -214,7 +214,8 @@ Array<T> read_numeric(const H5::Group& loc, const std::string& name, std::string
     if (count > 0) ds.read(out.values.data(), native_type<T>());
     return out;
   } catch (const H5::Exception& e) {
-    fail("{}: cannot read '{}': {}", source, name, detail(e));
+    fail("{}: cannot read '{}' (corrupt data or a checksum mismatch?): {}", source, name,
+         detail(e));
   }
 }
 

@@ -306,7 +306,8 @@ LoadedModel<T> load_model(const std::filesystem::path& path) {
     }
     return model;
   } catch (const H5::Exception& e) {
-    fail("{}: {}: unreadable ({})", path.string(), field, e.getDetailMsg());
+    fail("{}: {}: unreadable: corrupt data or a checksum mismatch ({})", path.string(), field,
+         e.getDetailMsg());
   }
 }
 
