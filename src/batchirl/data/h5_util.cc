@@ -108,10 +108,10 @@ H5::FileCreatPropList file_create_props() {
 
 H5::H5File create_file(const std::filesystem::path& path, const H5::FileCreatPropList& fcpl) {
   H5Pset_obj_track_times(fcpl.getId(), false);
-  // Object headers of format 2 (HDF5 1.8+) carry checksums of their own, so the metadata is
-  // checked on read as the data is.
+  // Object headers of format 2 carry checksums of their own, so the metadata is checked on read
+  // as the data is; the upper bound keeps the files readable by HDF5 1.8 (and any h5py).
   H5::FileAccPropList fapl;
-  H5Pset_libver_bounds(fapl.getId(), H5F_LIBVER_V18, H5F_LIBVER_LATEST);
+  H5Pset_libver_bounds(fapl.getId(), H5F_LIBVER_V18, H5F_LIBVER_V18);
   return H5::H5File(path.string(), H5F_ACC_TRUNC, fcpl, fapl);
 }
 

@@ -181,9 +181,9 @@ void save_model(const std::filesystem::path& path, const Network<T>& network,
     try {
       H5::FileCreatPropList fcpl;
       H5Pset_obj_track_times(fcpl.getId(), false);
-      // Object headers of format 2 (HDF5 1.8+) carry checksums of their own.
+      // Object headers of format 2 carry checksums of their own; readable by HDF5 1.8 and later.
       H5::FileAccPropList fapl;
-      H5Pset_libver_bounds(fapl.getId(), H5F_LIBVER_V18, H5F_LIBVER_LATEST);
+      H5Pset_libver_bounds(fapl.getId(), H5F_LIBVER_V18, H5F_LIBVER_V18);
       H5::H5File file(tmp.string(), H5F_ACC_TRUNC, fcpl, fapl);
       write_string_attr(file, "format", kModelFormat);
       {
