@@ -146,7 +146,14 @@ Dataset read_csv(const std::filesystem::path& path) {
     try {
       if (key == "env_id") ds.env_id = value;
       if (key == "action_kind") kind = parse_action_kind(value);
-      if (key == "num_actions") num_actions = std::stoll(value);
+      if (key == "num_actions") {
+        std::size_t used = 0;
+        num_actions = std::stoll(value, &used);
+        require(used == value.size(), "{}: line {}: bad num_actions '{}'", src, line_no, value);
+        checked_num_actions(num_actions, fmt::format("{}: line {}", src, line_no), "num_actions");
+      }
+    } catch (const Error&) {
+      throw;
     } catch (const std::exception& e) {
       fail("{}: line {}: bad {} '{}': {}", src, line_no, key, value, e.what());
     }
@@ -172,6 +179,21 @@ Dataset read_csv(const std::filesystem::path& path) {
   const std::vector<int> c_obs = numbered_columns(cols, "obs_");
   const std::vector<int> c_next = numbered_columns(cols, "next_obs_");
   require(!c_obs.empty(), "{}: line {}: header has no obs_0 column", src, header_line);
+  // Numbered columns run 0, 1, 2, ... without a gap: obs_0, obs_2 would otherwise read as one
+  // column and drop obs_2 silently.
+  for (const auto& [name, c] : cols) {
+    for (const auto& [prefix, found] :
+         {std::pair<std::string, const std::vector<int>*>{"obs_", &c_obs},
+          std::pair<std::string, const std::vector<int>*>{"next_obs_", &c_next}}) {
+      if (name.rfind(prefix, 0) != 0 || name.size() == prefix.size() ||
+          name.find_first_not_of("0123456789", prefix.size()) != std::string::npos)
+        continue;
+      require(std::find(found->begin(), found->end(), c) != found->end(),
+              "{}: line {}: column '{}' but no {}{} (numbered columns must run 0, 1, 2, ... "
+              "without a gap)",
+              src, header_line, name, prefix, found->size());
+    }
+  }
   require(c_next.size() == c_obs.size(), "{}: line {}: {} obs_ columns but {} next_obs_ columns",
           src, header_line, c_obs.size(), c_next.size());
   std::vector<int> c_act;
@@ -256,8 +278,7 @@ Dataset read_csv(const std::filesystem::path& path) {
   ds.next_observations = Eigen::Map<RowMatrixF>(next_obs.data(), n, d);
   if (ds.action_kind == ActionKind::kDiscrete) {
     ds.actions = discrete_actions_from_floats(disc, static_cast<int>(num_actions), src, "action");
-    ds.num_actions = num_actions > 0 ? static_cast<int>(num_actions)
-                                     : *std::max_element(ds.actions.begin(), ds.actions.end()) + 1;
+    ds.num_actions = resolve_num_actions(static_cast<int>(num_actions), ds.actions);
   } else {
     ds.continuous_actions = Eigen::Map<RowMatrixF>(cont.data(), n, k);
   }

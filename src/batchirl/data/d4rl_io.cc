@@ -125,11 +125,9 @@ Dataset read_d4rl(const std::filesystem::path& path) {
   if (ds.action_kind == ActionKind::kDiscrete) {
     require(act.row_width() == 1, "{}: discrete actions must have shape ({},) or ({}, 1)", src, n,
             n);
-    int64_t num_actions = meta.num_actions;
-    actions =
-        discrete_actions_from_floats(act.values, static_cast<int>(num_actions), src, "actions");
-    if (num_actions <= 0) num_actions = *std::max_element(actions.begin(), actions.end()) + 1;
-    ds.num_actions = static_cast<int>(num_actions);
+    const int num_actions = checked_num_actions(meta.num_actions, src, "metadata/num_actions");
+    actions = discrete_actions_from_floats(act.values, num_actions, src, "actions");
+    ds.num_actions = resolve_num_actions(num_actions, actions);
   } else {
     const int64_t k = static_cast<int64_t>(act.row_width());
     cont.resize(n, k);
@@ -210,7 +208,7 @@ void write_d4rl(const std::filesystem::path& path, const Dataset& ds) {
   const hsize_t d = static_cast<hsize_t>(ds.obs_dim());
   write_atomically(path, [&](const std::filesystem::path& tmp) {
     try {
-      H5::H5File file(tmp.string(), H5F_ACC_TRUNC);
+      H5::H5File file = h5::create_file(tmp);
       const h5::WriteOptions gz{.gzip = true};
       h5::write_floats(file, "observations", ds.observations.data(), {n, d}, gz);
       h5::write_floats(file, "next_observations", ds.next_observations.data(), {n, d}, gz);
@@ -233,7 +231,7 @@ void write_d4rl(const std::filesystem::path& path, const Dataset& ds) {
       }
       h5::write_bools(file, "terminals", ds.terminated, gz);
       h5::write_bools(file, "timeouts", ds.truncated, gz);
-      H5::Group meta = file.createGroup("metadata");
+      H5::Group meta = h5::create_group(file, "metadata");
       h5::write_string(meta, "env_id", ds.env_id);
       h5::write_string(meta, "action_kind", action_kind_name(ds.action_kind));
       h5::write_int32_scalar(meta, "num_actions", ds.num_actions);
