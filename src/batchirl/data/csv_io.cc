@@ -16,26 +16,27 @@
 
 namespace batchirl {
 
-namespace {
-
-std::string_view trim(std::string_view s) {
+std::string_view trim_csv_field(std::string_view s) {
   while (!s.empty() && (s.back() == '\r' || s.back() == ' ' || s.back() == '\t'))
     s.remove_suffix(1);
   while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
   return s;
 }
 
-std::vector<std::string_view> split_fields(std::string_view line) {
+std::vector<std::string_view> split_csv_fields(std::string_view line) {
   std::vector<std::string_view> out;
   std::size_t pos = 0;
   while (true) {
     const std::size_t comma = line.find(',', pos);
-    out.push_back(trim(line.substr(pos, comma == std::string_view::npos ? comma : comma - pos)));
+    out.push_back(
+        trim_csv_field(line.substr(pos, comma == std::string_view::npos ? comma : comma - pos)));
     if (comma == std::string_view::npos) break;
     pos = comma + 1;
   }
   return out;
 }
+
+namespace {
 
 // Where a field sits, for error messages.
 struct Cursor {
@@ -132,17 +133,17 @@ Dataset read_csv(const std::filesystem::path& path) {
   std::string_view line;
   bool have_header = false;
   while (next_line(line)) {
-    line = trim(line);
+    line = trim_csv_field(line);
     if (line.empty()) continue;
     if (line.front() != '#') {
       have_header = true;
       break;
     }
-    std::string_view body = trim(line.substr(1));
+    std::string_view body = trim_csv_field(line.substr(1));
     const std::size_t eq = body.find('=');
     if (eq == std::string_view::npos) continue;
-    const std::string key(trim(body.substr(0, eq)));
-    const std::string value(trim(body.substr(eq + 1)));
+    const std::string key(trim_csv_field(body.substr(0, eq)));
+    const std::string value(trim_csv_field(body.substr(eq + 1)));
     try {
       if (key == "env_id") ds.env_id = value;
       if (key == "action_kind") kind = parse_action_kind(value);
@@ -162,7 +163,7 @@ Dataset read_csv(const std::filesystem::path& path) {
 
   std::vector<std::string> names;
   std::map<std::string, int> cols;
-  for (std::string_view f : split_fields(line)) {
+  for (std::string_view f : split_csv_fields(line)) {
     const std::string name(f);
     require(cols.emplace(name, static_cast<int>(names.size())).second,
             "{}: line {}: duplicate column '{}'", src, line_no, name);
@@ -219,8 +220,8 @@ Dataset read_csv(const std::filesystem::path& path) {
   int64_t cur_episode = 0, prev_t = 0;
   bool open_episode = false;
   while (next_line(line)) {
-    if (trim(line).empty()) continue;
-    const std::vector<std::string_view> f = split_fields(line);
+    if (trim_csv_field(line).empty()) continue;
+    const std::vector<std::string_view> f = split_csv_fields(line);
     const Cursor at{src, line_no, names};
     require(f.size() == names.size(), "{}: line {}: {} fields, header has {}", src, line_no,
             f.size(), names.size());

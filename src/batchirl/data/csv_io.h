@@ -8,6 +8,8 @@
 
 #include <filesystem>
 #include <string>
+#include <string_view>
+#include <vector>
 
 #include "batchirl/data/dataset.h"
 
@@ -18,6 +20,11 @@ namespace batchirl {
 // row (an episode with neither is stored as truncated). Without num_actions, it is max + 1.
 // Errors name the file, line and column.
 Dataset read_csv(const std::filesystem::path& path);
+
+// The field rules every CSV reader here shares: a line split at commas (no quoting), each field
+// trimmed of spaces and tabs, and of a trailing '\r' (CRLF files).
+std::string_view trim_csv_field(std::string_view s);
+std::vector<std::string_view> split_csv_fields(std::string_view line);
 
 // The CSV text of a dataset (floats in shortest round-trip form, so reading it back is exact).
 std::string to_csv(const Dataset& dataset);

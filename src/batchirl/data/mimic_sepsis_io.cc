@@ -15,6 +15,7 @@
 #include <unordered_map>
 
 #include "batchirl/core/error.h"
+#include "batchirl/data/csv_io.h"
 #include "batchirl/data/validation.h"
 
 namespace batchirl {
@@ -103,24 +104,6 @@ class LineReader {
   bool eof_ = false;
   int64_t line_no_ = 0;
 };
-
-std::string_view trim(std::string_view s) {
-  while (!s.empty() && (s.back() == ' ' || s.back() == '\t')) s.remove_suffix(1);
-  while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
-  return s;
-}
-
-std::vector<std::string_view> split_fields(std::string_view line) {
-  std::vector<std::string_view> out;
-  std::size_t pos = 0;
-  while (true) {
-    const std::size_t comma = line.find(',', pos);
-    out.push_back(trim(line.substr(pos, comma == std::string_view::npos ? comma : comma - pos)));
-    if (comma == std::string_view::npos) break;
-    pos = comma + 1;
-  }
-  return out;
-}
 
 enum class Role { kTraj, kStep, kMeta, kFeature, kAction, kReward };
 struct Column {
@@ -240,7 +223,7 @@ std::vector<std::string> mimic_sepsis_feature_names(const MimicSepsisSettings& s
 
 bool is_mimic_sepsis_header(std::string_view header_line) {
   bool traj = false, tagged = false;
-  for (std::string_view f : split_fields(header_line)) {
+  for (std::string_view f : split_csv_fields(header_line)) {
     if (f == "traj") traj = true;
     if (f.starts_with("o:") || f == "a:action" || f == "r:reward") tagged = true;
   }
@@ -283,7 +266,7 @@ MimicSepsisCohort read_mimic_sepsis(const fs::path& path, const MimicSepsisSetti
   std::vector<std::string> names;
   std::vector<Column> columns;
   std::map<std::string, std::size_t> seen_names;
-  for (std::string_view f : split_fields(line)) {
+  for (std::string_view f : split_csv_fields(line)) {
     const std::string name(f);
     const std::size_t col = names.size();
     if (auto [it, fresh] = seen_names.emplace(name, col); !fresh) {
@@ -364,7 +347,7 @@ MimicSepsisCohort read_mimic_sepsis(const fs::path& path, const MimicSepsisSetti
   std::array<float, kNumFeatures> feature{};
   while (reader.next(line)) {
     const int64_t line_no = reader.line_no();
-    if (trim(line).empty()) continue;
+    if (trim_csv_field(line).empty()) continue;
     const Cursor at{src, line_no, names};
     int64_t traj = 0, step = 0, action = 0;
     double reward = 0, icustay = 0;
@@ -374,7 +357,7 @@ MimicSepsisCohort read_mimic_sepsis(const fs::path& path, const MimicSepsisSetti
       const std::size_t comma = line.find(',', pos);
       const std::size_t stop = comma == std::string_view::npos ? line.size() : comma;
       if (col < ncols) {
-        const std::string_view f = trim(line.substr(pos, stop - pos));
+        const std::string_view f = trim_csv_field(line.substr(pos, stop - pos));
         const Column& c = columns[col];
         switch (c.role) {
           case Role::kTraj:

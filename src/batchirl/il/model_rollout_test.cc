@@ -6,41 +6,11 @@
 
 #include "batchirl/core/error.h"
 #include "batchirl/core/rng.h"
+#include "batchirl/il/test_util.h"
 #include "batchirl/rl/test_policies.h"
 
 namespace batchirl::il {
 namespace {
-
-// Episodes of N(0,1) states, action = sign of s[1], linear dynamics s' = A s + B onehot(a).
-Dataset linear_batch(int episodes, int length, uint64_t seed) {
-  constexpr int kDim = 3, kActions = 2;
-  Pcg64 dyn(1000), rng(seed);
-  Eigen::MatrixXd A(kDim, kDim), B(kDim, kActions);
-  for (Eigen::Index i = 0; i < A.size(); ++i) A.data()[i] = 0.5 * dyn.normal();
-  for (Eigen::Index i = 0; i < B.size(); ++i) B.data()[i] = dyn.normal();
-  Dataset ds;
-  ds.env_id = "Synthetic-v0";
-  ds.num_actions = kActions;
-  ds.observations.resize(0, kDim);
-  ds.next_observations.resize(0, kDim);
-  for (int e = 0; e < episodes; ++e) {
-    Episode ep;
-    ep.observations.resize(length, kDim);
-    ep.next_observations.resize(length, kDim);
-    for (int t = 0; t < length; ++t) {
-      Eigen::VectorXd s(kDim);
-      for (int d = 0; d < kDim; ++d) s[d] = rng.normal();
-      const int a = s[1] > 0 ? 1 : 0;
-      ep.observations.row(t) = s.transpose().cast<float>();
-      ep.next_observations.row(t) = (A * s + B.col(a)).transpose().cast<float>();
-      ep.actions.push_back(a);
-      ep.rewards.push_back(0.0);
-    }
-    ep.truncated = true;
-    ds.append_episode(ep);
-  }
-  return ds;
-}
 
 class ModelRolloutTest : public ::testing::Test {
  protected:
@@ -50,7 +20,7 @@ class ModelRolloutTest : public ::testing::Test {
     s.feature_dim = 8;
     s.max_iterations = 300;
     s.eval_every = 100;
-    data_ = new Dataset(linear_batch(4, 30, 1));
+    data_ = new Dataset(fixtures::synthetic(4, 30, 3, 2, 1));
     model_ = new TrilModel(train_tril(*data_, s));
     phi_ = new TrilFeatures(*model_);
   }

@@ -11,55 +11,22 @@
 #include <vector>
 
 #include "batchirl/core/error.h"
-#include "batchirl/rl/test_policies.h"
 #include "batchirl/data/split.h"
 #include "batchirl/data/test_util.h"
 #include "batchirl/env/env.h"
-#include "batchirl/rl/action_match.h"
 #include "batchirl/eval/collect.h"
-#include "batchirl/rl/rollout.h"
+#include "batchirl/il/test_util.h"
 #include "batchirl/nn/gradcheck.h"
 #include "batchirl/nn/losses.h"
+#include "batchirl/rl/action_match.h"
+#include "batchirl/rl/rollout.h"
+#include "batchirl/rl/test_policies.h"
 
 namespace batchirl::il {
 namespace {
 
 using MatD = nn::RowMatrix<double>;
-
-// Episodes of i.i.d. N(0,1) states with action = [s[label_dim] > 0] and linear dynamics
-// s' = A s + B onehot(a) (A, B drawn from dynamics_seed, the same for every `seed`).
-Dataset synthetic(int episodes, int length, int obs_dim, int num_actions, uint64_t seed,
-                  int label_dim = 1, uint64_t dynamics_seed = 1000) {
-  Pcg64 dyn(dynamics_seed), rng(seed);
-  Eigen::MatrixXd A(obs_dim, obs_dim), B(obs_dim, num_actions);
-  for (Eigen::Index i = 0; i < A.size(); ++i) A.data()[i] = 0.5 * dyn.normal();
-  for (Eigen::Index i = 0; i < B.size(); ++i) B.data()[i] = dyn.normal();
-  Dataset ds;
-  ds.env_id = "Synthetic-v0";
-  ds.num_actions = num_actions;
-  ds.observations.resize(0, obs_dim);
-  ds.next_observations.resize(0, obs_dim);
-  for (int e = 0; e < episodes; ++e) {
-    Episode ep;
-    ep.observations.resize(length, obs_dim);
-    ep.next_observations.resize(length, obs_dim);
-    for (int t = 0; t < length; ++t) {
-      Eigen::VectorXd s(obs_dim);
-      for (int d = 0; d < obs_dim; ++d) s[d] = rng.normal();
-      // Two actions: the sign; more: the sign picks 0/1, a coin adds 2 (still a function of s).
-      int a = s[label_dim] > 0 ? 1 : 0;
-      if (num_actions > 2 && s[0] > 0.5) a = 2;
-      Eigen::VectorXd next = A * s + B.col(a);
-      ep.observations.row(t) = s.transpose().cast<float>();
-      ep.next_observations.row(t) = next.transpose().cast<float>();
-      ep.actions.push_back(a);
-      ep.rewards.push_back(0.0);
-    }
-    ep.truncated = true;
-    ds.append_episode(ep);
-  }
-  return ds;
-}
+using fixtures::synthetic;
 
 TrilSettings small_settings() {
   TrilSettings s;
