@@ -114,6 +114,11 @@ TEST(ExperimentGrid, CommittedGridsParse) {
   ASSERT_EQ(ab_cells[12].variant, "uniform-model");
   EXPECT_EQ(variant(12).al.contrast, Contrast::kUniformModel);
   EXPECT_EQ(ab.transfer.rewards, (std::vector<std::string>{"learned"}));
+  // The fresh trial of the two contrasts runs into the ablation's directory: same shared settings.
+  const ExperimentConfig cc = load_experiment(kRepo / "experiments/contrast-check.toml");
+  EXPECT_EQ(expand_grid(cc).size(), 3u * 2u * 1u * 2u);
+  EXPECT_EQ(cc.shared_settings(), ab.shared_settings());
+  EXPECT_EQ(cc.variants.at("uniform-model"), ab.variants.at("uniform-model"));
   // The Figure 4.5.1 grid names the baselines; it parses once the pipeline knows every method.
   const json fig = load_toml_as_json(kRepo / "experiments/figure-4-5-1.toml");
   EXPECT_EQ(fig["envs"].size() * fig["sizes"].size() * fig["methods"].size() * fig["seeds"].size(),
