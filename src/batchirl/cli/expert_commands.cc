@@ -164,10 +164,6 @@ struct DemosOptions {
   uint64_t seed = 0;
 };
 
-// The clinician's action draws: clear of the episodes' reset(seed + k) streams (the env draws
-// during its steps, see RolloutSettings::action_seed) and of the mixture draws' seed + 10^9.
-constexpr uint64_t kClinicianActionSeedOffset = 2'000'000'000ULL;
-
 void run_demos(const DemosOptions& opt) {
   require(opt.model.empty() != opt.policy.empty(),
           "demos: give exactly one of --model FILE or --policy clinician");
@@ -189,7 +185,7 @@ void run_demos(const DemosOptions& opt) {
     policy = make_sepsis_clinician();
     input = PolicyInput::kState;
     rs.stochastic = true;
-    rs.action_seed = opt.seed + kClinicianActionSeedOffset;
+    rs.action_seed = opt.seed + kSepsisClinicianActionSeedOffset;  // eval/sepsis.h
   }
   const std::filesystem::path dir(opt.out);
   std::error_code ec;

@@ -48,18 +48,23 @@ std::shared_ptr<SepsisStatePolicy> make_sepsis_clinician(const SepsisClinicianSe
                                              "clinician");
 }
 
-sepsis::PolicyTable sepsis_observation_table(const Policy& policy, bool greedy) {
-  require(
-      policy.action_space().is_discrete() && policy.obs_dim() == sepsis::kObsDim &&
-          policy.num_actions() == sepsis::kNumActions,
-      "sepsis: policy '{}' ({} obs, {} actions) does not fit Sepsis-Sim-v2 ({} obs, {} actions)",
-      policy.name(), policy.obs_dim(), policy.num_actions(), sepsis::kObsDim, sepsis::kNumActions);
+RowMatrixF sepsis_observation_rows() {
   RowMatrixF obs(sepsis::kNumObsStates, sepsis::kObsDim);
   for (int o = 0; o < sepsis::kNumObsStates; ++o) {
     const sepsis::Patient p = sepsis::patient_from_obs_index(o);
     const int v[sepsis::kObsDim] = {p.hr, p.sbp, p.o2, p.glucose, p.abx, p.vaso, p.vent};
     for (int j = 0; j < sepsis::kObsDim; ++j) obs(o, j) = static_cast<float>(v[j]);
   }
+  return obs;
+}
+
+sepsis::PolicyTable sepsis_observation_table(const Policy& policy, bool greedy) {
+  require(
+      policy.action_space().is_discrete() && policy.obs_dim() == sepsis::kObsDim &&
+          policy.num_actions() == sepsis::kNumActions,
+      "sepsis: policy '{}' ({} obs, {} actions) does not fit Sepsis-Sim-v2 ({} obs, {} actions)",
+      policy.name(), policy.obs_dim(), policy.num_actions(), sepsis::kObsDim, sepsis::kNumActions);
+  const RowMatrixF obs = sepsis_observation_rows();
   RowMatrixF probs;
   policy.probabilities(obs, probs);
   RowMatrixD table = RowMatrixD::Zero(sepsis::kNumObsStates, sepsis::kNumActions);
@@ -103,6 +108,40 @@ nlohmann::json sepsis_true_values_json(const Policy& policy) {
     out["random_" + key] = sepsis::episode_value(mdp, sepsis::uniform_policy(), gamma);
   }
   return out;
+}
+
+RowMatrixD sepsis_reward_table(const FeatureMap& phi, const Eigen::VectorXd& w) {
+  require(
+      phi.obs_dim() == sepsis::kObsDim && phi.num_actions() == sepsis::kNumActions,
+      "sepsis: features '{}' ({} obs, {} actions) do not fit Sepsis-Sim-v2 ({} obs, {} actions)",
+      phi.name(), phi.obs_dim(), phi.num_actions(), sepsis::kObsDim, sepsis::kNumActions);
+  require(w.size() == phi.dim(), "sepsis: reward weights have {} entries, features '{}' have {}",
+          w.size(), phi.name(), phi.dim());
+  const RowMatrixF obs = sepsis_observation_rows();
+  RowMatrixD reward(sepsis::kNumObsStates, sepsis::kNumActions);
+  std::vector<int32_t> actions(sepsis::kNumObsStates);
+  RowMatrixD f;
+  for (int a = 0; a < sepsis::kNumActions; ++a) {
+    std::fill(actions.begin(), actions.end(), a);
+    phi.features(obs, actions, f);
+    reward.col(a) = f * w;
+  }
+  return reward;
+}
+
+nlohmann::json sepsis_transfer_values_json(const sepsis::SepsisMdp& mdp, const RowMatrixD& reward,
+                                           double gamma) {
+  RowMatrixD scaled = reward;
+  const double max_abs = reward.cwiseAbs().maxCoeff();
+  if (max_abs > 0) scaled /= max_abs;
+  sepsis::ValueIterationSettings vs;
+  vs.gamma = gamma;
+  const sepsis::ValueIterationResult vi = sepsis::value_iteration(mdp, scaled, vs);
+  const sepsis::PolicyTable greedy = sepsis::deterministic_policy(vi.policy);
+  return {{"transfer_value_gamma_0.99", sepsis::episode_value(mdp, greedy, 0.99)},
+          {"transfer_value_gamma_1", sepsis::episode_value(mdp, greedy, 1.0)},
+          {"transfer_vi_iterations", vi.iterations},
+          {"transfer_vi_gamma", gamma}};
 }
 
 }  // namespace batchirl

@@ -10,11 +10,13 @@
 // observations, and their true value is that of the observation policy in the full MDP.
 #pragma once
 
+#include <cstdint>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
 
 #include "batchirl/env/sepsis_mdp.h"
+#include "batchirl/rl/feature_map.h"
 #include "batchirl/rl/policy.h"
 
 namespace batchirl {
@@ -52,6 +54,12 @@ struct SepsisReferences {
 SepsisReferences sepsis_references(const sepsis::SepsisMdp& mdp,
                                    const SepsisClinicianSettings& settings = {});
 
+// The clinician's action draws in a cohort whose episode k starts from reset(seed + k) come from
+// seed + this (`batchirl demos --policy clinician`, the grids' clinician cohorts): clear of the
+// episodes' reset streams (the env draws during its steps, see RolloutSettings::action_seed) and
+// of the mixture draws' seed + 10^9.
+inline constexpr uint64_t kSepsisClinicianActionSeedOffset = 2'000'000'000ULL;
+
 // The clinician as a policy on env.state() (solves the MDP: well under a second).
 std::shared_ptr<SepsisStatePolicy> make_sepsis_clinician(
     const SepsisClinicianSettings& settings = {});
@@ -70,5 +78,23 @@ double sepsis_true_value(const sepsis::SepsisMdp& mdp, const Policy& policy, dou
 // clinician_, optimal_ and random_ prefixes, plus true_value_horizon (20). Exact (no sampling):
 // E_{s0}[Σ_{t<20} γ^t r_t] on the enumerated MDP.
 nlohmann::json sepsis_true_values_json(const Policy& policy);
+
+// The 720 Sepsis-Sim-v2 observations as float rows (levels), in sepsis::obs_index order.
+RowMatrixF sepsis_observation_rows();
+
+// r(o, a) = wᵀφ(o, a) for every observation × action (kNumObsStates × kNumActions, rows by
+// obs_index): a learned reward as sepsis::value_iteration takes it. Error if φ does not fit
+// Sepsis-Sim-v2 or w is not φ's dimension.
+RowMatrixD sepsis_reward_table(const FeatureMap& phi, const Eigen::VectorXd& w);
+
+// Reward transfer in the true dynamics: value iteration (discount gamma, in [0, 1)) on `reward`
+// alone, then the exact true value (20 steps, γ 0.99 and γ 1, as sepsis_true_values_json) of its
+// greedy policy. The table is first divided by its largest |r| (a positive factor changes no
+// optimal policy; value iteration's tolerance is then in units of that maximum); an all-zero
+// table makes every action tie, and value iteration's ties go to action 0. Like the optimal policy,
+// the greedy policy acts on the full state (value iteration solves the full MDP). JSON:
+// transfer_value_gamma_0.99, transfer_value_gamma_1, transfer_vi_iterations, transfer_vi_gamma.
+nlohmann::json sepsis_transfer_values_json(const sepsis::SepsisMdp& mdp, const RowMatrixD& reward,
+                                           double gamma = 0.99);
 
 }  // namespace batchirl
