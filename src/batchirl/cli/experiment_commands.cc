@@ -19,7 +19,7 @@ namespace {
 namespace fs = std::filesystem;
 
 struct ExperimentCliOptions {
-  std::string file, out;
+  std::string file, out, data;
   int jobs = 1;
   bool quiet = false;
 };
@@ -42,13 +42,22 @@ void print_table(const std::vector<ReportRow>& rows) {
 void print_report(const ReportResult& r) {
   print_table(r.rows);
   fmt::print("summary: {}\n", r.csv.string());
+  const fs::path table = r.csv.parent_path() / "table.md";
+  if (fs::exists(table)) fmt::print("table 4.5.2: {}\n", table.string());
   if (!r.png.empty()) fmt::print("figure: {} and {}\n", r.png.string(), r.svg.string());
   if (!r.note.empty()) fmt::print(stderr, "batchirl: {}\n", r.note);
 }
 
 void run_experiment_command(const ExperimentCliOptions& opt) {
   // Parse and check everything before MPI or any work starts: a bad file fails on every rank alike.
-  const ExperimentConfig config = load_experiment(opt.file);
+  ExperimentConfig config = load_experiment(opt.file);
+  if (!opt.data.empty()) {
+    use_dataset(config, opt.data);
+    // Its own default directory: the grid's cohort cells and the file's must not mix.
+    const fs::path base =
+        !config.out.empty() ? fs::path(config.out) : fs::path("runs") / fs::path(opt.file).stem();
+    config.out = base.string() + "-" + fs::path(opt.data).stem().string();
+  }
   std::unique_ptr<Cluster> cluster = make_cluster();
   ExperimentOptions options;
   options.out = opt.out;
@@ -86,6 +95,10 @@ void add_experiment_commands(CLI::App& app) {
   cmd->add_option("--jobs", opt->jobs, "cells in parallel (local processes)")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
+  cmd->add_option("--data", opt->data,
+                  "a prepared dataset (e.g. a mimic_sepsis cohort) instead of the grid's envs and "
+                  "sizes: each trial splits it by patient (needs [irl] test_fraction > 0); "
+                  "default --out: the file's out, then -STEM of the dataset");
   cmd->add_flag("--quiet", opt->quiet, "no progress line");
   cmd->callback([opt] { run_experiment_command(*opt); });
 

@@ -17,6 +17,8 @@
 #include "batchirl/env/env.h"
 #include "batchirl/eval/collect.h"
 #include "batchirl/eval/evaluate.h"
+#include "batchirl/eval/sepsis.h"
+#include "batchirl/eval/transfer.h"
 #include "batchirl/exp/process_pool.h"
 #include "batchirl/exp/report.h"
 #include "batchirl/exp/transfer.h"
@@ -162,6 +164,24 @@ void record_experiment(const ExperimentConfig& c, const fs::path& out) {
   write_text_atomically(path, record.dump(2));
 }
 
+// Patient cells (a clinician cohort, a prepared dataset) are scored on the test patients the
+// run holds out: [irl] and every variant must hold some.
+void check_test_fraction(const ExperimentConfig& c, const std::string& where) {
+  std::vector<std::pair<std::string, json>> tables{{"irl", c.irl}};
+  for (const auto& [name, override_table] : c.variants) {
+    json merged_irl = c.irl;
+    merged_irl.merge_patch(override_table);
+    tables.emplace_back("variants." + name, merged_irl);
+  }
+  for (const auto& [name, table] : tables) {
+    const IrlConfig irl = irl_config_from_json(table, where + ": " + name);
+    require(irl.test_fraction > 0,
+            "{}: {}.test_fraction: must be > 0 (action match is measured on test patients the "
+            "run never sees), got {}",
+            where, name, irl.test_fraction);
+  }
+}
+
 double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
@@ -171,6 +191,7 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
 std::string ExperimentConfig::expert_path(const std::string& env) const {
   auto it = experts.find(env);
   if (it != experts.end()) return it->second;
+  if (env == "Sepsis-Sim-v2") return kClinicianExpert;
   return (fs::path(experts_dir) / env / "model.h5").string();
 }
 
@@ -211,6 +232,10 @@ json ExperimentConfig::shared_settings() const {
                  {"eval", settings_to_json(eval)},
                  {"experts", experts_json}};
   if (!transfer.rewards.empty()) shared["transfer"] = settings_to_json(transfer);
+  if (!data.empty()) {
+    shared["data"] = data;
+    shared.erase("experts");
+  }
   return shared;
 }
 
@@ -332,7 +357,25 @@ ExperimentConfig experiment_from_json(const json& j, const std::string& source) 
       c.variants[name] = override_table;
     }
   }
+  for (const std::string& env : c.envs) {
+    if (c.expert_path(env) != kClinicianExpert) continue;
+    require(env == "Sepsis-Sim-v2", "{}: experts.\"{}\": the clinician is Sepsis-Sim-v2's", source,
+            env);
+    check_test_fraction(c, fmt::format("{} (the clinician cohort of {})", source, env));
+  }
   return c;
+}
+
+void use_dataset(ExperimentConfig& config, const fs::path& file) {
+  const Dataset d = load_dataset(file);
+  config.data = file.string();
+  config.envs = {d.env_id.empty() ? file.stem().string() : d.env_id};
+  config.sizes = {d.num_episodes()};
+  config.experts.clear();
+  require(config.transfer.rewards.empty(),
+          "{}: [transfer] needs a simulator; a grid with --data {} cannot run it", config.source,
+          file.string());
+  check_test_fraction(config, fmt::format("{} with --data {}", config.source, file.string()));
 }
 
 ExperimentConfig load_experiment(const fs::path& toml_path) {
@@ -340,9 +383,15 @@ ExperimentConfig load_experiment(const fs::path& toml_path) {
   return experiment_from_json(load_toml_as_json(toml_path), toml_path.string());
 }
 
+bool uses_clinician(const ExperimentConfig& config, const std::string& env) {
+  return config.data.empty() && config.expert_path(env) == kClinicianExpert;
+}
+
 void check_experts_exist(const ExperimentConfig& config) {
+  if (!config.data.empty()) return;  // no simulator, no expert
   for (const std::string& env : config.envs) {
     const std::string path = config.expert_path(env);
+    if (uses_clinician(config, env)) continue;
     require(fs::exists(path),
             "{}: expert model {} for {} not found (run from the repository root, or set "
             "experts_dir or [experts])",
@@ -403,8 +452,9 @@ void prepare_demos(const ExperimentConfig& config, const fs::path& out, const st
   const int needed = max_size(config);
   const json rule = demo_rule(config, env, seed);
   const fs::path meta = meta_path(out, env, seed);
+  const bool clinician = uses_clinician(config, env);  // no held-out recording
   if (fs::exists(meta) && fs::exists(demos_path(out, env, seed)) &&
-      fs::exists(heldout_path(out, env, seed))) {
+      (clinician || fs::exists(heldout_path(out, env, seed)))) {
     try {
       json m = json::parse(read_text_file(meta));
       // Episode k always starts from the same seed, so a longer cache holds the shorter one.
@@ -414,10 +464,25 @@ void prepare_demos(const ExperimentConfig& config, const fs::path& out, const st
     }
   }
   auto sim = make_env(env);
-  auto expert = load_policy_file(config.expert_path(env));
   RolloutSettings rs;  // greedy expert
   rs.episodes = needed;
   rs.seed = rule["demo_start_seed"].get<uint64_t>();
+  if (clinician) {
+    // As `batchirl demos --policy clinician --seed <demo_start_seed>`: the clinician samples its
+    // actions from its own stream and acts on the full state; the cohort records observations.
+    rs.stochastic = true;
+    rs.action_seed = rs.seed + kSepsisClinicianActionSeedOffset;
+    Dataset demos = collect_episodes(*sim, *make_sepsis_clinician(), rs, PolicyInput::kState);
+    save_dataset(demos_path(out, env, seed), demos);
+    write_text_atomically(meta,
+                          json{{"rule", rule},
+                               {"episodes", needed},
+                               {"transitions", demos.num_transitions()},
+                               {"mean_return", summarize_returns(demos.episode_returns(), {}).mean}}
+                              .dump(2));
+    return;
+  }
+  auto expert = load_policy_file(config.expert_path(env));
   Dataset demos = collect_episodes(*sim, *expert, rs);
   rs.episodes = config.demos.heldout_episodes;
   rs.seed = rule["heldout_start_seed"].get<uint64_t>();
@@ -446,13 +511,74 @@ json run_cell(const ExperimentConfig& config, const fs::path& out, const Cell& c
   fs::remove_all(tmp, ec);
   try {
     const IrlConfig irl = cell_irl_config(config, cell);
-    const fs::path demo_file = demos_path(out, cell.env, cell.seed);
+    const bool from_file = !config.data.empty();
+    const fs::path demo_file =
+        from_file ? fs::path(config.data) : demos_path(out, cell.env, cell.seed);
     const Dataset all = load_dataset(demo_file);
     require(all.num_episodes() >= cell.n, "{}: {} episodes, the cell needs {}", demo_file.string(),
             all.num_episodes(), cell.n);
     const Dataset data = all.first_n_episodes(cell.n);
     const IrlRunSummary s = run_irl(data, demo_file.string(), irl, tmp);
     const double train_seconds = seconds_since(t0);
+    const json top3 = s.validation_top3 ? json(*s.validation_top3) : json(nullptr);
+    const json irl_summary = {{"stop_reason", s.stop_reason},
+                              {"iterations", s.iterations},
+                              {"chosen", s.chosen},
+                              {"validation_top1", s.validation_top1},
+                              {"validation_top3", top3}};
+
+    if (from_file || uses_clinician(config, cell.env)) {
+      // Patient cells: action match on the test patients the run held out; no rollouts.
+      const json result = json::parse(read_text_file(tmp / "result.json"));
+      auto or_null = [](const std::optional<double>& v) { return v ? json(*v) : json(nullptr); };
+      json e = {
+          {"env", cell.env},
+          {"n", cell.n},
+          {"method", cell.method},
+          {"seed", cell.seed},
+          // Relative to the grid directory (a recorded cohort) or as given (--data).
+          {"demos", from_file ? demo_file.string() : demo_file.lexically_relative(out).string()},
+          {"demo_episodes", data.num_episodes()},
+          {"demo_transitions", data.num_transitions()},
+          {"test_patients", result.at("test_episodes").size()},
+          {"test_top1", or_null(s.test_top1)},
+          {"test_top3", or_null(s.test_top3)},
+          {"mean_return", nullptr},
+          {"std_return", nullptr},
+          {"normalized_return", nullptr},
+          {"expert_return", nullptr},
+          {"random_return", nullptr},
+          {"irl", irl_summary},
+          {"train_seconds", train_seconds}};
+      if (!from_file) {
+        // Where the truth is known: exact values of the returned policy, and of value iteration
+        // on the learned reward (and on a random unit w, the control) in the true MDP.
+        auto policy = load_run_policy(tmp);
+        json sepsis = sepsis_true_values_json(*policy);
+        if (method_learns_reward(cell.method)) {
+          const sepsis::SepsisMdp mdp;
+          const RunReward reward = load_run_reward(tmp, cell.env);
+          const double gamma = irl.dqn.gamma;
+          sepsis.update(
+              sepsis_transfer_values_json(mdp, sepsis_reward_table(*reward.phi, reward.w), gamma));
+          // The seed `batchirl transfer --reward random --seed <trial's transfer seed>` uses.
+          const Eigen::VectorXd w_random = random_unit_weights(
+              reward.phi->dim(), block_seed(cell.seed) + config.transfer.seed + 424242ULL);
+          const json control =
+              sepsis_transfer_values_json(mdp, sepsis_reward_table(*reward.phi, w_random), gamma);
+          for (const char* k : {"transfer_value_gamma_0.99", "transfer_value_gamma_1"}) {
+            sepsis[std::string("random_w_") + k] = control.at(k);
+          }
+        }
+        e["sepsis"] = sepsis;
+      }
+      if (!cell.variant.empty()) e["variant"] = cell.variant;
+      e["seconds"] = seconds_since(t0);
+      write_text_atomically(tmp / "eval.json", e.dump(2));
+      fs::remove_all(final_dir);
+      fs::rename(tmp, final_dir);
+      return e;
+    }
 
     // Simulator evaluation: the policy, the expert and a random policy on the same starts.
     auto sim = make_env(cell.env);
@@ -490,7 +616,6 @@ json run_cell(const ExperimentConfig& config, const fs::path& out, const Cell& c
     }
 
     json e = to_json(r);
-    const json top3 = s.validation_top3 ? json(*s.validation_top3) : json(nullptr);
     e.update(json{{"env", cell.env},
                   {"n", cell.n},
                   {"method", cell.method},
@@ -502,12 +627,7 @@ json run_cell(const ExperimentConfig& config, const fs::path& out, const Cell& c
                   {"eval_episodes", eval.episodes},
                   {"eval_seed", eval.seed},
                   {"heldout_episodes", heldout.num_episodes()},
-                  {"irl",
-                   {{"stop_reason", s.stop_reason},
-                    {"iterations", s.iterations},
-                    {"chosen", s.chosen},
-                    {"validation_top1", s.validation_top1},
-                    {"validation_top3", top3}}},
+                  {"irl", irl_summary},
                   {"train_seconds", train_seconds}});
     if (!cell.variant.empty()) e["variant"] = cell.variant;
     if (!transfer.empty()) e["transfer"] = transfer;
@@ -545,6 +665,7 @@ ExperimentResult run_experiment(const ExperimentConfig& config, const Experiment
   // 1. Expert demonstrations per (env, seed), shared by every size and method.
   std::vector<std::pair<std::string, uint64_t>> pairs, my_pairs;
   for (const std::string& env : config.envs) {
+    if (!config.data.empty()) break;  // a prepared dataset: nothing to record
     for (uint64_t seed : config.seeds) pairs.emplace_back(env, seed);
   }
   for (std::size_t i = 0; i < pairs.size(); ++i) {

@@ -80,13 +80,27 @@ struct ExperimentConfig {
   std::map<std::string, nlohmann::json> variants;
   std::string out;     // default output directory ("" = runs/<file stem>)
   std::string source;  // file name, for messages
+  // A prepared dataset instead of a simulator (`batchirl experiment --data FILE`, use_dataset):
+  // "" = none. With one, envs holds a single label (the dataset's env_id, else the file's stem),
+  // sizes its episode count, and each cell runs on the whole file, split by patient (episode)
+  // into train / validation / test with [irl] test_fraction and the cell's seed.
+  std::string data;
 
+  // The expert model file of env; Sepsis-Sim-v2 defaults to "clinician" (kClinicianExpert).
   std::string expert_path(const std::string& env) const;
   // Settings every cell shares (not the grid's axes): an output directory holds one of these.
   // [transfer] joins only when it lists rewards, so directories made before it stay reusable.
   nlohmann::json shared_settings() const;
   nlohmann::json to_json() const;
 };
+
+// The expert name of the Sepsis-Sim-v2 behaviour policy (eval/sepsis.h), not a model file: its
+// cohorts are recorded with the clinician acting on the full state and sampling its actions.
+// Such a grid has no held-out recordings: its test set is the [irl] test_fraction of each
+// cohort's patients (required > 0), and its cells are evaluated exactly, not by rollouts
+// (run_cell).
+inline constexpr const char* kClinicianExpert = "clinician";
+bool uses_clinician(const ExperimentConfig& config, const std::string& env);
 
 // Parses and checks everything up front (unknown keys, unknown env or method, empty or repeated
 // lists, non-positive sizes, overlapping seed ranges, a bad [irl], [transfer] or variant table, a
@@ -95,6 +109,11 @@ ExperimentConfig experiment_from_json(const nlohmann::json& j, const std::string
 ExperimentConfig load_experiment(const std::filesystem::path& toml_path);
 // Checks that every expert model file exists (separate so that parsing needs no files).
 void check_experts_exist(const ExperimentConfig& config);
+// Points the grid at a prepared dataset (any format load_dataset reads, a mimic_sepsis cohort
+// included): envs and sizes are replaced (see ExperimentConfig::data), nothing is recorded and
+// nothing is evaluated in a simulator. Error if the file does not load or if [irl] (or a
+// variant) has test_fraction 0: the table's action match is on test patients.
+void use_dataset(ExperimentConfig& config, const std::filesystem::path& file);
 
 struct Cell {
   int index = 0;  // position in expand_grid's order
@@ -123,11 +142,16 @@ std::filesystem::path heldout_path(const std::filesystem::path& out, const std::
 void prepare_demos(const ExperimentConfig& config, const std::filesystem::path& out,
                    const std::string& env, uint64_t seed);
 
-// Runs one cell into a temporary sibling directory, evaluates it, runs the [transfer] rewards if
-// its method learns one (eval.json "transfer": {kind: {mean_return, std_return,
-// normalized_return, expert_return, random_return, steps, seed, seconds}}), writes eval.json last,
-// and renames it into place (so a cell directory with eval.json is always complete). Returns
-// eval.json's content.
+// Runs one cell into a temporary sibling directory, evaluates it (a clinician or dataset cell: no
+// rollouts; mean_return, normalized_return and the other rollout fields are null, test_top1/3 are
+// the run's on its test patients, test_patients counts them, and a Sepsis-Sim-v2 cell adds
+// "sepsis": the exact true values of sepsis_true_values_json and, for a method that learns a
+// reward, transfer_value_gamma_0.99/1 of value iteration on it in the true MDP and the same for a
+// random unit w on the same φ, random_w_transfer_value_gamma_0.99/1; eval/sepsis.h), runs the
+// [transfer] rewards if its method learns one (eval.json "transfer": {kind: {mean_return,
+// std_return, normalized_return, expert_return, random_return, steps, seed, seconds}}), writes
+// eval.json last, and renames it into place (so a cell directory with eval.json is always
+// complete). Returns eval.json's content.
 nlohmann::json run_cell(const ExperimentConfig& config, const std::filesystem::path& out,
                         const Cell& cell);
 bool cell_done(const std::filesystem::path& out, const Cell& cell);

@@ -38,7 +38,21 @@ struct CellValues {
   std::vector<double> iterations;  // loop cells only
   int returned_pi0 = 0;
   std::map<std::string, std::vector<double>> transfer_normalized;
+  std::vector<double> test_patients;
+  std::map<std::string, std::vector<double>> sepsis;
 };
+
+// Patient cells: test_patients, and on Sepsis-Sim-v2 "sepsis" {key: number or null}.
+void add_patient_values(const json& e, CellValues& g, const fs::path& path) {
+  if (!e.contains("test_patients")) return;
+  add_value(e, "test_patients", g.test_patients, path);
+  if (!e.contains("sepsis")) return;
+  const json& v = e.at("sepsis");
+  require(v.is_object(), "{}: sepsis: must be an object", path.string());
+  for (const std::string& key : sepsis_value_keys()) {
+    if (v.contains(key)) add_value(v, key.c_str(), g.sepsis[key], path);
+  }
+}
 
 // eval.json "irl": {stop_reason, iterations, chosen}; cells recorded before it have none.
 void add_irl(const json& e, CellValues& g, const fs::path& path) {
@@ -173,6 +187,22 @@ constexpr const char* kFigureTitle =
 
 }  // namespace
 
+const std::vector<std::string>& sepsis_value_keys() {
+  static const std::vector<std::string> keys{"true_value_gamma_0.99",
+                                             "true_value_gamma_1",
+                                             "transfer_value_gamma_0.99",
+                                             "transfer_value_gamma_1",
+                                             "random_w_transfer_value_gamma_0.99",
+                                             "random_w_transfer_value_gamma_1",
+                                             "clinician_true_value_gamma_0.99",
+                                             "clinician_true_value_gamma_1",
+                                             "optimal_true_value_gamma_0.99",
+                                             "optimal_true_value_gamma_1",
+                                             "random_true_value_gamma_0.99",
+                                             "random_true_value_gamma_1"};
+  return keys;
+}
+
 MeanSe mean_se(const std::vector<double>& values) {
   MeanSe m;
   m.count = static_cast<int>(values.size());
@@ -250,6 +280,7 @@ std::vector<ReportRow> aggregate_runs(const fs::path& dir) {
     add_transfer(e, g, path);
     // Value error (Definition 2) at the run's γ; cells written before it existed have none.
     if (e.contains("value_error")) add_value(e, "value_error", g.value_error, path);
+    add_patient_values(e, g, path);
   }
 
   std::vector<ReportRow> rows;
@@ -269,6 +300,8 @@ std::vector<ReportRow> aggregate_runs(const fs::path& dir) {
     for (const auto& [kind, values] : g.transfer_normalized) {
       r.transfer_normalized[kind] = mean_se(values);
     }
+    r.test_patients = mean_se(g.test_patients);
+    for (const auto& [key, values] : g.sepsis) r.sepsis[key] = mean_se(values);
     rows.push_back(r);
   }
   // Methods and variants missing from experiment.json go after the listed ones, sorted.
@@ -302,7 +335,17 @@ std::string summary_csv(const std::vector<ReportRow>& rows) {
   for (const std::string& k : kinds) {
     csv += fmt::format(",transfer_{}_normalized_mean,transfer_{}_normalized_se", k, k);
   }
-  csv += ",value_error_mean,value_error_se\n";
+  csv += ",value_error_mean,value_error_se";
+  // Patient columns only where there are patient cells, so other grids' files stay as they were.
+  const bool patients = std::any_of(rows.begin(), rows.end(),
+                                    [](const ReportRow& r) { return r.test_patients.count > 0; });
+  if (patients) {
+    csv += ",test_patients_mean";
+    for (const std::string& k : sepsis_value_keys()) {
+      csv += fmt::format(",sepsis_{}_mean,sepsis_{}_se", k, k);
+    }
+  }
+  csv += "\n";
   for (const ReportRow& r : rows) {
     csv += fmt::format("{},{},{},{},{},{},{},{}", csv_field(r.env), r.n, csv_field(r.method),
                        r.cells, mean_se_fields(r.normalized), mean_se_fields(r.mean_return),
@@ -315,7 +358,16 @@ std::string summary_csv(const std::vector<ReportRow>& rows) {
       csv += ',';
       csv += it == r.transfer_normalized.end() ? std::string(",") : mean_se_fields(it->second);
     }
-    csv += "," + mean_se_fields(r.value_error) + "\n";
+    csv += "," + mean_se_fields(r.value_error);
+    if (patients) {
+      csv += "," + (r.test_patients.count > 0 ? num(r.test_patients.mean) : std::string());
+      for (const std::string& k : sepsis_value_keys()) {
+        auto it = r.sepsis.find(k);
+        csv += ",";
+        csv += it == r.sepsis.end() ? std::string(",") : mean_se_fields(it->second);
+      }
+    }
+    csv += "\n";
   }
   return csv;
 }
@@ -377,6 +429,87 @@ std::string summary_markdown(const std::vector<ReportRow>& rows, const std::stri
       md += " |";
     }
     md += "\n";
+  }
+  return md;
+}
+
+std::string table_4_5_2_markdown(const std::vector<ReportRow>& rows) {
+  std::vector<const ReportRow*> patient_rows;
+  for (const ReportRow& r : rows) {
+    if (r.test_patients.count > 0) patient_rows.push_back(&r);
+  }
+  if (patient_rows.empty()) return "";
+  // Thesis Table 4.5.2 (MIMIC-III, 5 vasopressor bins): top-1 and top-3 in %.
+  const std::map<std::string, std::pair<int, int>> thesis{
+      {"tril+dsfn", {79, 90}}, {"lstd-mu", {39, 69}}, {"scirl", {36, 61}},
+      {"random", {20, 49}},    {"tril", {80, 91}},    {"bc", {29, 58}}};
+  // Mean ± sample standard deviation over the trials (se·√count), in %.
+  auto pct = [](const MeanSe& m) {
+    if (m.count == 0) return std::string("n/a");
+    return fmt::format("{:.1f} ± {:.1f}", 100 * m.mean, 100 * m.se * std::sqrt(m.count));
+  };
+  auto value = [](const ReportRow& r, const std::string& key) {
+    auto it = r.sepsis.find(key);
+    if (it == r.sepsis.end() || it->second.count == 0) return std::string("n/a");
+    return fmt::format("{:.3f} ± {:.3f}", it->second.mean,
+                       it->second.se * std::sqrt(it->second.count));
+  };
+  std::string md = "# Table 4.5.2: clinician action matching on test patients\n\n";
+  md +=
+      "Top-1 / top-3: share of the test patients' transitions whose recorded action is among the "
+      "policy's 1 / 3 best (ties share credit), in %, mean ± sample standard deviation over the "
+      "trials; the test patients are held out of each trial's cohort before training and never "
+      "reach training, early stopping or policy selection. Thesis: its Table 4.5.2 on MIMIC-III "
+      "(5 vasopressor bins, where a uniform policy scores 20 / 60 %). On Sepsis-Sim-v2 (8 actions: "
+      "a uniform policy scores 12.5 / 37.5 %) the truth is known: true value = the exact expected "
+      "return of the returned policy (20 steps, γ 0.99 / γ 1); transfer = value iteration on the "
+      "learned reward wᵀφ alone in the true MDP, then the exact true value of its greedy policy; "
+      "random w = the same for a random unit w on the same φ (the control). Mean ± standard "
+      "deviation over the trials; n/a where a method learns no reward or there is no simulator.\n";
+  for (const std::string& env : [&] {
+         std::vector<std::string> envs;
+         for (const ReportRow* r : patient_rows) {
+           if (std::find(envs.begin(), envs.end(), r->env) == envs.end()) envs.push_back(r->env);
+         }
+         return envs;
+       }()) {
+    const ReportRow* first = nullptr;
+    for (const ReportRow* r : patient_rows) {
+      if (r->env == env && first == nullptr) first = r;
+    }
+    md += fmt::format("\n## {} ({} patients per trial, {:.0f} of them test patients)\n\n", env,
+                      first->n, first->test_patients.mean);
+    md +=
+        "| method | trials | top-1 % | top-3 % | thesis top-1 / top-3 % | true value γ 0.99 | true "
+        "value γ 1 | transfer γ 0.99 | transfer γ 1 | random-w transfer γ 0.99 | random-w transfer "
+        "γ 1 |\n|---|---|---|---|---|---|---|---|---|---|---|\n";
+    for (const ReportRow* r : patient_rows) {
+      if (r->env != env) continue;
+      auto t = thesis.find(r->method);
+      const std::string thesis_cell =
+          t == thesis.end() || !r->variant.empty()
+              ? std::string("—")
+              : fmt::format("{} / {}", t->second.first, t->second.second);
+      md += fmt::format("| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n", r->series(),
+                        r->cells, pct(r->top1), pct(r->top3), thesis_cell,
+                        value(*r, "true_value_gamma_0.99"), value(*r, "true_value_gamma_1"),
+                        value(*r, "transfer_value_gamma_0.99"), value(*r, "transfer_value_gamma_1"),
+                        value(*r, "random_w_transfer_value_gamma_0.99"),
+                        value(*r, "random_w_transfer_value_gamma_1"));
+    }
+    if (first->sepsis.contains("clinician_true_value_gamma_0.99")) {
+      md += "\nReference policies (exact true value, γ 0.99 / γ 1):";
+      for (const auto& [label, prefix] :
+           {std::pair{"clinician (behaviour, sees diabetes)", "clinician_"},
+            std::pair{"optimal (full information)", "optimal_"},
+            std::pair{"uniform random", "random_"}}) {
+        md += fmt::format(" {} {} / {};", label,
+                          value(*first, std::string(prefix) + "true_value_gamma_0.99"),
+                          value(*first, std::string(prefix) + "true_value_gamma_1"));
+      }
+      md.back() = '.';
+      md += "\n";
+    }
   }
   return md;
 }
@@ -488,23 +621,46 @@ ReportResult write_report(const fs::path& dir) {
   write_text_atomically(result.csv, summary_csv(result.rows));
   result.md = dir / "summary.md";
   write_text_atomically(result.md, summary_markdown(result.rows, "Grid summary"));
+  const std::string table = table_4_5_2_markdown(result.rows);
+  if (!table.empty()) write_text_atomically(dir / "table.md", table);
 
+  if (std::none_of(result.rows.begin(), result.rows.end(),
+                   [](const ReportRow& r) { return r.normalized.count > 0; })) {
+    // Patient grids (exact values, no rollouts) have no normalised return to draw.
+    result.note = "no normalised returns (no simulator rollouts): no figure";
+    return result;
+  }
   if (!on_path("gnuplot")) {
     result.note = "gnuplot not found on PATH: no figure (install gnuplot-nox)";
     return result;
   }
+  const GnuplotOutputs g =
+      draw_with_gnuplot(dir, "figure", [&](const fs::path& png, const fs::path& svg) {
+        return figure_script(result.rows, png, svg, kFigureTitle);
+      });
+  result.png = g.png;
+  result.svg = g.svg;
+  result.note = g.note;
+  return result;
+}
+
+bool gnuplot_on_path() { return on_path("gnuplot"); }
+
+GnuplotOutputs draw_with_gnuplot(
+    const fs::path& dir, const std::string& stem,
+    const std::function<std::string(const fs::path&, const fs::path&)>& script_for) {
+  GnuplotOutputs result;
   // gnuplot writes into temporary names; both are renamed only once it succeeded.
   const std::string tag = fmt::format(".tmp.{}", static_cast<long>(::getpid()));
-  const fs::path png = dir / "figure.png", svg = dir / "figure.svg";
+  const fs::path png = dir / (stem + ".png"), svg = dir / (stem + ".svg");
   fs::path png_tmp = png, svg_tmp = svg;
   png_tmp += tag;
   svg_tmp += tag;
-  const fs::path script = dir / "figure.gp";
-  // The kept script names the final files beside it (run it from the grid directory), so that it
-  // carries no machine paths; the run uses the temporary ones.
-  write_text_atomically(script,
-                        figure_script(result.rows, png.filename(), svg.filename(), kFigureTitle));
-  const std::string run_text = figure_script(result.rows, png_tmp, svg_tmp, kFigureTitle);
+  const fs::path script = dir / (stem + ".gp");
+  // The kept script names the final files beside it (run it from the output directory), so that
+  // it carries no machine paths; the run uses the temporary ones.
+  write_text_atomically(script, script_for(png.filename(), svg.filename()));
+  const std::string run_text = script_for(png_tmp, svg_tmp);
   fs::path run_script = script;
   run_script += tag;
   write_text_atomically(run_script, run_text);

@@ -6,6 +6,7 @@
 #pragma once
 
 #include <filesystem>
+#include <functional>
 #include <map>
 #include <string>
 #include <vector>
@@ -40,10 +41,20 @@ struct ReportRow {
   std::map<std::string, MeanSe> transfer_normalized;
   // Value error (thesis Definition 2): |discounted true return of the expert − of the policy|.
   MeanSe value_error;
+  // Patient cells (a clinician cohort or a prepared dataset, exp/experiment.h run_cell): test
+  // patients per cell (mean), and on Sepsis-Sim-v2 the exact values of eval.json "sepsis", by
+  // key (sepsis_value_keys()); empty for other cells.
+  MeanSe test_patients;
+  std::map<std::string, MeanSe> sepsis;
 
   // "method" or "method@variant": the figure's line and the tables' label.
   std::string series() const { return variant.empty() ? method : method + "@" + variant; }
 };
+
+// The eval.json "sepsis" keys the report aggregates, in column order: the policy's true value,
+// the transfer value of its reward and of a random w, then the clinician's, the optimum's and the
+// uniform random policy's (γ 0.99, then γ 1, each).
+const std::vector<std::string>& sepsis_value_keys();
 
 // Every eval.json below dir (cell directories only; temporary ones are skipped), grouped and
 // ordered by env, size, method, variant — in the grid's order when dir holds experiment.json,
@@ -54,7 +65,8 @@ std::vector<ReportRow> aggregate_runs(const std::filesystem::path& dir);
 // test_top3_mean,test_top3_se,variant,stop_reasons,mean_iterations,returned_pi0 and, for each
 // transfer reward kind any row has (learned, random, zero, in that order),
 // transfer_<kind>_normalized_mean,transfer_<kind>_normalized_se, then value_error_mean,
-// value_error_se — numbers in shortest
+// value_error_se, then — only when some row has patient cells — test_patients_mean and
+// sepsis_<key>_mean,sepsis_<key>_se for each of sepsis_value_keys() — numbers in shortest
 // round-trip form, so two equal grids give equal files. Each mean and se is over the group's
 // cells that have a value (eval.json non-null: top-k with k ≥ |A| is null); a group where no cell
 // has one gets two empty fields (a missing value to CSV readers: pandas NaN, R NA), never "nan"
@@ -68,6 +80,13 @@ std::string summary_csv(const std::vector<ReportRow>& rows);
 // returned π0 as k/loop cells; a variant column only if some row has a variant).
 std::string summary_markdown(const std::vector<ReportRow>& rows, const std::string& title);
 
+// Table 4.5.2 (thesis §4.5.3) from the patient rows: per method, top-1 and top-3 action match on
+// the test patients as mean ± sample standard deviation over the trials (in %), and on
+// Sepsis-Sim-v2 the true value, the transfer value and the random-w control (γ 0.99 / γ 1), with
+// the clinician's and the optimal policy's values and the thesis's MIMIC numbers beside. "" when
+// no row has patient cells.
+std::string table_4_5_2_markdown(const std::vector<ReportRow>& rows);
+
 // The gnuplot script that draws the rows into png_path and svg_path (data inline).
 std::string figure_script(const std::vector<ReportRow>& rows, const std::filesystem::path& png_path,
                           const std::filesystem::path& svg_path, const std::string& title);
@@ -78,9 +97,22 @@ struct ReportResult {
   std::string note;                         // why no figure, if none
 };
 
-// Writes dir/summary.csv, dir/summary.md and, if gnuplot is on PATH, dir/figure.{gp,png,svg} (all
-// atomically).
-// Throws Error if dir holds no eval.json or gnuplot fails.
+bool gnuplot_on_path();
+struct GnuplotOutputs {
+  std::filesystem::path png, svg;
+  std::string note;  // gnuplot's first output line, if it printed any
+};
+// Draws dir/<stem>.png and dir/<stem>.svg with gnuplot: script(png, svg) returns a script writing
+// those two files. dir/<stem>.gp keeps it with the final names beside it (no machine paths); the
+// run writes temporary names that are renamed once gnuplot succeeded. Error if it fails.
+GnuplotOutputs draw_with_gnuplot(
+    const std::filesystem::path& dir, const std::string& stem,
+    const std::function<std::string(const std::filesystem::path&, const std::filesystem::path&)>&
+        script);
+
+// Writes dir/summary.csv, dir/summary.md, dir/table.md when some cell is a patient cell, and, if
+// gnuplot is on PATH, dir/figure.{gp,png,svg} (all atomically). Throws Error if dir holds no
+// eval.json or gnuplot fails.
 ReportResult write_report(const std::filesystem::path& dir);
 
 }  // namespace batchirl
