@@ -13,6 +13,7 @@
 #include "batchirl/exp/cluster.h"
 #include "batchirl/exp/experiment.h"
 #include "batchirl/exp/report.h"
+#include "batchirl/exp/reward_figure.h"
 
 namespace batchirl::cli {
 namespace {
@@ -107,6 +108,28 @@ void add_experiment_commands(CLI::App& app) {
       "report", "Aggregate a grid's eval.json files: summary.csv and Figure 4.5.1 (PNG, SVG)");
   report->add_option("dir", *dir, "grid output directory")->required();
   report->callback([dir] { print_report(write_report(*dir)); });
+
+  auto fig = std::make_shared<RewardFigureOptions>();
+  auto fig_out = std::make_shared<std::string>(), fig_run = std::make_shared<std::string>();
+  CLI::App* figure = app.add_subcommand(
+      "reward-figure",
+      "Figure 4.5.2: a run's learned reward vs standardised vitals, no vasopressor vs vasopressor "
+      "(figure.csv, PNG, SVG)");
+  figure->add_option("--run", *fig_run, "run directory of a reward-learning method")->required();
+  figure->add_option("--out", *fig_out, "output directory")->required();
+  figure->add_option("--data", fig->data,
+                     "dataset whose states are plotted (default: the one the run learned from)");
+  figure->callback([fig, fig_out, fig_run] {
+    fig->run_dir = *fig_run;
+    fig->out = *fig_out;
+    const nlohmann::json r = write_reward_figure(*fig);
+    fmt::print("{} points -> {}\n", r["points"].get<int>(), (fig->out / "figure.csv").string());
+    if (r.contains("png")) {
+      fmt::print("figure: {} and {}\n", (fig->out / "figure.png").string(),
+                 (fig->out / "figure.svg").string());
+    }
+    if (r.contains("note")) fmt::print(stderr, "batchirl: {}\n", r["note"].get<std::string>());
+  });
 }
 
 }  // namespace batchirl::cli

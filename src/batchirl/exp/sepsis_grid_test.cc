@@ -1,7 +1,7 @@
 // The sepsis study's grids (Table 4.5.2): a Sepsis-Sim-v2 clinician cohort end to end (test
 // patients disjoint from training and selection, exact true values, the transfer value equal to a
 // direct value iteration on the run's w), a prepared dataset with --data (the committed synthetic
-// mimic_sepsis cohort) and the table.
+// mimic_sepsis cohort), the table, and the reward figure (Figure 4.5.2).
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -21,6 +21,7 @@
 #include "batchirl/exp/cluster.h"
 #include "batchirl/exp/experiment.h"
 #include "batchirl/exp/report.h"
+#include "batchirl/exp/reward_figure.h"
 #include "batchirl/methods/run_reward.h"
 
 namespace batchirl {
@@ -164,6 +165,36 @@ TEST_F(SepsisGrid, SummaryAndTableHaveTheSepsisColumns) {
   EXPECT_NE(table.find("| 79 / 90 |"), std::string::npos) << table;
   EXPECT_NE(table.find("clinician (behaviour, sees diabetes) 0.434"), std::string::npos) << table;
   EXPECT_FALSE(fs::exists(*dir_ / "out/figure.png"));  // no rollouts, no Figure 4.5.1
+}
+
+TEST_F(SepsisGrid, RewardFigureGroupsTheLevels) {
+  RewardFigureOptions o;
+  o.run_dir = cell("tril+dsfn");
+  o.out = *dir_ / "figure";
+  o.data = (*dir_ / "out/demos/Sepsis-Sim-v2/seed-1.h5").string();
+  const std::vector<RewardFigurePoint> points = reward_figure_points(o);
+  std::map<std::string, std::set<double>> levels;
+  int64_t states = 0;
+  for (const RewardFigurePoint& p : points) {
+    levels[p.vital].insert(p.value);
+    if (p.vital == "heart rate" && p.arm == "vasopressor") states += p.states;
+    EXPECT_TRUE(std::isfinite(p.reward));
+  }
+  EXPECT_EQ(levels.size(), 3u);
+  EXPECT_LE(levels["heart rate"].size(), 3u);
+  EXPECT_LE(levels["glucose"].size(), 5u);
+  EXPECT_GE(levels["glucose"].size(), 2u);
+  EXPECT_GT(states, 40);  // every transition of the cohort is in one heart-rate group
+  const json summary = write_reward_figure(o);
+  EXPECT_EQ(summary["points"], points.size());
+  const std::string csv = read_text_file(o.out / "figure.csv");
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), static_cast<long>(points.size()) + 1);
+  EXPECT_EQ(csv.substr(0, csv.find('\n')), "vital,column,z,value,arm,reward,states");
+  if (gnuplot_on_path()) {
+    EXPECT_TRUE(fs::exists(o.out / "figure.png"));
+    EXPECT_TRUE(fs::exists(o.out / "figure.svg"));
+    EXPECT_EQ(read_text_file(o.out / "figure.gp").find(dir_->string()), std::string::npos);
+  }
 }
 
 TEST(SepsisGridConfig, ClinicianCohortsNeedTestPatients) {
