@@ -227,7 +227,7 @@ TEST(SepsisGridData, MimicCohortWithData) {
   const fs::path file = kRepo / "tests/data/mimic_sepsis/sepsis_final_data_withTimes.csv";
   json grid = {{"envs", {"Sepsis-Sim-v2"}},
                {"sizes", {1000}},
-               {"methods", {"tril", "random"}},
+               {"methods", {"tril", "random", "tril+dsfn"}},
                {"seeds", {0, 1}},
                {"irl", tiny_irl(0.2)}};
   ExperimentConfig c = experiment_from_json(grid, "table.toml");
@@ -239,7 +239,7 @@ TEST(SepsisGridData, MimicCohortWithData) {
   o.quiet = true;
   auto cluster = make_local_cluster();
   const ExperimentResult r = run_experiment(c, o, *cluster);
-  EXPECT_EQ(r.cells, 4);
+  EXPECT_EQ(r.cells, 6);
   EXPECT_FALSE(fs::exists(dir / "out/demos"));  // nothing recorded
   std::set<int> first_test;
   for (uint64_t seed : {0, 1}) {
@@ -255,7 +255,9 @@ TEST(SepsisGridData, MimicCohortWithData) {
     for (int t : ids(result["train_episodes"])) EXPECT_FALSE(test.contains(t));
     for (int t : ids(result["validation_episodes"])) EXPECT_FALSE(test.contains(t));
     if (seed == 0) first_test = test;
-    if (seed == 1) EXPECT_NE(test, first_test);  // each trial its own split
+    if (seed == 1) {
+      EXPECT_NE(test, first_test);  // each trial its own split
+    }
   }
   const json rnd =
       json::parse(read_text_file(dir / "out/mimic-sepsis-vaso5/40/random/seed-0/eval.json"));
@@ -269,6 +271,28 @@ TEST(SepsisGridData, MimicCohortWithData) {
             std::string::npos)
       << table;
   EXPECT_EQ(read_text_file(dir / "out/experiment.json").find("\"experts\""), std::string::npos);
+
+  // Figure 4.5.2 on the cohort: the thesis's vitals in z bins, no vasopressor vs bin 4.
+  RewardFigureOptions fo;
+  fo.run_dir = dir / "out/mimic-sepsis-vaso5/40/tril+dsfn/seed-0";
+  fo.out = dir / "figure";
+  const std::vector<RewardFigurePoint> points = reward_figure_points(fo);  // the run's data
+  std::set<std::string> vitals, arms;
+  std::map<std::string, int64_t> states;
+  for (const RewardFigurePoint& p : points) {
+    vitals.insert(p.vital);
+    arms.insert(p.arm);
+    states[p.vital + "/" + p.arm] += p.states;
+    EXPECT_GE(p.z, -2.75);
+    EXPECT_LE(p.z, 2.75);
+  }
+  EXPECT_EQ(vitals, (std::set<std::string>{"platelets", "mean BP", "heart rate"}));
+  EXPECT_EQ(arms, (std::set<std::string>{"no vasopressor", "vasopressor (high dose)"}));
+  // Each vital's groups cover every transition of the file, once per arm.
+  const int64_t transitions =
+      json::parse(read_text_file(fo.run_dir / "eval.json"))["demo_transitions"].get<int64_t>();
+  ASSERT_EQ(states.size(), 6u);
+  for (const auto& [key, count] : states) EXPECT_EQ(count, transitions) << key;
 
   // The table's action match needs test patients.
   grid["irl"]["test_fraction"] = 0.0;
