@@ -34,6 +34,12 @@ void print_table(const std::vector<ReportRow>& rows) {
   fmt::print("{:<16} {:>6} {:<10} {:>5} {:>17} {:>19} {:>10} {:>7}\n", "env", "n", "method",
              "cells", "normalised ± se", "return ± se", "test top-1", "top-3");
   for (const ReportRow& r : rows) {
+    if (r.normalized.count == 0 && r.mean_return.count == 0) {
+      // A patient cell (no rollouts): the returns are n/a, the values are in table.md.
+      fmt::print("{:<16} {:>6} {:<10} {:>5} {:>17} {:>19} {:>10} {:>7}\n", r.env, r.n, r.method,
+                 r.cells, "n/a", "n/a", shown(r.top1), shown(r.top3));
+      continue;
+    }
     fmt::print("{:<16} {:>6} {:<10} {:>5} {:>8.3f} ± {:<6.3f} {:>9.2f} ± {:<7.2f} {:>10} {:>7}\n",
                r.env, r.n, r.method, r.cells, r.normalized.mean, r.normalized.se,
                r.mean_return.mean, r.mean_return.se, shown(r.top1), shown(r.top3));
