@@ -220,6 +220,18 @@ TEST(SepsisGridConfig, ClinicianCohortsNeedTestPatients) {
   EXPECT_EQ(irl.baseline.features, "tril");
   EXPECT_EQ(irl.baseline.pi0, "tril");
   EXPECT_GT(irl.test_fraction, 0.0);
+
+  // The figure's runs: the table's trial-0 tril+dsfn cell, with the default φ and by action.
+  const ExperimentConfig fig = load_experiment(kRepo / "experiments/figure-4-5-2.toml");
+  const std::vector<Cell> cells = expand_grid(fig);
+  ASSERT_EQ(cells.size(), 2u);
+  EXPECT_EQ(cells[0].relative_dir(),
+            fs::path("Sepsis-Sim-v2/1000/tril+dsfn@trunk-by-action/seed-0"));
+  EXPECT_EQ(cell_irl_config(fig, cells[0]).features, il::TrilFeatureMode::kTrunkByAction);
+  IrlConfig same = cell_irl_config(fig, cells[1]);
+  IrlConfig table_cell = cell_irl_config(table, expand_grid(table)[0]);  // tril+dsfn, seed 0
+  EXPECT_EQ(to_json_value(same), to_json_value(table_cell));
+  EXPECT_EQ(fig.shared_settings()["demos"], table.shared_settings()["demos"]);
 }
 
 TEST(SepsisGridData, MimicCohortWithData) {
