@@ -36,7 +36,7 @@ void print_table(const std::vector<ReportRow>& rows) {
   for (const ReportRow& r : rows) {
     if (r.normalized.count == 0 && r.mean_return.count == 0) {
       // A patient cell (no rollouts): the returns are n/a, the values are in table.md.
-      fmt::print("{:<16} {:>6} {:<10} {:>5} {:>17} {:>19} {:>10} {:>7}\n", r.env, r.n, r.method,
+      fmt::print("{:<16} {:>6} {:<10} {:>5} {:>17} {:>19} {:>10} {:>7}\n", r.env, r.n, r.series(),
                  r.cells, "n/a", "n/a", shown(r.top1), shown(r.top3));
       continue;
     }

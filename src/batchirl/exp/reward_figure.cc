@@ -190,10 +190,15 @@ std::vector<RewardFigurePoint> reward_figure_points(const RewardFigureOptions& o
         p.arm = layout.arms[a].name;
         p.states = static_cast<int64_t>(rows.size());
         double value = 0, r = 0;
+        int64_t in_arm = 0;
+        const std::vector<int32_t>& arm_actions = layout.arms[a].actions;
         for (Eigen::Index i : rows) {
           value += x[i];
           r += arm_reward[a][i];
+          in_arm +=
+              std::find(arm_actions.begin(), arm_actions.end(), d.actions[i]) != arm_actions.end();
         }
+        p.recorded_share = static_cast<double>(in_arm) / static_cast<double>(rows.size());
         p.value = value / static_cast<double>(rows.size());
         p.z = levels ? (key - mean) / sd : key;
         p.reward = r / static_cast<double>(rows.size());
@@ -205,10 +210,10 @@ std::vector<RewardFigurePoint> reward_figure_points(const RewardFigureOptions& o
 }
 
 std::string reward_figure_csv(const std::vector<RewardFigurePoint>& points) {
-  std::string csv = "vital,column,z,value,arm,reward,states\n";
+  std::string csv = "vital,column,z,value,arm,reward,states,recorded_share\n";
   for (const RewardFigurePoint& p : points) {
-    csv += fmt::format("{},{},{},{},{},{},{}\n", p.vital, p.column, p.z, p.value, p.arm, p.reward,
-                       p.states);
+    csv += fmt::format("{},{},{},{},{},{},{},{}\n", p.vital, p.column, p.z, p.value, p.arm,
+                       p.reward, p.states, p.recorded_share);
   }
   return csv;
 }

@@ -35,6 +35,9 @@ struct RewardFigurePoint {
   std::string arm;     // "no vasopressor", "vasopressor" / "vasopressor (high dose)"
   double reward = 0;   // mean over the group's states of the arm's mean r(s, a)
   int64_t states = 0;  // transitions in the group
+  // Share of the group's transitions whose recorded action is one of the arm's: what the
+  // clinicians did there, to read the reward against.
+  double recorded_share = 0;
 };
 
 // The numbers of the figure (Error: a run without a reward, a dataset whose env is neither

@@ -178,6 +178,8 @@ TEST_F(SepsisGrid, RewardFigureGroupsTheLevels) {
   for (const RewardFigurePoint& p : points) {
     levels[p.vital].insert(p.value);
     if (p.vital == "heart rate" && p.arm == "vasopressor") states += p.states;
+    EXPECT_GE(p.recorded_share, 0.0);
+    EXPECT_LE(p.recorded_share, 1.0);
     EXPECT_TRUE(std::isfinite(p.reward));
   }
   EXPECT_EQ(levels.size(), 3u);
@@ -189,7 +191,7 @@ TEST_F(SepsisGrid, RewardFigureGroupsTheLevels) {
   EXPECT_EQ(summary["points"], points.size());
   const std::string csv = read_text_file(o.out / "figure.csv");
   EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), static_cast<long>(points.size()) + 1);
-  EXPECT_EQ(csv.substr(0, csv.find('\n')), "vital,column,z,value,arm,reward,states");
+  EXPECT_EQ(csv.substr(0, csv.find('\n')), "vital,column,z,value,arm,reward,states,recorded_share");
   if (gnuplot_on_path()) {
     EXPECT_TRUE(fs::exists(o.out / "figure.png"));
     EXPECT_TRUE(fs::exists(o.out / "figure.svg"));
