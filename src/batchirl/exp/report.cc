@@ -409,6 +409,20 @@ std::string summary_markdown(const std::vector<ReportRow>& rows, const std::stri
     md += fmt::format(" transfer {} |", k);
     rule += "---|";
   }
+  // Sepsis-Sim-v2 patient cells: the exact values (table.md has them all, γ 1 included).
+  const bool sepsis = std::any_of(rows.begin(), rows.end(), [](const ReportRow& r) {
+    return r.sepsis.contains("true_value_gamma_0.99");
+  });
+  const std::vector<std::pair<std::string, std::string>> sepsis_columns{
+      {"true value γ 0.99", "true_value_gamma_0.99"},
+      {"transfer value γ 0.99", "transfer_value_gamma_0.99"},
+      {"random-w transfer γ 0.99", "random_w_transfer_value_gamma_0.99"}};
+  if (sepsis) {
+    for (const auto& [label, key] : sepsis_columns) {
+      md += fmt::format(" {} |", label);
+      rule += "---|";
+    }
+  }
   md += "\n" + rule + "\n";
   for (const ReportRow& r : rows) {
     md += fmt::format("| {} | {} | {} |", text(r.env), r.n, text(r.method));
@@ -427,6 +441,14 @@ std::string summary_markdown(const std::vector<ReportRow>& rows, const std::stri
       md += ' ';
       md += it == r.transfer_normalized.end() ? std::string("n/a") : cell(it->second);
       md += " |";
+    }
+    if (sepsis) {
+      for (const auto& [label, key] : sepsis_columns) {
+        auto it = r.sepsis.find(key);
+        md += ' ';
+        md += it == r.sepsis.end() ? std::string("n/a") : cell(it->second);
+        md += " |";
+      }
     }
     md += "\n";
   }

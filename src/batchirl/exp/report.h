@@ -77,7 +77,8 @@ std::vector<ReportRow> aggregate_runs(const std::filesystem::path& dir);
 std::string summary_csv(const std::vector<ReportRow>& rows);
 
 // The same as a Markdown table for reading (mean ± se to 3 decimals, n/a where undefined;
-// returned π0 as k/loop cells; a variant column only if some row has a variant).
+// returned π0 as k/loop cells; a variant column only if some row has a variant; true value,
+// transfer value and random-w transfer at γ 0.99 only if some row has Sepsis-Sim-v2 values).
 std::string summary_markdown(const std::vector<ReportRow>& rows, const std::string& title);
 
 // Table 4.5.2 (thesis §4.5.3) from the patient rows: per method, top-1 and top-3 action match on

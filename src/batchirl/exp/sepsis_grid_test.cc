@@ -157,6 +157,10 @@ TEST_F(SepsisGrid, SummaryAndTableHaveTheSepsisColumns) {
   EXPECT_DOUBLE_EQ(rows[0].sepsis.at("transfer_value_gamma_1").mean,
                    e["sepsis"]["transfer_value_gamma_1"].get<double>());
   EXPECT_EQ(rows[1].sepsis.count("transfer_value_gamma_1"), 0u);  // bc
+  const std::string md = read_text_file(*dir_ / "out/summary.md");
+  EXPECT_NE(md.find("| true value γ 0.99 | transfer value γ 0.99 | random-w transfer γ 0.99 |\n"),
+            std::string::npos)
+      << md;
   const std::string table = read_text_file(*dir_ / "out/table.md");
   EXPECT_NE(table.find("## Sepsis-Sim-v2 (40 patients per trial, 10 of them test patients)"),
             std::string::npos)
