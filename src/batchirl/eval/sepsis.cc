@@ -129,6 +129,26 @@ RowMatrixD sepsis_reward_table(const FeatureMap& phi, const Eigen::VectorXd& w) 
   return reward;
 }
 
+SepsisOutcomes sepsis_outcomes(const sepsis::SepsisMdp& mdp, const sepsis::PolicyTable& policy,
+                               int horizon) {
+  std::vector<double> mass = mdp.initial(), next(sepsis::kNumMdpStates);
+  for (int t = 0; t < horizon; ++t) {
+    std::fill(next.begin(), next.end(), 0.0);
+    next[sepsis::kDeath] = mass[sepsis::kDeath];
+    next[sepsis::kDischarge] = mass[sepsis::kDischarge];
+    for (int s = 0; s < sepsis::kNumFullStates; ++s) {
+      if (mass[s] == 0) continue;
+      for (int a = 0; a < sepsis::kNumActions; ++a) {
+        const double p = mass[s] * policy(s, a);
+        if (p == 0) continue;
+        for (const sepsis::Outcome& o : mdp.outcomes(s, a)) next[o.next] += p * o.prob;
+      }
+    }
+    mass.swap(next);
+  }
+  return {mass[sepsis::kDeath], mass[sepsis::kDischarge]};
+}
+
 nlohmann::json sepsis_transfer_values_json(const sepsis::SepsisMdp& mdp, const RowMatrixD& reward,
                                            double gamma) {
   RowMatrixD scaled = reward;
@@ -138,8 +158,11 @@ nlohmann::json sepsis_transfer_values_json(const sepsis::SepsisMdp& mdp, const R
   vs.gamma = gamma;
   const sepsis::ValueIterationResult vi = sepsis::value_iteration(mdp, scaled, vs);
   const sepsis::PolicyTable greedy = sepsis::deterministic_policy(vi.policy);
+  const SepsisOutcomes outcomes = sepsis_outcomes(mdp, greedy);
   return {{"transfer_value_gamma_0.99", sepsis::episode_value(mdp, greedy, 0.99)},
           {"transfer_value_gamma_1", sepsis::episode_value(mdp, greedy, 1.0)},
+          {"transfer_death", outcomes.death},
+          {"transfer_discharge", outcomes.discharge},
           {"transfer_vi_iterations", vi.iterations},
           {"transfer_vi_gamma", gamma}};
 }

@@ -87,13 +87,22 @@ RowMatrixF sepsis_observation_rows();
 // Sepsis-Sim-v2 or w is not φ's dimension.
 RowMatrixD sepsis_reward_table(const FeatureMap& phi, const Eigen::VectorXd& w);
 
+// The probabilities that an episode under `policy` ends in death and in discharge within `horizon`
+// steps (the rest is still in treatment when the time limit cuts it), from the start distribution.
+struct SepsisOutcomes {
+  double death = 0, discharge = 0;
+};
+SepsisOutcomes sepsis_outcomes(const sepsis::SepsisMdp& mdp, const sepsis::PolicyTable& policy,
+                               int horizon = sepsis::kHorizon);
+
 // Reward transfer in the true dynamics: value iteration (discount gamma, in [0, 1)) on `reward`
 // alone, then the exact true value (20 steps, γ 0.99 and γ 1, as sepsis_true_values_json) of its
 // greedy policy. The table is first divided by its largest |r| (a positive factor changes no
 // optimal policy; value iteration's tolerance is then in units of that maximum); an all-zero
 // table makes every action tie, and value iteration's ties go to action 0. Like the optimal policy,
 // the greedy policy acts on the full state (value iteration solves the full MDP). JSON:
-// transfer_value_gamma_0.99, transfer_value_gamma_1, transfer_vi_iterations, transfer_vi_gamma.
+// transfer_value_gamma_0.99, transfer_value_gamma_1, transfer_death and transfer_discharge (the
+// greedy policy's sepsis_outcomes within 20 steps), transfer_vi_iterations, transfer_vi_gamma.
 nlohmann::json sepsis_transfer_values_json(const sepsis::SepsisMdp& mdp, const RowMatrixD& reward,
                                            double gamma = 0.99);
 

@@ -566,7 +566,8 @@ json run_cell(const ExperimentConfig& config, const fs::path& out, const Cell& c
               reward.phi->dim(), block_seed(cell.seed) + config.transfer.seed + 424242ULL);
           const json control =
               sepsis_transfer_values_json(mdp, sepsis_reward_table(*reward.phi, w_random), gamma);
-          for (const char* k : {"transfer_value_gamma_0.99", "transfer_value_gamma_1"}) {
+          for (const char* k : {"transfer_value_gamma_0.99", "transfer_value_gamma_1",
+                                "transfer_death", "transfer_discharge"}) {
             sepsis[std::string("random_w_") + k] = control.at(k);
           }
         }

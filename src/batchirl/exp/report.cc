@@ -194,6 +194,8 @@ const std::vector<std::string>& sepsis_value_keys() {
                                              "transfer_value_gamma_1",
                                              "random_w_transfer_value_gamma_0.99",
                                              "random_w_transfer_value_gamma_1",
+                                             "transfer_death",
+                                             "transfer_discharge",
                                              "clinician_true_value_gamma_0.99",
                                              "clinician_true_value_gamma_1",
                                              "optimal_true_value_gamma_0.99",

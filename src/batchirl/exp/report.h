@@ -52,8 +52,9 @@ struct ReportRow {
 };
 
 // The eval.json "sepsis" keys the report aggregates, in column order: the policy's true value,
-// the transfer value of its reward and of a random w, then the clinician's, the optimum's and the
-// uniform random policy's (γ 0.99, then γ 1, each).
+// the transfer value of its reward and of a random w (γ 0.99, then γ 1, each), the transfer
+// policy's P(death) and P(discharge) within 20 steps, then the clinician's, the optimum's and the
+// uniform random policy's values.
 const std::vector<std::string>& sepsis_value_keys();
 
 // Every eval.json below dir (cell directories only; temporary ones are skipped), grouped and

@@ -135,11 +135,20 @@ TEST_F(SepsisGrid, TransferValueIsValueIterationOnTheRunsReward) {
               sepsis::episode_value(mdp, greedy, 0.99), 1e-12);
   EXPECT_NEAR(s["transfer_value_gamma_1"].get<double>(), sepsis::episode_value(mdp, greedy, 1.0),
               1e-12);
+  // At γ = 1 the value is P(discharge) − P(death) within the 20 steps.
+  const SepsisOutcomes o = sepsis_outcomes(mdp, greedy);
+  EXPECT_NEAR(s["transfer_value_gamma_1"].get<double>(), o.discharge - o.death, 1e-12);
+  EXPECT_DOUBLE_EQ(s["transfer_death"].get<double>(), o.death);
+  EXPECT_LE(o.death + o.discharge, 1.0 + 1e-12);
+  EXPECT_NEAR(sepsis_outcomes(mdp, sepsis::uniform_policy()).discharge -
+                  sepsis_outcomes(mdp, sepsis::uniform_policy()).death,
+              sepsis::episode_value(mdp, sepsis::uniform_policy(), 1.0), 1e-12);
   // The control: a random unit w on the same φ, seeded from the trial's transfer seed.
   const Eigen::VectorXd w = random_unit_weights(reward.phi->dim(), 1'000'000 + 700'000 + 424242);
   const json control = sepsis_transfer_values_json(mdp, sepsis_reward_table(*reward.phi, w));
   EXPECT_EQ(s["random_w_transfer_value_gamma_0.99"], control["transfer_value_gamma_0.99"]);
   EXPECT_EQ(s["random_w_transfer_value_gamma_1"], control["transfer_value_gamma_1"]);
+  EXPECT_EQ(s["random_w_transfer_death"], control["transfer_death"]);
   // Its value iteration at the run's γ.
   EXPECT_EQ(s["transfer_vi_gamma"], 0.99);
 }
