@@ -46,8 +46,8 @@ $d_1_1 << EOD
 EOD
 # MountainCar-v0 / tril+dsfn@noise: n normalized_mean normalized_se
 $d_1_2 << EOD
-1 0.7747265426725248 0.0006388017951161061
-10 0.9932852413075279 0.0066103745588604315
+1 0.7560947738991142 0.01863541870212893
+10 0.9939637562409965 0.0038763470498760825
 EOD
 # MountainCar-v0 / tril+dsfn@pi0-bc: n normalized_mean normalized_se
 $d_1_3 << EOD
@@ -66,8 +66,8 @@ $d_1_5 << EOD
 EOD
 # MountainCar-v0 / tril+dsfn@uniform-model: n normalized_mean normalized_se
 $d_1_6 << EOD
-1 0.7813076006542946 0.0206604190259021
-10 0.9927252518871743 0.007587900513660705
+1 0.7558029319948946 0.02815621473495808
+10 0.9935904299607609 0.004465491145150663
 EOD
 # Acrobot-v1 / tril+dsfn@all-iterations: n normalized_mean normalized_se
 $d_2_0 << EOD
@@ -81,8 +81,8 @@ $d_2_1 << EOD
 EOD
 # Acrobot-v1 / tril+dsfn@noise: n normalized_mean normalized_se
 $d_2_2 << EOD
-1 0.9855437807344656 0.01960947363114679
-10 1.0014372792505173 0.0032690047359245074
+1 0.9924324565098032 0.013252584878729746
+10 1.0029053987077148 0.0023911305683924525
 EOD
 # Acrobot-v1 / tril+dsfn@pi0-bc: n normalized_mean normalized_se
 $d_2_3 << EOD
@@ -101,8 +101,8 @@ $d_2_5 << EOD
 EOD
 # Acrobot-v1 / tril+dsfn@uniform-model: n normalized_mean normalized_se
 $d_2_6 << EOD
-1 0.9709454212864543 0.029079001720017757
-10 1.000092031896319 0.007150280766754945
+1 0.9833056527097789 0.020847975949295595
+10 1.0018531173976049 0.004488161519373105
 EOD
 set terminal pngcairo size 1560,500 enhanced font 'DejaVu Sans,11'
 set output 'figure.png'
