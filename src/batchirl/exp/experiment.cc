@@ -469,6 +469,15 @@ void prepare_demos(const ExperimentConfig& config, const fs::path& out, const st
   RolloutSettings rs;  // greedy expert
   rs.episodes = needed;
   rs.seed = rule["demo_start_seed"].get<uint64_t>();
+  // The metadata last: its presence (with this rule) marks a complete cache.
+  auto write_meta = [&](const Dataset& demos) {
+    write_text_atomically(meta,
+                          json{{"rule", rule},
+                               {"episodes", needed},
+                               {"transitions", demos.num_transitions()},
+                               {"mean_return", summarize_returns(demos.episode_returns(), {}).mean}}
+                              .dump(2));
+  };
   if (clinician) {
     // As `batchirl demos --policy clinician --seed <demo_start_seed>`: the clinician samples its
     // actions from its own stream and acts on the full state; the cohort records observations.
@@ -476,12 +485,7 @@ void prepare_demos(const ExperimentConfig& config, const fs::path& out, const st
     rs.action_seed = rs.seed + kSepsisClinicianActionSeedOffset;
     Dataset demos = collect_episodes(*sim, *make_sepsis_clinician(), rs, PolicyInput::kState);
     save_dataset(demos_path(out, env, seed), demos);
-    write_text_atomically(meta,
-                          json{{"rule", rule},
-                               {"episodes", needed},
-                               {"transitions", demos.num_transitions()},
-                               {"mean_return", summarize_returns(demos.episode_returns(), {}).mean}}
-                              .dump(2));
+    write_meta(demos);
     return;
   }
   auto expert = load_policy_file(config.expert_path(env));
@@ -491,13 +495,7 @@ void prepare_demos(const ExperimentConfig& config, const fs::path& out, const st
   Dataset heldout = collect_episodes(*sim, *expert, rs);
   save_dataset(demos_path(out, env, seed), demos);
   save_dataset(heldout_path(out, env, seed), heldout);
-  // The metadata last: its presence (with this rule) marks a complete cache.
-  write_text_atomically(meta,
-                        json{{"rule", rule},
-                             {"episodes", needed},
-                             {"transitions", demos.num_transitions()},
-                             {"mean_return", summarize_returns(demos.episode_returns(), {}).mean}}
-                            .dump(2));
+  write_meta(demos);
 }
 
 bool cell_done(const fs::path& out, const Cell& cell) {
