@@ -54,12 +54,18 @@ enum class StopRule { kThesis, kNoise, kNone };
 //   kUniformModel: the same policy, its μ from imagined rollouts in TRIL's transition model
 //             (il/model_rollout.h says why: off-policy estimates of a policy that takes the
 //             actions the expert never took collapse); tril+dsfn only.
-enum class Contrast { kNone, kUniform, kUniformModel };
+//   kAuto (default): kUniformModel where most of the train split's expert episodes end
+//             terminated (the goal tasks: MountainCar, Acrobot) and the method has a transition
+//             model, kUniform otherwise (time-limit episodes: CartPole; lstd-mu). Measured in
+//             results/loop-ablation/: on seeds 0–1 and a fresh seed 2 the contrast this rule
+//             picks gave the better reward transfer in every env × size group, and imitation is
+//             the same either way.
+enum class Contrast { kNone, kUniform, kUniformModel, kAuto };
 
 struct BatchAlSettings {
   int max_iterations = 10;  // thesis §4.5.2: at most 10 IRL iterations
   StopRule stop_rule = StopRule::kNoise;
-  Contrast contrast = Contrast::kUniform;
+  Contrast contrast = Contrast::kAuto;
   // kThesis: stop once the max-margin t ≤ 0.1 (φ, w normalised).
   double margin_tolerance = 0.1;
   // kThesis: stop when the validation top-1 action match fell by more than this (absolute) from
@@ -85,7 +91,7 @@ BATCHIRL_ENUM(FinalPolicy, {FinalPolicy::kBestIrl, "best_irl"}, {FinalPolicy::kB
 BATCHIRL_ENUM(StopRule, {StopRule::kThesis, "thesis"}, {StopRule::kNoise, "noise"},
               {StopRule::kNone, "none"})
 BATCHIRL_ENUM(Contrast, {Contrast::kNone, "none"}, {Contrast::kUniform, "uniform"},
-              {Contrast::kUniformModel, "uniform_model"})
+              {Contrast::kUniformModel, "uniform_model"}, {Contrast::kAuto, "auto"})
 // max_iterations ≥ 1, tolerances ≥ 0, match_fraction in [0, 1], bootstrap_samples ≥ 1, quantile
 // in (0, 1], 0 ≤ min_iterations ≤ max_iterations.
 void validate(const BatchAlSettings& s);
@@ -102,6 +108,7 @@ struct BatchAlProblem {
   struct ContrastMu {
     std::string name;
     Eigen::VectorXd mu;
+    std::string estimated_by = "off_policy";  // or "model_rollouts" (result.json records it)
   };
   std::vector<ContrastMu> contrasts;
 };

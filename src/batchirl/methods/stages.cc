@@ -110,21 +110,37 @@ json load_progress(const fs::path& out_dir) {
 
 }  // namespace
 
+double terminated_share(const Dataset& d) {
+  if (d.num_episodes() == 0) return 0.0;
+  int ended = 0;
+  for (int e = 0; e < d.num_episodes(); ++e) ended += d.terminated[d.episode_end(e) - 1] != 0;
+  return static_cast<double>(ended) / d.num_episodes();
+}
+
 std::vector<BatchAlProblem::ContrastMu> contrast_stage(const MethodContext& ctx,
                                                        const MuEstimate& estimate,
                                                        const MuEstimate& imagine) {
   std::vector<BatchAlProblem::ContrastMu> out;
   const RandomPolicy uniform(ctx.data.obs_dim(), ctx.data.num_actions);
-  if (ctx.config.al.contrast == Contrast::kUniform) {
-    out.push_back({"uniform", estimate(uniform)});
-  } else if (ctx.config.al.contrast == Contrast::kUniformModel) {
+  Contrast contrast = ctx.config.al.contrast;
+  if (contrast == Contrast::kAuto) {
+    const double share = terminated_share(ctx.split.train);
+    const bool model = share >= 0.5 && static_cast<bool>(imagine);
+    ctx.log("contrast auto: {:.2f} of the train split's episodes end terminated{} -> {}", share,
+            imagine ? "" : " (no transition model)", model ? "uniform_model" : "uniform");
+    contrast = model ? Contrast::kUniformModel : Contrast::kUniform;
+  }
+  if (contrast == Contrast::kUniform) {
+    out.push_back({"uniform", estimate(uniform), "off_policy"});
+  } else if (contrast == Contrast::kUniformModel) {
     require(static_cast<bool>(imagine),
             "[al] contrast = \"uniform_model\": method {} has no transition model (tril+dsfn "
             "has)",
             ctx.config.method);
-    out.push_back({"uniform", imagine(uniform)});
+    out.push_back({"uniform", imagine(uniform), "model_rollouts"});
   }
-  for (const auto& c : out) ctx.log("contrast {}: |mu| = {:.4f}", c.name, c.mu.norm());
+  for (const auto& c : out)
+    ctx.log("contrast {} ({}): |mu| = {:.4f}", c.name, c.estimated_by, c.mu.norm());
   return out;
 }
 
@@ -261,7 +277,9 @@ MethodResult apprenticeship_stage(const MethodContext& ctx, const Pi0& behavior,
   }
   json contrasts = json::object();
   for (const auto& c : problem.contrasts) {
-    contrasts[c.name] = {{"gap", (problem.mu_expert - c.mu).norm()}, {"mu", vector_json(c.mu)}};
+    contrasts[c.name] = {{"gap", (problem.mu_expert - c.mu).norm()},
+                         {"mu", vector_json(c.mu)},
+                         {"estimated_by", c.estimated_by}};
   }
   out.extra["chosen"] = al.chosen;
   out.extra["mu_expert"] = vector_json(problem.mu_expert);

@@ -61,8 +61,11 @@ struct LoopStart {
 
 // The contrast policies of config.al.contrast with their μ (already scaled): the uniform random
 // policy, by the caller's off-policy estimator (`estimate`), or by rollouts in TRIL's transition
-// model (`imagine`, from a method that has one: empty → Error naming the setting).
+// model (`imagine`, from a method that has one: empty → Error naming the setting); kAuto picks
+// between the two by terminated_share(ctx.split.train) (batch_al.h says why).
 using MuEstimate = std::function<Eigen::VectorXd(const Policy&)>;
+// The share of d's episodes whose last transition is terminated (0 for no episodes).
+double terminated_share(const Dataset& d);
 std::vector<BatchAlProblem::ContrastMu> contrast_stage(const MethodContext& ctx,
                                                        const MuEstimate& estimate,
                                                        const MuEstimate& imagine = {});

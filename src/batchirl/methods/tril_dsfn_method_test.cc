@@ -10,6 +10,7 @@
 #include "batchirl/core/error.h"
 #include "batchirl/data/split.h"
 #include "batchirl/exp/irl_pipeline.h"
+#include "batchirl/methods/stages.h"
 #include "batchirl/methods/test_util.h"
 #include "batchirl/nn/model_io.h"
 #include "batchirl/rl/action_match.h"
@@ -120,6 +121,45 @@ TEST(TrilDsfnMethod, ImaginedContrastCarriesTheFullDiscountedMass) {
   fs::remove_all(dsfn);
   fs::remove_all(model);
   fs::remove_all(lstd);
+}
+
+// The default contrast (auto) follows how the train split's episodes end: estimated off-policy
+// where they are cut by the time limit (these CartPole demos), imagined in TRIL's model where
+// they end terminated; lstd-mu, which has no model, keeps the off-policy estimate either way.
+TEST(TrilDsfnMethod, AutoContrastFollowsHowTheEpisodesEnd) {
+  Dataset data = demos(4);
+  ASSERT_EQ(terminated_share(data), 0.0);
+  Dataset ended = data;
+  for (int e = 0; e < ended.num_episodes(); ++e) {
+    ended.terminated[ended.episode_end(e) - 1] = 1;
+    ended.truncated[ended.episode_end(e) - 1] = 0;
+  }
+  EXPECT_EQ(terminated_share(ended), 1.0);
+  Dataset half = data;
+  half.terminated[half.episode_end(0) - 1] = 1;
+  half.truncated[half.episode_end(0) - 1] = 0;
+  EXPECT_EQ(terminated_share(half), 0.25);
+
+  IrlConfig c = small_config();
+  c.al = BatchAlSettings{};
+  ASSERT_EQ(c.al.contrast, Contrast::kAuto);
+  c.al.max_iterations = 1;
+  c.al.model_rollouts = 32;
+  auto estimated_by = [](const fs::path& out) {
+    json r = json::parse(read_text_file(out / "result.json"));
+    return r["contrasts"]["uniform"]["estimated_by"].get<std::string>();
+  };
+  fs::path cut = fresh_dir("auto_cut"), term = fresh_dir("auto_term"), lstd = fresh_dir("auto_l");
+  run_irl(data, "lean-4", c, cut);
+  EXPECT_EQ(estimated_by(cut), "off_policy");
+  run_irl(ended, "lean-4-terminated", c, term);
+  EXPECT_EQ(estimated_by(term), "model_rollouts");
+  EXPECT_NE(read_text_file(term / "log.txt").find("-> uniform_model"), std::string::npos);
+  c.method = "lstd-mu";
+  c.tril.max_iterations = 300;
+  run_irl(ended, "lean-4-terminated", c, lstd);
+  EXPECT_EQ(estimated_by(lstd), "off_policy");
+  for (const auto& d : {cut, term, lstd}) fs::remove_all(d);
 }
 
 // Ablation starts: the loop can start from the uniform policy; the result says so.
