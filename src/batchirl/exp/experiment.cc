@@ -21,6 +21,7 @@
 #include "batchirl/eval/evaluate.h"
 #include "batchirl/eval/sepsis.h"
 #include "batchirl/eval/transfer.h"
+#include "batchirl/exp/irl_pipeline.h"
 #include "batchirl/exp/process_pool.h"
 #include "batchirl/exp/report.h"
 #include "batchirl/exp/transfer.h"
@@ -498,8 +499,25 @@ void prepare_demos(const ExperimentConfig& config, const fs::path& out, const st
   write_meta(demos);
 }
 
-bool cell_done(const fs::path& out, const Cell& cell) {
-  return fs::exists(out / cell.relative_dir() / "eval.json");
+CellStatus cell_status(const ExperimentConfig& config, const fs::path& out, const Cell& cell) {
+  const fs::path dir = out / cell.relative_dir();
+  if (!fs::exists(dir / "eval.json")) return {};
+  json recorded;
+  try {
+    IrlConfig before = load_irl_config(dir / "config.toml");
+    before.quiet = true;  // as the grid runs every cell
+    recorded = to_json_value(before);
+  } catch (const Error& e) {
+    return {CellState::kStale, e.what()};
+  }
+  const json now = to_json_value(irl_settings_as_run(cell_irl_config(config, cell)));
+  if (recorded == now) return {CellState::kDone, ""};
+  const json patch = json::diff(recorded, now);
+  return {CellState::kStale, patch.empty() ? std::string("?") : patch[0].value("path", "?")};
+}
+
+bool cell_done(const ExperimentConfig& config, const fs::path& out, const Cell& cell) {
+  return cell_status(config, out, cell).state == CellState::kDone;
 }
 
 json run_cell(const ExperimentConfig& config, const fs::path& out, const Cell& cell) {
@@ -687,14 +705,22 @@ ExperimentResult run_experiment(const ExperimentConfig& config, const Experiment
   const std::vector<Cell> cells = expand_grid(config);
   result.cells = static_cast<int>(cells.size());
   std::vector<Cell> todo;
+  int stale = 0;
   for (const Cell& c : cells) {
     if (static_cast<int>(c.index % size) != rank) continue;
-    if (cell_done(out, c)) {
+    const CellStatus st = cell_status(config, out, c);
+    if (st.state == CellState::kDone) {
       ++result.skipped;
-    } else {
-      todo.push_back(c);
+      continue;
     }
+    if (st.state == CellState::kStale && stale++ == 0) {  // a warning: printed when quiet too
+      fmt::print(stderr, "experiment: {} was made with other settings ({}); running it again\n",
+                 c.relative_dir().string(), st.differs);
+    }
+    todo.push_back(c);
   }
+  if (stale > 1)
+    fmt::print(stderr, "experiment: {} finished cells in all are stale and run again\n", stale);
   const std::string label =
       size > 1 ? fmt::format("experiment rank {}/{}", rank, size) : std::string("experiment");
   Progress progress(label, todo.size(), options.quiet, 0.0);
@@ -722,7 +748,7 @@ ExperimentResult run_experiment(const ExperimentConfig& config, const Experiment
   cluster.barrier();
 
   // 3. Every rank sees the same files now: count what is missing; rank 0 writes the report.
-  for (const Cell& c : cells) result.failed += cell_done(out, c) ? 0 : 1;
+  for (const Cell& c : cells) result.failed += cell_done(config, out, c) ? 0 : 1;
   if (rank == 0 && options.report) write_report(out);
   result.seconds = seconds_since(t0);
   require(result.failed == 0,

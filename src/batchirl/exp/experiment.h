@@ -154,7 +154,18 @@ void prepare_demos(const ExperimentConfig& config, const std::filesystem::path& 
 // complete). Returns eval.json's content.
 nlohmann::json run_cell(const ExperimentConfig& config, const std::filesystem::path& out,
                         const Cell& cell);
-bool cell_done(const std::filesystem::path& out, const Cell& cell);
+// A cell is done when its eval.json exists and its config.toml records the settings this grid
+// would run it with now (irl_settings_as_run of cell_irl_config): a cell made with other settings
+// (an edited [irl] table, or a batchirl whose defaults changed) is stale and runs again, so one
+// grid directory never mixes results of two configurations.
+enum class CellState { kTodo, kDone, kStale };
+struct CellStatus {
+  CellState state = CellState::kTodo;
+  std::string differs;  // kStale: the first setting that differs ("/al/contrast"), or why
+};
+CellStatus cell_status(const ExperimentConfig& config, const std::filesystem::path& out,
+                       const Cell& cell);
+bool cell_done(const ExperimentConfig& config, const std::filesystem::path& out, const Cell& cell);
 
 struct ExperimentOptions {
   std::filesystem::path out;  // "" = config.out, else runs/<stem of config.source>

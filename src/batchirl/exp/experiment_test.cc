@@ -18,6 +18,7 @@
 #include "batchirl/core/error.h"
 #include "batchirl/core/toml_json.h"
 #include "batchirl/exp/cluster.h"
+#include "batchirl/exp/irl_pipeline.h"
 #include "batchirl/exp/process_pool.h"
 #include "batchirl/exp/report.h"
 
@@ -86,7 +87,7 @@ TEST(ExperimentGrid, CommittedGridsParse) {
   EXPECT_FALSE(smoke.shared_settings().contains("transfer"));  // old output dirs stay reusable
 
   const ExperimentConfig rt = load_experiment(kRepo / "experiments/reward-transfer.toml");
-  EXPECT_EQ(expand_grid(rt).size(), 3u * 2u * 3u * 3u);
+  EXPECT_EQ(expand_grid(rt).size(), 3u * 3u * 3u * 3u);
   EXPECT_EQ(rt.transfer.rewards, (std::vector<std::string>{"learned", "random", "zero"}));
   EXPECT_EQ(rt.transfer.steps, 0);
   EXPECT_EQ(rt.transfer.episodes, 100);
@@ -244,11 +245,35 @@ TEST(ExperimentGrid, FailedCellLeavesNoDirectory) {
   const ExperimentConfig c = experiment_from_json(j, "grid.toml");
   const Cell cell = expand_grid(c)[0];
   EXPECT_THROW(run_cell(c, out, cell), Error);  // no cached demonstrations
-  EXPECT_FALSE(cell_done(out, cell));
+  EXPECT_FALSE(cell_done(c, out, cell));
   const fs::path parent = (out / cell.relative_dir()).parent_path();
   if (fs::exists(parent)) {
     EXPECT_TRUE(fs::is_empty(parent));
   }
+  fs::remove_all(out);
+}
+
+// A finished cell counts as done only with the settings the grid would run it with now.
+TEST(ExperimentGrid, CellStatusComparesTheRecordedSettings) {
+  const fs::path out = fresh_dir("cell_status");
+  const ExperimentConfig c = experiment_from_json(base_grid(), "grid.toml");
+  const Cell cell = expand_grid(c)[0];
+  const fs::path dir = out / cell.relative_dir();
+  EXPECT_EQ(cell_status(c, out, cell).state, CellState::kTodo);
+  fs::create_directories(dir);
+  write_text_atomically(dir / "eval.json", "{}");
+  EXPECT_EQ(cell_status(c, out, cell).state, CellState::kStale);  // no config.toml
+  IrlConfig as_run = irl_settings_as_run(cell_irl_config(c, cell));
+  write_text_atomically(dir / "config.toml", json_to_toml(to_json_value(as_run)));
+  EXPECT_EQ(cell_status(c, out, cell).state, CellState::kDone);
+  EXPECT_TRUE(cell_done(c, out, cell));
+  as_run.al.max_iterations = 3;
+  write_text_atomically(dir / "config.toml", json_to_toml(to_json_value(as_run)));
+  const CellStatus st = cell_status(c, out, cell);
+  EXPECT_EQ(st.state, CellState::kStale);
+  EXPECT_EQ(st.differs, "/al/max_iterations");
+  write_text_atomically(dir / "config.toml", "method = [");
+  EXPECT_EQ(cell_status(c, out, cell).state, CellState::kStale);
   fs::remove_all(out);
 }
 
@@ -468,15 +493,26 @@ TEST_F(SmokeGrid, RerunSkipsDoneCellsAndRedoesADeletedOne) {
   for (const fs::path& f : files) ::stat(f.c_str(), &before[f]);
   const fs::path victim = files[7].parent_path();  // 3 episodes, tril+dsfn, seed 1
   fs::remove_all(victim);
+  // A cell recorded with another setting (as by a batchirl whose default differed) is stale.
+  const fs::path stale = files[1].parent_path();  // 1 episode, tril+dsfn, seed 1
+  std::string toml = read_text_file(stale / "config.toml");
+  const std::size_t at = toml.find("contrast = \"auto\"");
+  ASSERT_NE(at, std::string::npos) << toml;
+  toml.replace(at, std::string("contrast = \"auto\"").size(), "contrast = \"uniform\"");
+  write_text_atomically(stale / "config.toml", toml);
   const CliResult again =
       run_cli(fmt::format("experiment experiments/smoke.toml --out '{}' --quiet", out_->string()));
   ASSERT_EQ(again.code, 0) << again.output;
-  EXPECT_NE(again.output.find("12 cells: 1 run, 11 done before"), std::string::npos)
+  EXPECT_NE(again.output.find("12 cells: 2 run, 10 done before"), std::string::npos)
       << again.output;
+  EXPECT_NE(again.output.find("was made with other settings (/al/contrast); running it again"),
+            std::string::npos)
+      << again.output;
+  EXPECT_NE(read_text_file(stale / "config.toml").find("contrast = \"auto\""), std::string::npos);
   for (const fs::path& f : files) {
     struct stat now;
     ASSERT_EQ(::stat(f.c_str(), &now), 0) << f;
-    if (f.parent_path() == victim) continue;
+    if (f.parent_path() == victim || f.parent_path() == stale) continue;
     EXPECT_EQ(now.st_ino, before[f].st_ino) << f << " was rewritten";
     EXPECT_EQ(now.st_mtim.tv_nsec, before[f].st_mtim.tv_nsec) << f;
   }

@@ -94,6 +94,10 @@ class StagedDir {
 
 }  // namespace
 
+IrlConfig irl_settings_as_run(const IrlConfig& config) {
+  return settings_as_run(config, find_method(config.method));
+}
+
 IrlRunSummary run_irl(const Dataset& data, const std::string& data_path, const IrlConfig& config,
                       const fs::path& out_dir, bool resume) {
   const auto t0 = std::chrono::steady_clock::now();

@@ -44,4 +44,8 @@ struct IrlRunSummary {
 IrlRunSummary run_irl(const Dataset& data, const std::string& data_path, const IrlConfig& config,
                       const std::filesystem::path& out_dir, bool resume = false);
 
+// The settings run_irl would record in config.toml for `config`: every stage's seed derived from
+// the run's, the method's own adjustments, every table validated (Error naming the setting).
+IrlConfig irl_settings_as_run(const IrlConfig& config);
+
 }  // namespace batchirl
