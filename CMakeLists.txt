@@ -16,6 +16,18 @@ set(BATCHIRL_MARCH "x86-64-v3" CACHE STRING "Value for -march (empty to leave th
 option(BATCHIRL_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(BATCHIRL_BUILD_BENCH "Build the Google Benchmark programs" ON)
 
+# AddressSanitizer + UndefinedBehaviorSanitizer build of the library, CLI and tests (CI runs
+# the suite under it: scripts/test). -O1 keeps it fast enough; asserts (Eigen's bounds checks)
+# stay on; any UB report aborts the test that caused it.
+option(BATCHIRL_SANITIZE "Build with -fsanitize=address,undefined at -O1" OFF)
+if(BATCHIRL_SANITIZE)
+  set(CMAKE_CXX_FLAGS_RELEASE "-O1 -g1")
+  set(BATCHIRL_SANITIZE_FLAGS -fsanitize=address,undefined -fno-sanitize-recover=undefined
+                              -fno-omit-frame-pointer)
+  add_compile_options(${BATCHIRL_SANITIZE_FLAGS})
+  add_link_options(${BATCHIRL_SANITIZE_FLAGS})
+endif()
+
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(HDF5 REQUIRED COMPONENTS C CXX)
 find_package(CLI11 REQUIRED)

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cmath>
 #include <vector>
 
 #include "batchirl/core/atomic_file.h"
@@ -101,11 +102,30 @@ namespace {
 json load_progress(const fs::path& out_dir) {
   const fs::path p = out_dir / "progress.json";
   if (!fs::exists(p)) return json{{"mu", json::object()}, {"dqn_iterations", json::object()}};
+  json j;
   try {
-    return json::parse(read_text_file(p));
+    j = json::parse(read_text_file(p));
   } catch (const json::exception& e) {
     fail("{}: not valid JSON: {}", p.string(), e.what());
   }
+  // What resume reads from it, checked up front: a hand-edited or foreign file is an input error.
+  const std::string where = p.string();
+  require(j.is_object() && j.contains("mu") && j["mu"].is_object() &&
+              j.contains("dqn_iterations") && j["dqn_iterations"].is_object(),
+          "{}: must be an object with objects \"mu\" and \"dqn_iterations\"", where);
+  for (const auto& [key, mu] : j["mu"].items()) {
+    require(mu.is_array() && !mu.empty(), "{}: mu.{}: must be a non-empty array of numbers", where,
+            key);
+    for (const json& x : mu) {
+      require(x.is_number() && std::isfinite(x.get<double>()),
+              "{}: mu.{}: must hold finite numbers only", where, key);
+    }
+  }
+  for (const auto& [key, n] : j["dqn_iterations"].items()) {
+    require(n.is_number_integer() && n.get<int64_t>() >= 0,
+            "{}: dqn_iterations.{}: must be an integer >= 0", where, key);
+  }
+  return j;
 }
 
 }  // namespace
@@ -177,6 +197,9 @@ MethodResult apprenticeship_stage(const MethodContext& ctx, const Pi0& behavior,
     const std::string key = std::to_string(i);
     if (progress["mu"].contains(key)) {
       std::vector<double> mu = progress["mu"][key].get<std::vector<double>>();
+      require(static_cast<Eigen::Index>(mu.size()) == problem.mu_expert.size(),
+              "{}: mu.{}: {} values, the run's features have {}",
+              (ctx.out_dir / "progress.json").string(), key, mu.size(), problem.mu_expert.size());
       ctx.log("pi_{}: feature expectation reused from progress.json", i);
       return Eigen::Map<const Eigen::VectorXd>(mu.data(), static_cast<Eigen::Index>(mu.size()));
     }

@@ -212,6 +212,27 @@ TEST(TrilDsfnMethod, ResumedRunEqualsUninterruptedOne) {
   EXPECT_EQ(ra["validation_top1"], rb["validation_top1"]);
   EXPECT_EQ(ra["final_policy"], rb["final_policy"]);
   EXPECT_NE(read_text_file(b / "log.txt").find("reused from an earlier run"), std::string::npos);
+  // A type-wrong progress.json is an input error naming the file and field (not an internal one).
+  auto resume_error = [&](const json& p) {
+    write_text_atomically(b / "progress.json", p.dump());
+    try {
+      run_irl(data, "x", c, b, /*resume=*/true);
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  json bad = progress;
+  bad["mu"]["1"] = "x";
+  EXPECT_NE(resume_error(bad).find("progress.json: mu.1: must be a non-empty array"),
+            std::string::npos);
+  bad = progress;
+  bad["mu"]["1"] = {1.0, 2.0};
+  EXPECT_NE(resume_error(bad).find("progress.json: mu.1: 2 values"), std::string::npos);
+  bad = progress;
+  bad["dqn_iterations"]["1"] = -3;
+  EXPECT_NE(resume_error(bad).find("dqn_iterations.1: must be an integer"), std::string::npos);
+  EXPECT_NE(resume_error(json::array()).find("must be an object"), std::string::npos);
   // A different configuration cannot resume that directory.
   c.dqn.max_iterations = 500;
   EXPECT_THROW(run_irl(data, "x", c, b, true), Error);
