@@ -499,6 +499,22 @@ void prepare_demos(const ExperimentConfig& config, const fs::path& out, const st
   write_meta(demos);
 }
 
+// A killed grid leaves the temporary directories of the cells it was running
+// (".seed-<k>.partial.<pid>" beside where they would land). Under the grid's lock no other
+// process writes there, so they are removed before any cell runs again.
+void remove_partial_cells(const ExperimentConfig& config, const fs::path& out) {
+  std::set<fs::path> parents;
+  for (const Cell& c : expand_grid(config)) parents.insert((out / c.relative_dir()).parent_path());
+  for (const fs::path& parent : parents) {
+    std::error_code ec;
+    for (const auto& e : fs::directory_iterator(parent, ec)) {
+      const std::string name = e.path().filename().string();
+      if (name.starts_with(".") && name.find(".partial.") != std::string::npos)
+        fs::remove_all(e.path(), ec);
+    }
+  }
+}
+
 CellStatus cell_status(const ExperimentConfig& config, const fs::path& out, const Cell& cell) {
   const fs::path dir = out / cell.relative_dir();
   if (!fs::exists(dir / "eval.json")) return {};
@@ -681,6 +697,7 @@ ExperimentResult run_experiment(const ExperimentConfig& config, const Experiment
   if (rank == 0) {
     lock.emplace(out, "experiment --out");
     record_experiment(config, out);
+    remove_partial_cells(config, out);
   }
   cluster.barrier();
 

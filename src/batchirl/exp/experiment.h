@@ -159,6 +159,9 @@ nlohmann::json run_cell(const ExperimentConfig& config, const std::filesystem::p
 // (an edited [irl] table, or a batchirl whose defaults changed) is stale and runs again, so one
 // grid directory never mixes results of two configurations.
 enum class CellState { kTodo, kDone, kStale };
+// Removes what killed runs of this grid left in out: the cells' ".<name>.partial.<pid>"
+// directories (call only while holding the grid's lock).
+void remove_partial_cells(const ExperimentConfig& config, const std::filesystem::path& out);
 struct CellStatus {
   CellState state = CellState::kTodo;
   std::string differs;  // kStale: the first setting that differs ("/al/contrast"), or why
