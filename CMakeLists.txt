@@ -27,6 +27,15 @@ if(BATCHIRL_SANITIZE)
   add_compile_options(${BATCHIRL_SANITIZE_FLAGS})
   add_link_options(${BATCHIRL_SANITIZE_FLAGS})
 endif()
+# libFuzzer targets for every reader (fuzz/targets.h; run them with scripts/fuzz). Needs clang;
+# the whole build gets coverage instrumentation. Use with BATCHIRL_SANITIZE.
+option(BATCHIRL_FUZZ "Build the libFuzzer targets (clang only)" OFF)
+if(BATCHIRL_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "BATCHIRL_FUZZ needs clang (CXX=clang++), not ${CMAKE_CXX_COMPILER_ID}")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(HDF5 REQUIRED COMPONENTS C CXX)
@@ -87,10 +96,13 @@ if(BATCHIRL_BUILD_TESTS)
   find_package(GTest REQUIRED)
   include(GoogleTest)
   file(GLOB_RECURSE BATCHIRL_TESTS CONFIGURE_DEPENDS src/batchirl/*_test.cc)
-  add_executable(batchirl_tests ${BATCHIRL_TESTS})
+  # The fuzz corpora are replayed in the ordinary suite (fuzz/corpus_test.cc).
+  add_executable(batchirl_tests ${BATCHIRL_TESTS} fuzz/corpus_test.cc)
   target_link_libraries(batchirl_tests PRIVATE ${BATCHIRL_LINK} GTest::gtest GTest::gtest_main)
+  target_include_directories(batchirl_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(batchirl_tests PRIVATE
     BATCHIRL_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/tests/data"
+    BATCHIRL_FUZZ_REPO="${CMAKE_CURRENT_SOURCE_DIR}"
     BATCHIRL_CLI="$<TARGET_FILE:batchirl_cli>")
   add_dependencies(batchirl_tests batchirl_cli)
   gtest_discover_tests(batchirl_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
@@ -101,6 +113,17 @@ if(BATCHIRL_BUILD_TESTS)
   set_tests_properties(golden_outputs PROPERTIES TIMEOUT 600)
   # Library code depends only downward (core → nn/data/env → rl → il/irl → methods/eval → exp → cli).
   add_test(NAME layering COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tests/layering/check.sh)
+endif()
+
+if(BATCHIRL_FUZZ)
+  foreach(target d4rl minari csv reference_csv mimic_sepsis model run_json irl_toml grid_toml)
+    add_executable(${target}_fuzz fuzz/fuzz_main.cc)
+    target_include_directories(${target}_fuzz PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+    target_compile_definitions(${target}_fuzz PRIVATE BATCHIRL_FUZZ_TARGET="${target}"
+                               BATCHIRL_FUZZ_REPO="${CMAKE_CURRENT_SOURCE_DIR}")
+    target_link_libraries(${target}_fuzz PRIVATE ${BATCHIRL_LINK})
+    target_link_options(${target}_fuzz PRIVATE -fsanitize=fuzzer)
+  endforeach()
 endif()
 
 if(BATCHIRL_BUILD_BENCH)
