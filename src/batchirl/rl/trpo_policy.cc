@@ -1,0 +1,292 @@
+#include "batchirl/rl/trpo_policy.h"
+
+#include <cmath>
+#include <numbers>
+
+#include "batchirl/core/error.h"
+#include "batchirl/rl/gaussian_policy.h"
+
+namespace batchirl::rl {
+
+namespace {
+
+// Row-wise log-softmax, shifted by the row maximum so that exp never overflows.
+RowMatrixD log_softmax(const RowMatrixD& z) {
+  RowMatrixD out = z.colwise() - z.rowwise().maxCoeff();
+  const Eigen::VectorXd lse = out.array().exp().rowwise().sum().log();
+  out.colwise() -= lse;
+  return out;
+}
+
+Eigen::Index offset_in(const Eigen::VectorXd& params, const double* p) {
+  return static_cast<Eigen::Index>(p - params.data());
+}
+
+}  // namespace
+
+// ---- CategoricalMlpPolicy ----
+
+CategoricalMlpPolicy::CategoricalMlpPolicy(nn::Network<float> network,
+                                           std::optional<nn::Normalizer> normalizer)
+    : network_(std::move(network)), normalizer_(std::move(normalizer)) {
+  const nn::Architecture& arch = network_.architecture();
+  part_ = arch.part_index("logits");
+  require(part_ >= 0 && arch.parts[part_].source.empty() && arch.parts[part_].extra_dim == 0,
+          "categorical policy: the network needs a part 'logits' on the network input");
+  obs_dim_ = arch.input_dim;
+  num_actions_ = network_.output_dim(part_);
+  if (normalizer_) {
+    require(normalizer_->mean.size() == obs_dim_ && normalizer_->std.size() == obs_dim_,
+            "categorical policy: normaliser has {} entries, network input {}",
+            normalizer_->mean.size(), obs_dim_);
+  }
+}
+
+void CategoricalMlpPolicy::probabilities(const RowMatrixF& obs, RowMatrixF& probs) const {
+  require(obs.cols() == obs_dim_, "categorical policy: observations have {} columns, need {}",
+          obs.cols(), obs_dim_);
+  if (normalizer_) {
+    RowMatrixF x = obs;
+    normalizer_->apply(x);
+    probs = network_.predict(part_, x);
+  } else {
+    probs = network_.predict(part_, obs);
+  }
+  probs = (probs.colwise() - probs.rowwise().maxCoeff()).array().exp();
+  probs.array().colwise() /= probs.rowwise().sum().array();
+}
+
+// ---- TrpoPolicyModel ----
+
+TrpoPolicyModel::TrpoPolicyModel(const ActionSpace& space, int obs_dim,
+                                 const std::vector<int>& hidden, double log_std_init,
+                                 uint64_t seed) {
+  require(obs_dim > 0, "trpo policy: obs_dim must be positive, got {}", obs_dim);
+  nn::Architecture arch;
+  if (space.is_discrete()) {
+    require(space.n() >= 2, "trpo policy: a categorical policy needs at least 2 actions, got {}",
+            space.n());
+    kind_ = TrpoPolicyKind::kCategorical;
+    out_dim_ = space.n();
+    arch.input_dim = obs_dim;
+    arch.parts.push_back(nn::mlp_part("logits", hidden, out_dim_));
+    arch.validate("trpo policy");
+  } else {
+    kind_ = TrpoPolicyKind::kGaussian;
+    out_dim_ = space.dim();
+    arch = GaussianPolicy::architecture(obs_dim, out_dim_, hidden, log_std_init);
+  }
+  net_ = nn::Network<double>(arch, seed);
+  part_ = net_.part(kind_ == TrpoPolicyKind::kCategorical ? "logits" : "mean");
+}
+
+void TrpoPolicyModel::set_params(const Eigen::VectorXd& theta) {
+  require(theta.size() == net_.num_params(), "trpo policy: {} parameters given, the model has {}",
+          theta.size(), net_.num_params());
+  net_.params() = theta;
+}
+
+TrpoDist TrpoPolicyModel::dist(const RowMatrixD& x) {
+  TrpoDist d;
+  d.out = net_.forward(part_, x);
+  if (kind_ == TrpoPolicyKind::kCategorical)
+    d.probs = log_softmax(d.out).array().exp();
+  else
+    d.log_std = net_.vector("log_std");
+  return d;
+}
+
+Eigen::VectorXd TrpoPolicyModel::log_prob(const TrpoDist& d, const ActionBatch& actions) const {
+  const Eigen::Index n = d.rows();
+  require(actions.size() == n, "trpo policy: {} actions for {} observations", actions.size(), n);
+  Eigen::VectorXd out(n);
+  if (kind_ == TrpoPolicyKind::kCategorical) {
+    require(actions.kind == ActionKind::kDiscrete,
+            "trpo policy: categorical needs discrete actions");
+    const RowMatrixD lp = log_softmax(d.out);
+    for (Eigen::Index i = 0; i < n; ++i) {
+      const int a = actions.indices[i];
+      require(a >= 0 && a < out_dim_, "trpo policy: action {} not in [0, {})", a, out_dim_);
+      out[i] = lp(i, a);
+    }
+  } else {
+    require(actions.kind == ActionKind::kContinuous && actions.values.cols() == out_dim_,
+            "trpo policy: a Gaussian needs Box actions of {} values", out_dim_);
+    const Eigen::ArrayXd inv_std = (-d.log_std.array()).exp();
+    const double constant = -d.log_std.sum() - 0.5 * out_dim_ * std::log(2 * std::numbers::pi);
+    for (Eigen::Index i = 0; i < n; ++i) {
+      const Eigen::ArrayXd z = (actions.values.row(i).cast<double>().transpose().array() -
+                                d.out.row(i).transpose().array()) *
+                               inv_std;
+      out[i] = constant - 0.5 * z.square().sum();
+    }
+  }
+  return out;
+}
+
+double TrpoPolicyModel::mean_kl(const TrpoDist& old, const TrpoDist& cur) {
+  require(old.rows() == cur.rows() && old.out.cols() == cur.out.cols(),
+          "trpo policy: KL of a {}x{} and a {}x{} batch", old.rows(), old.out.cols(), cur.rows(),
+          cur.out.cols());
+  const Eigen::Index n = old.rows();
+  if (n == 0) return 0.0;
+  if (old.log_std.size() == 0) {  // categorical: Σ_a p0 (log p0 − log p)
+    const RowMatrixD diff = log_softmax(old.out) - log_softmax(cur.out);
+    return (old.probs.array() * diff.array()).sum() / n;
+  }
+  // Gaussian: Σ_j log σ_j − log σ0_j + (σ0_j² + (μ0_j − μ_j)²) / (2σ_j²) − 1/2
+  const Eigen::ArrayXd var = (2 * cur.log_std.array()).exp();
+  const Eigen::ArrayXd var0 = (2 * old.log_std.array()).exp();
+  const double per_row = (cur.log_std.array() - old.log_std.array() + var0 / (2 * var) - 0.5).sum();
+  const RowMatrixD dmu = old.out - cur.out;
+  const double quad = (dmu.array().square().rowwise() / (2 * var).transpose()).sum();
+  return per_row + quad / n;
+}
+
+double TrpoPolicyModel::mean_entropy(const TrpoDist& d) {
+  if (d.rows() == 0) return 0.0;
+  if (d.log_std.size() == 0)
+    return -(d.probs.array() * log_softmax(d.out).array()).sum() / d.rows();
+  return d.log_std.sum() +
+         0.5 * d.log_std.size() * std::log(2 * std::numbers::pi * std::numbers::e);
+}
+
+Eigen::VectorXd TrpoPolicyModel::backprop(const RowMatrixD& x, const RowMatrixD& d_out,
+                                          const Eigen::VectorXd* d_log_std) {
+  // Precondition: the last forward of part_ was dist(x) at the current parameters.
+  (void)x;
+  net_.zero_grad();
+  net_.backward(part_, d_out);
+  if (kind_ == TrpoPolicyKind::kGaussian && d_log_std) net_.vector_grad("log_std") = *d_log_std;
+  return net_.grads();
+}
+
+double TrpoPolicyModel::surrogate(const RowMatrixD& x, const ActionBatch& actions,
+                                  const Eigen::VectorXd& adv, const Eigen::VectorXd& old_log_prob,
+                                  Eigen::VectorXd* grad) {
+  const Eigen::Index n = x.rows();
+  require(adv.size() == n && old_log_prob.size() == n,
+          "trpo policy: surrogate of {} rows with {} advantages and {} old log-probabilities", n,
+          adv.size(), old_log_prob.size());
+  const TrpoDist d = dist(x);
+  const Eigen::VectorXd ratio = (log_prob(d, actions) - old_log_prob).array().exp();
+  const double value = n == 0 ? 0.0 : adv.dot(ratio) / n;
+  if (!grad) return value;
+  // dL/d log π(a_i|s_i) = A_i · ratio_i / n, then through log π to the distribution parameters.
+  const Eigen::VectorXd w = (adv.array() * ratio.array()) / std::max<Eigen::Index>(n, 1);
+  RowMatrixD d_out(n, out_dim_);
+  if (kind_ == TrpoPolicyKind::kCategorical) {
+    d_out = -d.probs;  // ∂ log p_a / ∂ z = onehot(a) − p
+    for (Eigen::Index i = 0; i < n; ++i) d_out(i, actions.indices[i]) += 1.0;
+    d_out.array().colwise() *= w.array();
+    *grad = backprop(x, d_out, nullptr);
+  } else {
+    const Eigen::ArrayXd inv_var = (-2 * d.log_std.array()).exp();
+    const RowMatrixD diff = actions.values.cast<double>() - d.out;
+    // ∂ log π / ∂ μ = (a − μ)/σ²;  ∂ log π / ∂ log σ = (a − μ)²/σ² − 1
+    d_out = diff.array().rowwise() * inv_var.transpose();
+    const RowMatrixD zsq = diff.array().square().rowwise() * inv_var.transpose();
+    Eigen::VectorXd d_ls = ((zsq.array() - 1).colwise() * w.array()).colwise().sum().transpose();
+    d_out.array().colwise() *= w.array();
+    *grad = backprop(x, d_out, &d_ls);
+  }
+  return value;
+}
+
+double TrpoPolicyModel::kl(const RowMatrixD& x, const TrpoDist& old, Eigen::VectorXd* grad) {
+  const TrpoDist d = dist(x);
+  const double value = mean_kl(old, d);
+  if (!grad) return value;
+  const double inv_n = 1.0 / std::max<Eigen::Index>(x.rows(), 1);
+  if (kind_ == TrpoPolicyKind::kCategorical) {
+    // ∂/∂z Σ_a p0 (log p0 − log softmax(z)) = p − p0
+    *grad = backprop(x, (d.probs - old.probs) * inv_n, nullptr);
+  } else {
+    const Eigen::ArrayXd inv_var = (-2 * d.log_std.array()).exp();
+    const Eigen::ArrayXd var0 = (2 * old.log_std.array()).exp();
+    const RowMatrixD dmu = d.out - old.out;
+    const RowMatrixD d_out = (dmu.array().rowwise() * inv_var.transpose()) * inv_n;
+    // ∂/∂ log σ_j: 1 − (σ0_j² + (μ0_j − μ_j)²)/σ_j², averaged over rows
+    const Eigen::ArrayXd mean_sq = dmu.array().square().colwise().sum().transpose() * inv_n;
+    Eigen::VectorXd d_ls = (1 - (var0 + mean_sq) * inv_var).matrix();
+    *grad = backprop(x, d_out, &d_ls);
+  }
+  return value;
+}
+
+RowMatrixD TrpoPolicyModel::jvp(const RowMatrixD& x, const Eigen::VectorXd& v,
+                                Eigen::VectorXd* log_std_dir) const {
+  require(v.size() == net_.num_params(), "trpo policy: direction of {} entries, {} parameters",
+          v.size(), net_.num_params());
+  require(x.cols() == obs_dim(), "trpo policy: observations have {} columns, need {}", x.cols(),
+          obs_dim());
+  const nn::PartSpec& spec = net_.architecture().parts[part_];
+  const Eigen::VectorXd& theta = net_.params();
+  RowMatrixD h = x, t, z, tz;  // t = ∂h/∂θ · v; zero at the input, which does not depend on θ
+  for (int l = 0; l < net_.num_layers(part_); ++l) {
+    const auto w = net_.weight(part_, l);
+    const auto b = net_.bias(part_, l);
+    const Eigen::Map<const RowMatrixD> dw(v.data() + offset_in(theta, w.data()), w.rows(),
+                                          w.cols());
+    const Eigen::Map<const Eigen::VectorXd> db(v.data() + offset_in(theta, b.data()), b.size());
+    z.noalias() = h * w;
+    z.rowwise() += b.transpose();
+    tz.noalias() = h * dw;
+    if (l > 0) tz.noalias() += t * w;
+    tz.rowwise() += db.transpose();
+    switch (spec.layers[l].activation) {
+      case nn::Activation::kIdentity:
+        h.swap(z);
+        t.swap(tz);
+        break;
+      case nn::Activation::kTanh:
+        h = z.array().tanh();
+        t = tz.array() * (1 - h.array().square());
+        break;
+      case nn::Activation::kRelu:
+        h = z.cwiseMax(0.0);
+        t = (z.array() > 0).select(tz, 0.0);
+        break;
+    }
+  }
+  if (log_std_dir) {
+    if (kind_ == TrpoPolicyKind::kGaussian) {
+      const auto ls = net_.vector("log_std");
+      *log_std_dir = v.segment(offset_in(theta, ls.data()), ls.size());
+    } else {
+      log_std_dir->resize(0);
+    }
+  }
+  return t;
+}
+
+Eigen::VectorXd TrpoPolicyModel::fisher_vector_product(const RowMatrixD& x,
+                                                       const Eigen::VectorXd& v) {
+  Eigen::VectorXd ls_dir;
+  const RowMatrixD u = jvp(x, v, &ls_dir);
+  const TrpoDist d = dist(x);  // also the forward that backprop needs
+  const double inv_n = 1.0 / std::max<Eigen::Index>(x.rows(), 1);
+  if (kind_ == TrpoPolicyKind::kCategorical) {
+    // (diag(p) − ppᵀ) u per row: p ∘ u − p (pᵀu)
+    RowMatrixD mu = d.probs.cwiseProduct(u);
+    const Eigen::VectorXd pu = mu.rowwise().sum();
+    mu.array() -= d.probs.array().colwise() * pu.array();
+    return backprop(x, mu * inv_n, nullptr);
+  }
+  const Eigen::ArrayXd inv_var = (-2 * d.log_std.array()).exp();
+  const RowMatrixD mu = (u.array().rowwise() * inv_var.transpose()) * inv_n;
+  // The log σ block of the Fisher is 2·I for every row, so its mean is 2·I too.
+  const Eigen::VectorXd d_ls = 2 * ls_dir;
+  return backprop(x, mu, &d_ls);
+}
+
+std::shared_ptr<Policy> TrpoPolicyModel::policy(
+    const std::optional<nn::Normalizer>& normalizer) const {
+  nn::Network<float> f(net_.architecture());
+  f.params() = net_.params().cast<float>();
+  if (kind_ == TrpoPolicyKind::kCategorical)
+    return std::make_shared<CategoricalMlpPolicy>(std::move(f), normalizer);
+  return std::make_shared<GaussianPolicy>(std::move(f), normalizer);
+}
+
+}  // namespace batchirl::rl
