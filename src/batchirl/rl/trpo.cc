@@ -328,10 +328,11 @@ TrpoIterationStats TrpoTrainer::iterate(Env& env, const TrpoRewardFn& reward) {
   const double surr0 = model_.surrogate(x, acts, adv, old_lp, &g);
   if (g.allFinite() && g.squaredNorm() > 0) {
     const double damping = settings_.cg_damping;
-    const MatVec fvp = [&](const Eigen::VectorXd& v) -> Eigen::VectorXd {
-      return model_.fisher_vector_product(x, v) + damping * v;
-    };
     model_.set_params(theta0);
+    const FisherOperator fisher(model_, x);
+    const MatVec fvp = [&](const Eigen::VectorXd& v) -> Eigen::VectorXd {
+      return fisher(v) + damping * v;
+    };
     const Eigen::VectorXd s = conjugate_gradient(fvp, g, settings_.cg_iters).x;
     // Scale s so that the quadratic model of the KL, ½ sᵀ F s, equals max_kl.
     const double shs = 0.5 * s.dot(fvp(s));

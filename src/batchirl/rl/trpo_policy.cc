@@ -216,68 +216,119 @@ double TrpoPolicyModel::kl(const RowMatrixD& x, const TrpoDist& old, Eigen::Vect
 
 RowMatrixD TrpoPolicyModel::jvp(const RowMatrixD& x, const Eigen::VectorXd& v,
                                 Eigen::VectorXd* log_std_dir) const {
-  require(v.size() == net_.num_params(), "trpo policy: direction of {} entries, {} parameters",
-          v.size(), net_.num_params());
-  require(x.cols() == obs_dim(), "trpo policy: observations have {} columns, need {}", x.cols(),
-          obs_dim());
-  const nn::PartSpec& spec = net_.architecture().parts[part_];
-  const Eigen::VectorXd& theta = net_.params();
-  RowMatrixD h = x, t, z, tz;  // t = ∂h/∂θ · v; zero at the input, which does not depend on θ
-  for (int l = 0; l < net_.num_layers(part_); ++l) {
-    const auto w = net_.weight(part_, l);
-    const auto b = net_.bias(part_, l);
-    const Eigen::Map<const RowMatrixD> dw(v.data() + offset_in(theta, w.data()), w.rows(),
-                                          w.cols());
-    const Eigen::Map<const Eigen::VectorXd> db(v.data() + offset_in(theta, b.data()), b.size());
-    z.noalias() = h * w;
-    z.rowwise() += b.transpose();
-    tz.noalias() = h * dw;
-    if (l > 0) tz.noalias() += t * w;
-    tz.rowwise() += db.transpose();
-    switch (spec.layers[l].activation) {
-      case nn::Activation::kIdentity:
-        h.swap(z);
-        t.swap(tz);
-        break;
-      case nn::Activation::kTanh:
-        h = z.array().tanh();
-        t = tz.array() * (1 - h.array().square());
-        break;
-      case nn::Activation::kRelu:
-        h = z.cwiseMax(0.0);
-        t = (z.array() > 0).select(tz, 0.0);
-        break;
-    }
-  }
-  if (log_std_dir) {
-    if (kind_ == TrpoPolicyKind::kGaussian) {
-      const auto ls = net_.vector("log_std");
-      *log_std_dir = v.segment(offset_in(theta, ls.data()), ls.size());
-    } else {
-      log_std_dir->resize(0);
-    }
-  }
-  return t;
+  return FisherOperator(*this, x).jvp(v, log_std_dir);
 }
 
 Eigen::VectorXd TrpoPolicyModel::fisher_vector_product(const RowMatrixD& x,
-                                                       const Eigen::VectorXd& v) {
+                                                       const Eigen::VectorXd& v) const {
+  return FisherOperator(*this, x)(v);
+}
+
+// ---- FisherOperator ----
+
+FisherOperator::FisherOperator(const TrpoPolicyModel& model, const RowMatrixD& x)
+    : net_(&model.network()), kind_(model.kind()) {
+  require(x.cols() == model.obs_dim(), "trpo policy: observations have {} columns, need {}",
+          x.cols(), model.obs_dim());
+  part_ = net_->part(kind_ == TrpoPolicyKind::kCategorical ? "logits" : "mean");
+  const nn::PartSpec& spec = net_->architecture().parts[part_];
+  const Eigen::VectorXd& theta = net_->params();
+  const int layers = net_->num_layers(part_);
+  h_.resize(layers + 1);
+  deriv_.resize(layers);
+  h_[0] = x;
+  for (int l = 0; l < layers; ++l) {
+    const auto w = net_->weight(part_, l);
+    const auto b = net_->bias(part_, l);
+    w_off_.push_back(offset_in(theta, w.data()));
+    b_off_.push_back(offset_in(theta, b.data()));
+    RowMatrixD& z = h_[l + 1];
+    z.noalias() = h_[l] * w;
+    z.rowwise() += b.transpose();
+    switch (spec.layers[l].activation) {
+      case nn::Activation::kIdentity:
+        break;
+      case nn::Activation::kTanh:
+        z = z.array().tanh();
+        deriv_[l] = 1 - z.array().square();
+        break;
+      case nn::Activation::kRelu:
+        deriv_[l] = (z.array() > 0).cast<double>();
+        z = z.cwiseMax(0.0);
+        break;
+    }
+  }
+  if (kind_ == TrpoPolicyKind::kCategorical) {
+    probs_ = log_softmax(h_.back()).array().exp();
+  } else {
+    const auto ls = net_->vector("log_std");
+    ls_off_ = offset_in(theta, ls.data());
+    inv_var_ = (-2 * ls.array()).exp().transpose();
+  }
+}
+
+const RowMatrixD& FisherOperator::jvp(const Eigen::VectorXd& v,
+                                      Eigen::VectorXd* log_std_dir) const {
+  require(v.size() == net_->num_params(), "trpo policy: direction of {} entries, {} parameters",
+          v.size(), net_->num_params());
+  // t = ∂h/∂θ · v, zero at the input (which does not depend on θ):
+  //   t_{l+1} = act'(z_l) ∘ (t_l·W_l + h_l·dW_l + db_l)
+  for (int l = 0; l < static_cast<int>(deriv_.size()); ++l) {
+    const auto w = net_->weight(part_, l);
+    const Eigen::Map<const RowMatrixD> dw(v.data() + w_off_[l], w.rows(), w.cols());
+    const Eigen::Map<const Eigen::RowVectorXd> db(v.data() + b_off_[l], w.cols());
+    tz_.noalias() = h_[l] * dw;
+    if (l > 0) tz_.noalias() += t_ * w;
+    tz_.rowwise() += db;
+    if (deriv_[l].size() > 0)
+      t_.array() = tz_.array() * deriv_[l].array();
+    else
+      t_.swap(tz_);
+  }
+  if (log_std_dir) {
+    if (ls_off_ >= 0)
+      *log_std_dir = v.segment(ls_off_, inv_var_.size());
+    else
+      log_std_dir->resize(0);
+  }
+  return t_;
+}
+
+Eigen::VectorXd FisherOperator::vjp(const RowMatrixD& u) const {
+  Eigen::VectorXd g = Eigen::VectorXd::Zero(net_->num_params());
+  da_ = u;
+  for (int l = static_cast<int>(deriv_.size()) - 1; l >= 0; --l) {
+    const auto w = net_->weight(part_, l);
+    if (deriv_[l].size() > 0)
+      dz_.array() = da_.array() * deriv_[l].array();
+    else
+      dz_ = da_;
+    Eigen::Map<RowMatrixD>(g.data() + w_off_[l], w.rows(), w.cols()).noalias() =
+        h_[l].transpose() * dz_;
+    Eigen::Map<Eigen::RowVectorXd>(g.data() + b_off_[l], w.cols()) = dz_.colwise().sum();
+    if (l > 0) da_.noalias() = dz_ * w.transpose();
+  }
+  return g;
+}
+
+Eigen::VectorXd FisherOperator::operator()(const Eigen::VectorXd& v) const {
   Eigen::VectorXd ls_dir;
-  const RowMatrixD u = jvp(x, v, &ls_dir);
-  const TrpoDist d = dist(x);  // also the forward that backprop needs
-  const double inv_n = 1.0 / std::max<Eigen::Index>(x.rows(), 1);
+  const RowMatrixD& u = jvp(v, &ls_dir);
+  const double inv_n = 1.0 / std::max<Eigen::Index>(u.rows(), 1);
+  RowMatrixD mu;
   if (kind_ == TrpoPolicyKind::kCategorical) {
     // (diag(p) − ppᵀ) u per row: p ∘ u − p (pᵀu)
-    RowMatrixD mu = d.probs.cwiseProduct(u);
+    mu = probs_.cwiseProduct(u);
     const Eigen::VectorXd pu = mu.rowwise().sum();
-    mu.array() -= d.probs.array().colwise() * pu.array();
-    return backprop(x, mu * inv_n, nullptr);
+    mu.array() -= probs_.array().colwise() * pu.array();
+    mu *= inv_n;
+    return vjp(mu);
   }
-  const Eigen::ArrayXd inv_var = (-2 * d.log_std.array()).exp();
-  const RowMatrixD mu = (u.array().rowwise() * inv_var.transpose()) * inv_n;
+  mu = (u.array().rowwise() * inv_var_.array()) * inv_n;
+  Eigen::VectorXd g = vjp(mu);
   // The log σ block of the Fisher is 2·I for every row, so its mean is 2·I too.
-  const Eigen::VectorXd d_ls = 2 * ls_dir;
-  return backprop(x, mu, &d_ls);
+  g.segment(ls_off_, ls_dir.size()) = 2 * ls_dir;
+  return g;
 }
 
 std::shared_ptr<Policy> TrpoPolicyModel::policy(

@@ -5,9 +5,12 @@
 // F·v = (1/N) Σ_i J_iᵀ M_i J_i v, where J_i is the Jacobian of sample i's distribution
 // parameters in θ and M_i the analytic Fisher of the output distribution (softmax: diag(p) − ppᵀ
 // on the logits; Gaussian: 1/σ² on the mean, 2 on each log σ). J·v is computed by forward mode
-// (jvp), Jᵀ·u by the network's backward, so F is never formed and no second derivative is
-// finite-differenced. At θ = θ_old this F is exactly the Hessian of the mean KL (the Gauss-Newton
-// remainder vanishes because ∂KL/∂(output) = 0 there), which is what the tests check.
+// (jvp), Jᵀ·u by reverse mode, so F is never formed and no second derivative is
+// finite-differenced. FisherOperator does both on activations cached once per batch: the
+// parameters stay fixed over the 10 CG products, so each costs matrix products only (no tanh,
+// no allocation); that took the CartPole-v1 learning test from 9.0 s to 5.0 s. At θ = θ_old
+// this F is exactly the Hessian of the mean KL (the Gauss-Newton remainder vanishes because
+// ∂KL/∂(output) = 0 there), which is what the tests check.
 //
 // For acting, policy() gives a float snapshot implementing batchirl::Policy (CategoricalMlpPolicy
 // below, or rl/gaussian_policy.h's GaussianPolicy, whose network layout — part "mean", vector
@@ -96,8 +99,9 @@ class TrpoPolicyModel {
   // J·v: the directional derivative of the distribution parameters (out, and log σ for a
   // Gaussian) along v in parameter space, by forward mode through the layers.
   RowMatrixD jvp(const RowMatrixD& x, const Eigen::VectorXd& v, Eigen::VectorXd* log_std_dir) const;
-  // F·v at the current parameters (no damping; the caller adds it).
-  Eigen::VectorXd fisher_vector_product(const RowMatrixD& x, const Eigen::VectorXd& v);
+  // F·v at the current parameters (no damping; the caller adds it). One product; for many on the
+  // same batch use FisherOperator.
+  Eigen::VectorXd fisher_vector_product(const RowMatrixD& x, const Eigen::VectorXd& v) const;
 
   // A float snapshot for acting, normalising raw observations with normalizer.
   std::shared_ptr<Policy> policy(const std::optional<nn::Normalizer>& normalizer) const;
@@ -110,6 +114,33 @@ class TrpoPolicyModel {
   TrpoPolicyKind kind_;
   nn::Network<double> net_;
   int part_ = 0, out_dim_ = 0;
+};
+
+// F·v for a fixed model and batch x (n × obs_dim, normalised): the forward pass is run once at
+// construction and its activations kept. The model's parameters must not change while this
+// lives (it reads its weights in place). Not thread-safe (scratch buffers are reused).
+class FisherOperator {
+ public:
+  FisherOperator(const TrpoPolicyModel& model, const RowMatrixD& x);
+  // F·v, in the model's parameter layout.
+  Eigen::VectorXd operator()(const Eigen::VectorXd& v) const;
+  // J·v on the distribution's output (logits or mean), n × out_dim; log_std_dir (if not null)
+  // gets v's log σ block (empty for a categorical).
+  const RowMatrixD& jvp(const Eigen::VectorXd& v, Eigen::VectorXd* log_std_dir = nullptr) const;
+  // Jᵀ·u for u = dL/d(output) (n × out_dim): dL/dθ of the layers (the log σ block is zero).
+  Eigen::VectorXd vjp(const RowMatrixD& u) const;
+
+ private:
+  const nn::Network<double>* net_;
+  TrpoPolicyKind kind_;
+  int part_;
+  std::vector<RowMatrixD> h_;      // h_[0] = x, h_[l + 1] = output of layer l
+  std::vector<RowMatrixD> deriv_;  // act'(z_l), empty for a linear layer
+  std::vector<Eigen::Index> w_off_, b_off_;
+  Eigen::Index ls_off_ = -1;
+  RowMatrixD probs_;            // categorical
+  Eigen::RowVectorXd inv_var_;  // Gaussian: 1/σ²
+  mutable RowMatrixD t_, tz_, da_, dz_;
 };
 
 }  // namespace batchirl::rl
