@@ -259,6 +259,9 @@ TrpoIterationStats TrpoTrainer::iterate(Env& env, const TrpoRewardFn& reward) {
     reward(obs, acts, rewards);
     require(static_cast<Eigen::Index>(rewards.size()) == n,
             "trpo: the reward hook returned {} rewards for {} steps", rewards.size(), n);
+    for (std::size_t i = 0; i < rewards.size(); ++i)
+      require(std::isfinite(rewards[i]),
+              "trpo: the reward hook gave a non-finite reward at step {}", i);
   }
 
   // ---- inputs: normalised observations, and for V the time feature ----

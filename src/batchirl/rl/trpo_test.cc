@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -182,6 +183,49 @@ TEST(TrpoTrainer, LearnsPointMass) {
               greedy.mean);
   EXPECT_GT(greedy.mean, -6.0);
   EXPECT_GT(history.back().mean_return, history.front().mean_return + 10);
+}
+
+// What GMMIL needs of the hook: the relabelled reward is the one optimised. On PointMass the hook
+// moves the target to x = 0.5 (reward −|x − 0.5|); the greedy policy must then park the mass
+// there, not at the env's own target 0.
+TEST(TrpoTrainer, OptimisesTheHooksReward) {
+  TrpoSettings s;
+  s.iterations = 25;
+  s.batch_steps = 2500;
+  s.seed = 1;
+  test_util::PointMassEnv env;
+  TrpoTrainer t(env.spec(), s);
+  const TrpoRewardFn moved_target = [](const RowMatrixF& obs, const ActionBatch& acts,
+                                       std::vector<double>& rewards) {
+    // r_t = −|x_{t+1} − 0.5|, x_{t+1} recomputed from (x_t, v_t) and the clipped force.
+    for (Eigen::Index i = 0; i < obs.rows(); ++i) {
+      const double f = std::clamp(static_cast<double>(acts.values(i, 0)), -1.0, 1.0);
+      const double v = obs(i, 1) + test_util::PointMassEnv::kDt * f;
+      const double x = obs(i, 0) + test_util::PointMassEnv::kDt * v;
+      rewards[i] = -std::abs(x - 0.5);
+    }
+  };
+  const auto history = t.train(env, moved_target);
+  const std::shared_ptr<Policy> policy = t.policy();
+  double final_x = 0;
+  const int episodes = 20;
+  ActionBatch a;
+  RowMatrixF o(1, 2);
+  for (int k = 0; k < episodes; ++k) {
+    env.reset(uint64_t{1000} + k);
+    for (int step = 0; step < test_util::PointMassEnv::kMaxSteps; ++step) {
+      o << env.observation()[0], env.observation()[1];
+      policy->act(o, nullptr, a);
+      std::vector<float> force{std::clamp(a.values(0, 0), -1.0f, 1.0f)};
+      env.step(ActionView::box(force));
+    }
+    final_x += env.state()[0] / episodes;
+  }
+  std::printf("[ PointMass with the target moved to 0.5 by the hook: mean final x %.3f ]\n",
+              final_x);
+  EXPECT_NEAR(final_x, 0.5, 0.15);
+  // The env's own return is still what is reported, and it is worse than the env-reward run's.
+  EXPECT_LT(history.back().mean_return, -8.0);
 }
 
 }  // namespace
