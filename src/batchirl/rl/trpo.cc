@@ -282,10 +282,13 @@ TrpoIterationStats TrpoTrainer::iterate(Env& env, const TrpoRewardFn& reward) {
   const RowMatrixD xv = value_inputs(x, times);
   const Eigen::VectorXd values = vf_.predict(xv);
 
-  // ---- GAE per episode, bootstrapping truncated ones from V(s_T) ----
+  // ---- GAE per episode, bootstrapping truncated ones from V(s_T) (see trpo.h) ----
+  auto bootstrapped = [&](const EpisodeSpan& ep) {
+    return ep.cut || (!ep.terminated && settings_.bootstrap_truncated);
+  };
   std::vector<const EpisodeSpan*> boot;
   for (const EpisodeSpan& ep : episodes)
-    if (!ep.terminated) boot.push_back(&ep);
+    if (bootstrapped(ep)) boot.push_back(&ep);
   Eigen::VectorXd boot_values;
   if (!boot.empty()) {
     RowMatrixF fo(static_cast<Eigen::Index>(boot.size()), d);
@@ -300,7 +303,7 @@ TrpoIterationStats TrpoTrainer::iterate(Env& env, const TrpoRewardFn& reward) {
   Eigen::VectorXd adv(n), returns(n);
   std::size_t bi = 0;
   for (const EpisodeSpan& ep : episodes) {
-    const double bootstrap = ep.terminated ? 0.0 : boot_values[static_cast<Eigen::Index>(bi++)];
+    const double bootstrap = bootstrapped(ep) ? boot_values[static_cast<Eigen::Index>(bi++)] : 0.0;
     const auto b = static_cast<std::size_t>(ep.begin), len = static_cast<std::size_t>(ep.length);
     gae(std::span<const double>(rewards).subspan(b, len),
         std::span<const double>(values.data() + b, len), bootstrap, settings_.gamma, settings_.lam,

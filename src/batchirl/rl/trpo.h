@@ -13,13 +13,15 @@
 //    step. Adam reuses nn/adam.h, needs no second solver, and its many small steps fit the
 //    value well within one batch; the targets are standardised per batch (with the output layer
 //    rescaled so that predictions are preserved, as PopArt) because returns of O(100) would
-//    otherwise take Adam thousands of steps just to move the output bias. Like Ho's, the value
-//    network sees t / max_episode_steps beside the observation, which the time limit makes
-//    relevant to the value.
+//    otherwise take Adam thousands of steps just to move the output bias.
+//  - The time limit, two consistent ways (Pardo et al. 2018, "Time limits in RL"). Default: the
+//    limit is outside the MDP, so an episode truncated by it is bootstrapped with V(s_T) and V
+//    sees the observation only, like the policy. Or (bootstrap_truncated = false,
+//    vf_time_feature = true) it is part of the MDP: truncation is terminal and V also sees
+//    t / max_episode_steps, as the value function of Ho's code did. Terminated episodes are
+//    never bootstrapped, and an episode cut at batch_steps (env without a time limit) always is.
 //  - The observation normaliser is updated after the policy step with the batch just used, so
 //    the step's trust region is measured against exactly the policy that sampled the batch.
-//  - Episodes truncated by the time limit are bootstrapped with V of their last state
-//    (Gymnasium's terminated/truncated distinction); terminated ones are not.
 //  - A Gaussian policy's draws are recorded as drawn (for log π) and clipped to the env's Box
 //    only for stepping, as Stable-Baselines3 does.
 #pragma once
@@ -70,7 +72,8 @@ struct TrpoSettings {
   double vf_lr = 1e-3;
   int vf_epochs = 5;
   int vf_batch_size = 64;
-  bool vf_time_feature = true;
+  bool bootstrap_truncated = true;  // see the header comment on the time limit
+  bool vf_time_feature = false;
   // Policy init from seed, value init from seed + 1, its minibatch order from seed + 2, action
   // draws from a stream apart from the episodes' reset seeds (seed·2³² + episode index).
   uint64_t seed = 0;
@@ -78,7 +81,8 @@ struct TrpoSettings {
 BATCHIRL_SETTINGS(TrpoSettings, hidden, log_std_init, max_kl, cg_iters, cg_damping,
                   line_search_backtracks, line_search_accept_ratio, gamma, lam,
                   standardize_advantages, batch_steps, iterations, normalize_observations,
-                  target_return, vf_hidden, vf_lr, vf_epochs, vf_batch_size, vf_time_feature, seed)
+                  target_return, vf_hidden, vf_lr, vf_epochs, vf_batch_size, bootstrap_truncated,
+                  vf_time_feature, seed)
 
 // Error naming the field if a value is out of range.
 void validate(const TrpoSettings& s);

@@ -23,6 +23,9 @@ TEST(TrpoSettings, DefaultsAreTheAuthorsAndRoundTrip) {
   EXPECT_DOUBLE_EQ(s.gamma, 0.995);
   EXPECT_DOUBLE_EQ(s.lam, 0.97);
   EXPECT_EQ(s.hidden, (std::vector<int>{100, 100}));
+  EXPECT_EQ(s.batch_steps, 5000);
+  EXPECT_TRUE(s.bootstrap_truncated);
+  EXPECT_FALSE(s.vf_time_feature);
   EXPECT_NO_THROW(validate(s));
   nlohmann::json j = settings_to_json(s);
   j["max_kl"] = 0.02;
@@ -136,12 +139,18 @@ void print_progress(const TrpoIterationStats& st) {
 
 // The authors' settings (2×100 tanh, max KL 0.01, γ 0.995, λ 0.97, batches of 5000 steps) solve
 // CartPole-v1; training stops once a batch's mean return reaches 475 and the greedy policy
-// must then hold ≥ 475 over 20 fresh episodes.
-TEST(TrpoTrainer, LearnsCartPoleV1) {
+// must then hold ≥ 475 over 20 fresh episodes. Both treatments of the time limit (trpo.h).
+class TrpoCartPole : public ::testing::TestWithParam<bool> {};
+
+TEST_P(TrpoCartPole, LearnsCartPoleV1) {
   TrpoSettings s;
   s.iterations = 80;
   s.target_return = 475;
   s.seed = 0;
+  if (GetParam()) {  // the time limit inside the MDP, as Ho's value function had it
+    s.bootstrap_truncated = false;
+    s.vf_time_feature = true;
+  }
   auto env = make_env("CartPole-v1");
   TrpoTrainer t(env->spec(), s);
   const auto t0 = std::chrono::steady_clock::now();
@@ -158,6 +167,10 @@ TEST(TrpoTrainer, LearnsCartPoleV1) {
   EXPECT_GE(history.back().mean_return, 475.0);
   EXPECT_GE(greedy.mean, 475.0);
 }
+
+INSTANTIATE_TEST_SUITE_P(Trpo, TrpoCartPole, ::testing::Values(false, true), [](const auto& info) {
+  return info.param ? "TimeLimitInTheMdp" : "TimeLimitOutside";
+});
 
 // A continuous task: PointMass-v0 (push a 1-D mass from x₀ ~ U(−1, 1) to 0, reward −|x| for 50
 // steps). Doing nothing returns −25 on average and the initial σ = 1 policy about −36; measured
