@@ -151,10 +151,8 @@ double TrpoPolicyModel::mean_entropy(const TrpoDist& d) {
          0.5 * d.log_std.size() * std::log(2 * std::numbers::pi * std::numbers::e);
 }
 
-Eigen::VectorXd TrpoPolicyModel::backprop(const RowMatrixD& x, const RowMatrixD& d_out,
+Eigen::VectorXd TrpoPolicyModel::backprop(const RowMatrixD& d_out,
                                           const Eigen::VectorXd* d_log_std) {
-  // Precondition: the last forward of part_ was dist(x) at the current parameters.
-  (void)x;
   net_.zero_grad();
   net_.backward(part_, d_out);
   if (kind_ == TrpoPolicyKind::kGaussian && d_log_std) net_.vector_grad("log_std") = *d_log_std;
@@ -179,7 +177,7 @@ double TrpoPolicyModel::surrogate(const RowMatrixD& x, const ActionBatch& action
     d_out = -d.probs;  // ∂ log p_a / ∂ z = onehot(a) − p
     for (Eigen::Index i = 0; i < n; ++i) d_out(i, actions.indices[i]) += 1.0;
     d_out.array().colwise() *= w.array();
-    *grad = backprop(x, d_out, nullptr);
+    *grad = backprop(d_out, nullptr);
   } else {
     const Eigen::ArrayXd inv_var = (-2 * d.log_std.array()).exp();
     const RowMatrixD diff = actions.values.cast<double>() - d.out;
@@ -188,7 +186,7 @@ double TrpoPolicyModel::surrogate(const RowMatrixD& x, const ActionBatch& action
     const RowMatrixD zsq = diff.array().square().rowwise() * inv_var.transpose();
     Eigen::VectorXd d_ls = ((zsq.array() - 1).colwise() * w.array()).colwise().sum().transpose();
     d_out.array().colwise() *= w.array();
-    *grad = backprop(x, d_out, &d_ls);
+    *grad = backprop(d_out, &d_ls);
   }
   return value;
 }
@@ -200,7 +198,7 @@ double TrpoPolicyModel::kl(const RowMatrixD& x, const TrpoDist& old, Eigen::Vect
   const double inv_n = 1.0 / std::max<Eigen::Index>(x.rows(), 1);
   if (kind_ == TrpoPolicyKind::kCategorical) {
     // ∂/∂z Σ_a p0 (log p0 − log softmax(z)) = p − p0
-    *grad = backprop(x, (d.probs - old.probs) * inv_n, nullptr);
+    *grad = backprop((d.probs - old.probs) * inv_n, nullptr);
   } else {
     const Eigen::ArrayXd inv_var = (-2 * d.log_std.array()).exp();
     const Eigen::ArrayXd var0 = (2 * old.log_std.array()).exp();
@@ -209,7 +207,7 @@ double TrpoPolicyModel::kl(const RowMatrixD& x, const TrpoDist& old, Eigen::Vect
     // ∂/∂ log σ_j: 1 − (σ0_j² + (μ0_j − μ_j)²)/σ_j², averaged over rows
     const Eigen::ArrayXd mean_sq = dmu.array().square().colwise().sum().transpose() * inv_n;
     Eigen::VectorXd d_ls = (1 - (var0 + mean_sq) * inv_var).matrix();
-    *grad = backprop(x, d_out, &d_ls);
+    *grad = backprop(d_out, &d_ls);
   }
   return value;
 }

@@ -107,9 +107,10 @@ class TrpoPolicyModel {
   std::shared_ptr<Policy> policy(const std::optional<nn::Normalizer>& normalizer) const;
 
  private:
-  // dL/dθ for dL/d(out) (n × out_dim, already divided by n) and dL/d(log σ): θ's layout.
-  Eigen::VectorXd backprop(const RowMatrixD& x, const RowMatrixD& d_out,
-                           const Eigen::VectorXd* d_log_std);
+  // dL/dθ for dL/d(out) (n × out_dim, already divided by n) and dL/d(log σ), in θ's layout.
+  // Precondition: the network's last forward of the policy part was dist(x) of this batch at the
+  // current parameters (its cached activations are what backward uses).
+  Eigen::VectorXd backprop(const RowMatrixD& d_out, const Eigen::VectorXd* d_log_std);
 
   TrpoPolicyKind kind_;
   nn::Network<double> net_;
