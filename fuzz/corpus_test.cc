@@ -13,10 +13,19 @@
 namespace batchirl::fuzz {
 namespace {
 
+// fuzz/seeds.txt's files for t, then fuzz/corpus/<t>/.
 std::vector<fs::path> corpus(const Target& t) {
   const fs::path repo(BATCHIRL_FUZZ_REPO);
   std::vector<fs::path> files;
-  for (std::string_view s : t.seeds) files.push_back(repo / s);
+  std::ifstream seeds(repo / "fuzz" / "seeds.txt");
+  for (std::string name, path; seeds >> name;) {
+    if (name.starts_with("#")) {
+      std::getline(seeds, path);
+      continue;
+    }
+    seeds >> path;
+    if (name == t.name) files.push_back(repo / path);
+  }
   const fs::path dir = repo / "fuzz" / "corpus" / std::string(t.name);
   if (fs::is_directory(dir))
     for (const auto& e : fs::directory_iterator(dir))

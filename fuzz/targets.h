@@ -113,27 +113,19 @@ inline int grid_toml(const uint8_t* d, size_t n) {
 struct Target {
   std::string_view name;
   int (*run)(const uint8_t*, size_t);
-  // Seed inputs from the test data and committed files, relative to the repository; the
-  // directory fuzz/corpus/<name>/ (findings, extra seeds) is added to these.
-  std::vector<std::string_view> seeds;
 };
 
 inline const std::vector<Target>& targets() {
   static const std::vector<Target> all = {
-      {"d4rl", d4rl, {"tests/data/datasets/d4rl_cartpole_v1_sample.hdf5"}},
-      {"minari", minari, {"tests/data/datasets/minari/cartpole/sample-v0/data/main_data.hdf5"}},
-      {"csv", csv, {}},
-      {"reference_csv", reference_csv, {"tests/data/gymnasium/CartPole_edge.csv"}},
-      {"mimic_sepsis", mimic_sepsis, {}},
-      {"model", model, {"models/experts/CartPole-v0/model.h5"}},
-      {"run_json",
-       run_json,
-       {"tests/golden/expected/tril+dsfn/result.json", "tests/golden/expected/bc/result.json"}},
-      {"irl_toml", irl_toml, {"experiments/irl-defaults.toml"}},
-      {"grid_toml",
-       grid_toml,
-       {"experiments/smoke.toml", "experiments/figure-4-5-1.toml", "experiments/loop-ablation.toml",
-        "experiments/table-4-5-2.toml"}},
+      {"d4rl", d4rl},
+      {"minari", minari},
+      {"csv", csv},
+      {"reference_csv", reference_csv},
+      {"mimic_sepsis", mimic_sepsis},
+      {"model", model},
+      {"run_json", run_json},
+      {"irl_toml", irl_toml},
+      {"grid_toml", grid_toml},
   };
   return all;
 }
