@@ -9,7 +9,10 @@
 #include "batchirl/cli/cli_test_util.h"
 #include "batchirl/core/atomic_file.h"
 #include "batchirl/data/io.h"
+#include "batchirl/exp/transfer.h"
+#include "batchirl/methods/run_reward.h"
 #include "batchirl/methods/test_util.h"
+#include "batchirl/rl/expert_preset.h"
 
 namespace batchirl {
 namespace {
@@ -76,19 +79,58 @@ TEST_F(TransferCliTest, ShortRunPrintsJson) {
   EXPECT_EQ(j["features"].get<std::string>().rfind("tril", 0), 0u) << j["features"];
 }
 
+// The learned reward is rescaled on the batch the run's method saw — the file's first
+// data_episodes episodes less the test ones — so a grid cell's transfer does not depend on how
+// many more episodes its recording holds.
+TEST_F(TransferCliTest, RewardScaleIsMeasuredOnTheRunsOwnEpisodes) {
+  const fs::path run_dir = dir_ / "tril_dsfn";
+  const RunReward rr = load_run_reward(run_dir, "CartPole-v0");
+  ASSERT_EQ(rr.data_episodes, 3);
+  const Dataset seen = load_dataset(dir_ / "demos.h5").subset(rr.seen_episodes);
+  ASSERT_EQ(seen.num_episodes(), 3);  // test_fraction 0: no test episodes to leave out
+  RowMatrixD f;
+  rr.phi->features(seen.observations, seen.actions, f);
+  const double by_hand = 1.0 / (f * rr.w).cwiseAbs().mean();
+  auto scale_of = [](const fs::path& run) {
+    TransferRunOptions o;
+    o.env_id = "CartPole-v0";
+    o.run_dir = run;
+    o.dqn = rl::expert_preset("CartPole-v0");
+    o.dqn.max_steps = 50;
+    o.dqn.quiet = true;
+    o.episodes = 1;
+    return run_transfer(o)["reward_scale"].get<double>();
+  };
+  EXPECT_DOUBLE_EQ(scale_of(run_dir), by_hand);
+
+  // The same run pointed at a longer recording that starts with its 3 episodes: same scale.
+  const Dataset longer = test_util::demos(6);
+  ASSERT_EQ(longer.first_n_episodes(3).observations, load_dataset(dir_ / "demos.h5").observations);
+  save_dataset(dir_ / "demos6.h5", longer);
+  const fs::path copy = dir_ / "tril_dsfn_longer";
+  fs::remove_all(copy);
+  fs::copy(run_dir, copy, fs::copy_options::recursive);
+  nlohmann::json result = nlohmann::json::parse(read_text_file(copy / "result.json"));
+  result["data"] = (dir_ / "demos6.h5").string();
+  write_text_atomically(copy / "result.json", result.dump());
+  EXPECT_DOUBLE_EQ(scale_of(copy), by_hand);
+  // A run recorded without data_episodes (before it was written) falls back to the whole file.
+  result.erase("data_episodes");
+  write_text_atomically(copy / "result.json", result.dump());
+  EXPECT_NE(scale_of(copy), by_hand);
+  fs::remove_all(copy);
+}
+
 TEST_F(TransferCliTest, BadInputIsOneLineAndExitTwo) {
-  EXPECT_EQ(run("transfer --env CartPole-v0 --run " + (dir_ / "tril").string() + " --steps 10"),
-            2);
+  EXPECT_EQ(run("transfer --env CartPole-v0 --run " + (dir_ / "tril").string() + " --steps 10"), 2);
   expect_one_line_error("method tril learns no reward");
-  EXPECT_EQ(run("transfer --env CartPole-v0 --run " + (dir_ / "nope").string() + " --steps 10"),
-            2);
+  EXPECT_EQ(run("transfer --env CartPole-v0 --run " + (dir_ / "nope").string() + " --steps 10"), 2);
   expect_one_line_error("no such directory");
   EXPECT_EQ(run("transfer --env CartPole-v0 --run " + (dir_ / "tril_dsfn").string() +
                 " --reward best --steps 10"),
             2);
   expect_one_line_error("--reward: unknown 'best'");
-  EXPECT_EQ(run("transfer --env Acrobot-v1 --run " + (dir_ / "tril_dsfn").string() +
-                " --steps 10"),
+  EXPECT_EQ(run("transfer --env Acrobot-v1 --run " + (dir_ / "tril_dsfn").string() + " --steps 10"),
             2);
   expect_one_line_error("not Acrobot-v1");
 }

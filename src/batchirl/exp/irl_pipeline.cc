@@ -167,6 +167,9 @@ IrlRunSummary run_irl(const Dataset& data, const std::string& data_path, const I
   result["method"] = method.name;
   result["env_id"] = data.env_id;
   result["data"] = data_path;
+  // The file's first data_episodes episodes were the run's data (a grid cell takes the first n of
+  // a longer recording); the split's ids below index them.
+  result["data_episodes"] = data.num_episodes();
   result["seed"] = config.seed;
   result["train_episodes"] = split.train_episodes;
   result["validation_episodes"] = split.validation_episodes;

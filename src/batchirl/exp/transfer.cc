@@ -14,7 +14,9 @@ using nlohmann::json;
 
 namespace {
 
-// 1 / mean |wᵀφ(s,a)| over the (s, a) pairs of the run's dataset (1 if that mean is 0).
+// 1 / mean |wᵀφ(s,a)| over the (s, a) pairs of the batch the run's method saw (1 if that mean is
+// 0): the file's first data_episodes episodes, less the test episodes. Not the whole file: a grid
+// cell learns from the first n of a longer recording, and its transfer must not depend on it.
 double batch_reward_scale(const RunReward& rr, const fs::path& run_dir, const FeatureMap& phi,
                           const Eigen::VectorXd& w) {
   const std::string result_path = (run_dir / "result.json").string();
@@ -24,7 +26,19 @@ double batch_reward_scale(const RunReward& rr, const fs::path& run_dir, const Fe
           "{}: data: {} is gone; the reward's scale is measured on the run's batch (pass it back, "
           "or train on the raw scale: transfer --raw-scale)",
           result_path, rr.data);
-  const Dataset data = load_dataset(rr.data);
+  Dataset data = load_dataset(rr.data);
+  if (rr.data_episodes > 0) {
+    require(data.num_episodes() >= rr.data_episodes,
+            "{}: data: {} has {} episodes, the run was given {}", result_path, rr.data,
+            data.num_episodes(), rr.data_episodes);
+    data = data.first_n_episodes(rr.data_episodes);
+    if (!rr.seen_episodes.empty()) {
+      require(rr.seen_episodes.front() >= 0 && rr.seen_episodes.back() < rr.data_episodes,
+              "{}: train/validation episode {} is not among the run's {}", result_path,
+              rr.seen_episodes.back(), rr.data_episodes);
+      data = data.subset(rr.seen_episodes);
+    }
+  }
   RowMatrixD f;
   phi.features(data.observations, data.actions, f);
   const double mean_abs = (f * w).cwiseAbs().mean();

@@ -21,8 +21,8 @@ struct TransferRunOptions {
   uint64_t seed = 0;
   // Expert for the normalised return; empty = models/experts/ID/model.h5 if it exists.
   std::string expert;
-  // Rescale r = wᵀφ by 1 / mean |r| over the run's batch (its (s, a) pairs, from result.json's
-  // `data`). A positive factor changes no optimal policy, but the learner's settings (the expert
+  // Rescale r = wᵀφ by 1 / mean |r| over the run's batch (the (s, a) pairs its method saw: the
+  // first data_episodes episodes of result.json's `data`, less the test episodes). A positive factor changes no optimal policy, but the learner's settings (the expert
   // presets) are tuned for |r| ≈ 1: measured on CartPole-v0, an all-positive learned w (mean
   // r ≈ 3.9) trained a policy worse than random (9.4) and the same w rescaled reached 200. The
   // random control is rescaled the same way; zero has nothing to scale.

@@ -1,5 +1,6 @@
 #include "batchirl/methods/run_reward.h"
 
+#include <algorithm>
 #include <nlohmann/json.hpp>
 
 #include "batchirl/core/atomic_file.h"
@@ -54,6 +55,15 @@ RunReward load_run_reward(const fs::path& run_dir, const std::string& env_id) {
   out.data = result.contains("data") && result["data"].is_string()
                  ? result["data"].get<std::string>()
                  : std::string();
+  reading_json((run_dir / "result.json").string(), [&] {
+    out.data_episodes = result.value("data_episodes", 0);
+    for (const char* key : {"train_episodes", "validation_episodes"})
+      if (result.contains(key))
+        for (int e : result[key].get<std::vector<int>>()) out.seen_episodes.push_back(e);
+  });
+  std::sort(out.seen_episodes.begin(), out.seen_episodes.end());
+  require(out.data_episodes >= 0, "{}: data_episodes: must be >= 0, got {}",
+          (run_dir / "result.json").string(), out.data_episodes);
   require(env_id.empty() || out.env_id.empty() || out.env_id == env_id,
           "run {}: trained on {} data, not {}", run, out.env_id, env_id);
   if (out.env_id.empty()) out.env_id = env_id;

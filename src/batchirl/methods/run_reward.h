@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "batchirl/rl/feature_map.h"
 
@@ -19,6 +20,11 @@ struct RunReward {
   std::string env_id;  // result.json's env_id (the dataset's)
   uint64_t seed = 0;   // the run's seed
   std::string data;    // result.json's data: the dataset the run learned from ("" if unnamed)
+  // result.json's data_episodes (the run was given the file's first that many; 0 = all, as runs
+  // written before it was recorded) and train ∪ validation episode ids among them (sorted; empty
+  // if not recorded): the batch the method saw, without the test episodes.
+  int data_episodes = 0;
+  std::vector<int> seen_episodes;
   std::shared_ptr<const FeatureMap> phi;
   Eigen::VectorXd w;
 };
