@@ -13,6 +13,7 @@
 #include "batchirl/core/atomic_file.h"
 #include "batchirl/core/error.h"
 #include "batchirl/core/json_read.h"
+#include "batchirl/core/settings.h"
 #include "batchirl/data/io.h"
 #include "batchirl/eval/evaluate.h"
 #include "batchirl/eval/sepsis.h"
@@ -26,6 +27,8 @@ using nlohmann::json;
 
 struct IrlOptions {
   std::string data, method, out, config;
+  std::string task;  // mimic-sepsis cohorts only: vaso5 (default) | full25
+  bool keep_dose_features = false;
   std::optional<uint64_t> seed;
   bool quiet = false;
   bool resume = false;
@@ -40,7 +43,17 @@ void run_irl_command(const IrlOptions& opt) {
   }
   if (opt.seed) config.seed = *opt.seed;
   config.quiet = config.quiet || opt.quiet;
-  Dataset data = load_dataset(opt.data);
+  DatasetReadOptions read;
+  if (!opt.task.empty() || opt.keep_dose_features) {
+    // The mapping of a mimic_sepsis cohort; result.json's env_id records the task
+    // (mimic-sepsis-vaso5 / -full25).
+    require(detect_format_for_reading(opt.data) == DatasetFormat::kMimicSepsis,
+            "{}: --task and --keep-dose-features apply to mimic-sepsis cohorts, this is {}",
+            opt.data, format_name(detect_format_for_reading(opt.data)));
+    if (!opt.task.empty()) read.mimic_sepsis.task = parse_enum<MimicSepsisTask>(opt.task, "--task");
+    read.mimic_sepsis.keep_dose_features = opt.keep_dose_features;
+  }
+  Dataset data = load_dataset(opt.data, read);
   IrlRunSummary s = run_irl(data, opt.data, config, opt.out, opt.resume);
   auto shown = [](const std::optional<double>& x) {
     return x ? fmt::format("{:.3f}", *x) : std::string("n/a");
@@ -175,6 +188,11 @@ void add_irl_commands(CLI::App& app) {
   cmd->add_option("--config", irl->config, "TOML settings (see experiments/)");
   cmd->add_option("--seed", irl->seed, "seed of every stage")->check(kSeedCheck);
   cmd->add_option("--out", irl->out, "run directory")->required();
+  cmd->add_option("--task", irl->task,
+                  "mimic-sepsis cohorts only: vaso5 (5 vasopressor bins, 46 features; default) or "
+                  "full25 (5x5 fluid x vasopressor bins, 45 features)");
+  cmd->add_flag("--keep-dose-features", irl->keep_dose_features,
+                "mimic-sepsis cohorts only: keep the columns the action bins are cut from");
   cmd->add_flag("--quiet", irl->quiet, "no progress lines");
   cmd->add_flag("--resume", irl->resume,
                 "continue a killed run in --out (same configuration): reuse TRIL and finished "

@@ -99,5 +99,32 @@ TEST_F(SepsisCliTest, DemosNeedsExactlyOneOfModelAndPolicy) {
       << output_;
 }
 
+// `irl --task` maps a mimic_sepsis cohort (the synthetic one of the test data) as `data` does; the
+// task is recorded as the run's env_id. Elsewhere the flag is an error, not ignored.
+TEST_F(SepsisCliTest, IrlTaskMapsAMimicCohort) {
+  const std::string cohort =
+      (fs::path(BATCHIRL_TEST_DATA) / "mimic_sepsis/sepsis_final_data_withTimes.csv").string();
+  ASSERT_EQ(run("irl --data " + cohort + " --method bc --task full25 --quiet --out " +
+                (dir_ / "full25").string()),
+            0)
+      << output_;
+  const auto r = nlohmann::json::parse(read_text_file(dir_ / "full25" / "result.json"));
+  EXPECT_EQ(r["env_id"], "mimic-sepsis-full25");
+  EXPECT_EQ(
+      run("irl --data " + cohort + " --method bc --task vaso7 --out " + (dir_ / "bad").string()),
+      2);
+  EXPECT_NE(output_.find("vaso7"), std::string::npos) << output_;
+  save_dataset(dir_ / "d.h5", load_dataset(fs::path(BATCHIRL_TEST_DATA) /
+                                           "datasets/d4rl_cartpole_v1_sample.hdf5"));
+  EXPECT_EQ(run("irl --data " + (dir_ / "d.h5").string() + " --method bc --task full25 --out " +
+                (dir_ / "bad").string()),
+            2);
+  EXPECT_NE(output_.find("--task and --keep-dose-features apply to mimic-sepsis cohorts, this is "
+                         "d4rl"),
+            std::string::npos)
+      << output_;
+  EXPECT_FALSE(fs::exists(dir_ / "bad" / "result.json"));
+}
+
 }  // namespace
 }  // namespace batchirl
