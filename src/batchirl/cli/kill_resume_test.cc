@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cstdlib>
 #include <filesystem>
 #include <functional>
 #include <nlohmann/json.hpp>
@@ -15,6 +16,8 @@
 
 #include "batchirl/cli/cli_test_util.h"
 #include "batchirl/core/atomic_file.h"
+#include "batchirl/core/dir_lock.h"
+#include "batchirl/core/error.h"
 #include "batchirl/core/types.h"
 #include "batchirl/rl/q_policy.h"
 
@@ -60,6 +63,16 @@ bool run_and_kill(const std::string& args, const fs::path& cwd, const fs::path& 
   ::kill(pid, SIGKILL);
   ::waitpid(pid, &status, 0);
   return false;
+}
+
+// `batchirl <args>` run from the repository (where the smoke grid's experts are), its output in
+// scratch/out.txt (never in the repository).
+test_util::CliRun run_in_repo(const std::string& args, const fs::path& scratch) {
+  const fs::path out = scratch / "out.txt";
+  const int status = std::system(fmt::format("cd '{}' && '{}' {} > '{}' 2>&1", kRepo.string(),
+                                             BATCHIRL_CLI, args, out.string())
+                                     .c_str());
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, read_text_file(out)};
 }
 
 json without_wall_clock(json j) {
@@ -110,9 +123,9 @@ TEST(KillResume, ExpertTrainingKilledAfterACheckpoint) {
 TEST(KillResume, GridKilledMidCell) {
   const fs::path dir = fresh("grid");
   const fs::path whole = dir / "whole", killed = dir / "killed";
-  const auto a = run_cli(
+  const auto a = run_in_repo(
       fmt::format("experiment experiments/smoke.toml --out '{}' --jobs 2 --quiet", whole.string()),
-      kRepo);
+      dir);
   ASSERT_EQ(a.code, 0) << a.output;
 
   auto mid_cell = [&] {
@@ -132,9 +145,20 @@ TEST(KillResume, GridKilledMidCell) {
                            kRepo, dir / "kill.txt", mid_cell))
       << read_text_file(dir / "kill.txt");
   EXPECT_FALSE(fs::exists(killed / "summary.csv"));
-  const auto b = run_cli(
+  // Its --jobs workers die with it (PR_SET_PDEATHSIG): the lock they inherited is soon free.
+  bool free = false;
+  for (int i = 0; i < 500 && !free; ++i) {
+    try {
+      DirLock probe(killed, "test");
+      free = true;
+    } catch (const Error&) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+  }
+  ASSERT_TRUE(free) << "the killed grid's workers still hold its lock after 5 s";
+  const auto b = run_in_repo(
       fmt::format("experiment experiments/smoke.toml --out '{}' --jobs 2 --quiet", killed.string()),
-      kRepo);
+      dir);
   ASSERT_EQ(b.code, 0) << b.output;
   EXPECT_EQ(b.output.find(" 0 done before"), std::string::npos) << b.output;  // kept some
   EXPECT_EQ(read_text_file(killed / "summary.csv"), read_text_file(whole / "summary.csv"));

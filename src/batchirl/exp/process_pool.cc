@@ -1,5 +1,7 @@
 #include "batchirl/exp/process_pool.h"
 
+#include <signal.h>
+#include <sys/prctl.h>
 #include <sys/types.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -46,9 +48,15 @@ int run_tasks(int count, int jobs, const std::function<bool(int)>& task,
       // Unflushed output would otherwise be written twice, once by each process.
       std::fflush(stdout);
       std::fflush(stderr);
+      const pid_t parent = ::getpid();
       pid_t pid = ::fork();
       require(pid >= 0, "fork failed: {}", std::strerror(errno));
       if (pid == 0) {
+        // A worker dies with its parent: a killed grid must not leave workers writing into its
+        // directory under the lock they inherited (the rerun would find it held). getppid()
+        // catches a parent that died before prctl took effect.
+        ::prctl(PR_SET_PDEATHSIG, SIGKILL);
+        if (::getppid() != parent) ::_exit(1);
         bool ok = run_guarded(next, task);
         std::fflush(stdout);
         std::fflush(stderr);
