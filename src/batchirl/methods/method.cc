@@ -9,6 +9,7 @@
 #include "batchirl/nn/model_io.h"
 #include "batchirl/rl/offline_dqn.h"
 #include "batchirl/rl/q_policy.h"
+#include "batchirl/rl/trpo_policy.h"
 
 namespace batchirl {
 namespace fs = std::filesystem;
@@ -133,6 +134,8 @@ std::shared_ptr<const Policy> load_policy_chain(const fs::path& path,
     } catch (const json::exception&) {
     }
     if (kind == "tril") return std::make_shared<il::TrilPolicy>(il::load_tril(path));
+    // TRPO policies (GMMIL's, or trained on an env reward): categorical or Gaussian.
+    if (kind == rl::kTrpoPolicyKind) return rl::load_trpo_policy(path);
     if (kind == "dqn" && meta.contains("behavior")) {
       // An offline-DQN policy restricted to its behaviour model's support.
       require(meta["behavior"].is_string() && meta.value("bcq_threshold", 0.0) > 0,

@@ -125,8 +125,9 @@ std::string method_names_text();
 nlohmann::json bind_method_table(const std::string& table, const nlohmann::json& value,
                                  const std::string& where);
 
-// Any policy file batchirl writes: a model file (TRIL/BC, or a Q-network, support-constrained
-// when its metadata names a behaviour model), or a JSON policy of a kind a method registered.
+// Any policy file batchirl writes: a model file (TRIL/BC, a TRPO policy, or a Q-network,
+// support-constrained when its metadata names a behaviour model), or a JSON policy of a kind a
+// method registered.
 std::shared_ptr<const Policy> load_policy_file(const std::filesystem::path& path);
 // The policy a finished run directory returns (result.json's "final_policy").
 std::shared_ptr<const Policy> load_run_policy(const std::filesystem::path& run_dir);

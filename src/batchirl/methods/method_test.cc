@@ -8,6 +8,7 @@
 #include "batchirl/core/error.h"
 #include "batchirl/exp/irl_pipeline.h"
 #include "batchirl/methods/test_util.h"
+#include "batchirl/rl/trpo_policy.h"
 
 namespace batchirl {
 namespace {
@@ -137,6 +138,27 @@ TEST(MethodRegistry, AMethodDefinedElsewhereRunsWithItsOwnTableAndPolicies) {
   // Unknown JSON policy kinds are errors naming the file.
   write_text_atomically(dir / "x.json", R"({"kind": "mystery"})");
   EXPECT_THROW(load_policy_file(dir / "x.json"), Error);
+  fs::remove_all(dir);
+}
+
+// A TRPO policy file (kind "trpo") loads through the one entry point eval and demos use, as
+// the distribution it was saved with, and with the same probabilities.
+TEST(MethodRegistryTest, LoadPolicyFileReadsTrpoPolicies) {
+  const fs::path dir =
+      fs::temp_directory_path() / ("batchirl_trpo_file_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  rl::TrpoPolicyModel cat(ActionSpace::discrete(3), 2, {4}, 0.0, 3);
+  rl::save_trpo_policy(dir / "cat.h5", cat, std::nullopt);
+  auto policy = load_policy_file(dir / "cat.h5");
+  EXPECT_EQ(policy->name(), "categorical");
+  RowMatrixF obs(2, 2), pa, pb;
+  obs << 0.1f, -2.0f, 3.0f, 0.5f;
+  policy->probabilities(obs, pa);
+  cat.policy(std::nullopt)->probabilities(obs, pb);
+  EXPECT_EQ(pa, pb);
+  rl::TrpoPolicyModel gauss(ActionSpace::box(2, -1, 1), 2, {4}, -0.5, 3);
+  rl::save_trpo_policy(dir / "g.h5", gauss, std::nullopt);
+  EXPECT_EQ(load_policy_file(dir / "g.h5")->name(), "gaussian");
   fs::remove_all(dir);
 }
 

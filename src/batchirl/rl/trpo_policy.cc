@@ -1,6 +1,7 @@
 #include "batchirl/rl/trpo_policy.h"
 
 #include <cmath>
+#include <nlohmann/json.hpp>
 #include <numbers>
 
 #include "batchirl/core/error.h"
@@ -336,6 +337,76 @@ std::shared_ptr<Policy> TrpoPolicyModel::policy(
   if (kind_ == TrpoPolicyKind::kCategorical)
     return std::make_shared<CategoricalMlpPolicy>(std::move(f), normalizer);
   return std::make_shared<GaussianPolicy>(std::move(f), normalizer);
+}
+
+// ---- TRPO policies as files ----
+
+namespace {
+
+const char* distribution_name(TrpoPolicyKind kind) {
+  return kind == TrpoPolicyKind::kCategorical ? "categorical" : "gaussian";
+}
+
+// The distribution a TRPO file declares; Error unless its metadata is a TRPO policy's.
+TrpoPolicyKind trpo_file_kind(const std::filesystem::path& path, const std::string& metadata) {
+  nlohmann::json meta;
+  try {
+    meta = nlohmann::json::parse(metadata);
+  } catch (const nlohmann::json::exception&) {
+    fail("{}: metadata: not JSON (not a TRPO policy file)", path.string());
+  }
+  require(meta.is_object() && meta.value("kind", "") == kTrpoPolicyKind,
+          "{}: metadata: kind is not '{}' (not a TRPO policy file)", path.string(),
+          kTrpoPolicyKind);
+  const std::string dist = meta.value("distribution", "");
+  require(dist == "categorical" || dist == "gaussian",
+          "{}: metadata: distribution '{}' is neither categorical nor gaussian", path.string(),
+          dist);
+  return dist == "categorical" ? TrpoPolicyKind::kCategorical : TrpoPolicyKind::kGaussian;
+}
+
+}  // namespace
+
+void save_trpo_policy(const std::filesystem::path& path, const TrpoPolicyModel& model,
+                      const std::optional<nn::Normalizer>& normalizer,
+                      const std::string& extra_metadata_json) {
+  nlohmann::json meta = nlohmann::json::object();
+  const nlohmann::json extra = nlohmann::json::parse(extra_metadata_json);
+  require(extra.is_object(), "save_trpo_policy: extra metadata must be a JSON object");
+  meta.update(extra);
+  meta["kind"] = kTrpoPolicyKind;
+  meta["distribution"] = distribution_name(model.kind());
+  nn::ModelExtras extras;
+  extras.normalizer = normalizer;
+  extras.metadata = meta.dump();
+  nn::save_model(path, model.network(), extras);
+}
+
+std::shared_ptr<Policy> load_trpo_policy(const std::filesystem::path& path) {
+  nn::LoadedModel<float> loaded = nn::load_model<float>(path);
+  const TrpoPolicyKind kind = trpo_file_kind(path, loaded.extras.metadata);
+  try {
+    if (kind == TrpoPolicyKind::kCategorical)
+      return std::make_shared<CategoricalMlpPolicy>(std::move(loaded.network),
+                                                    loaded.extras.normalizer);
+    return std::make_shared<GaussianPolicy>(std::move(loaded.network), loaded.extras.normalizer);
+  } catch (const Error& e) {
+    fail("{}: {}", path.string(), e.what());
+  }
+}
+
+void load_trpo_model(const std::filesystem::path& path, TrpoPolicyModel& model,
+                     std::optional<nn::Normalizer>& normalizer) {
+  nn::LoadedModel<double> loaded = nn::load_model<double>(path);
+  const TrpoPolicyKind kind = trpo_file_kind(path, loaded.extras.metadata);
+  require(kind == model.kind() && loaded.network.architecture() == model.network().architecture(),
+          "{}: the saved TRPO policy ({}, {} inputs, {} parameters) does not fit this run's "
+          "({}, {} inputs, {} parameters)",
+          path.string(), distribution_name(kind), loaded.network.architecture().input_dim,
+          loaded.network.num_params(), distribution_name(model.kind()), model.obs_dim(),
+          model.num_params());
+  model.set_params(loaded.network.params());
+  normalizer = loaded.extras.normalizer;
 }
 
 }  // namespace batchirl::rl

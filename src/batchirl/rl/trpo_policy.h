@@ -17,6 +17,7 @@
 // "log_std" — this model shares), so rollouts and evaluation use the ordinary code paths.
 #pragma once
 
+#include <filesystem>
 #include <memory>
 #include <optional>
 #include <string>
@@ -143,5 +144,27 @@ class FisherOperator {
   Eigen::RowVectorXd inv_var_;  // Gaussian: 1/σ²
   mutable RowMatrixD t_, tz_, da_, dz_;
 };
+
+// ---- TRPO policies as files ----
+// The metadata kind tag of a TRPO policy file; methods/method.h's load_policy_file dispatches on
+// it. The file is an ordinary nn::save_model file (float64, so a checkpoint loses nothing) with
+// the observation normaliser in /normalizer and metadata
+//   {"kind": "trpo", "distribution": "categorical" | "gaussian", ...extra}
+// so scripts/batchirl_policy.py and `batchirl eval --model` read it like any other model.
+inline constexpr const char* kTrpoPolicyKind = "trpo";
+
+// Writes atomically; extra (an object, may be empty) is merged into the metadata (e.g. the run's
+// settings, the iteration). Error naming the path on failure.
+void save_trpo_policy(const std::filesystem::path& path, const TrpoPolicyModel& model,
+                      const std::optional<nn::Normalizer>& normalizer,
+                      const std::string& extra_metadata_json = "{}");
+// The acting policy of such a file (CategoricalMlpPolicy or GaussianPolicy with its normaliser),
+// the same float snapshot TrpoPolicyModel::policy gives. Error naming the file if its kind is not
+// "trpo" or its network is not a TRPO policy's.
+std::shared_ptr<Policy> load_trpo_policy(const std::filesystem::path& path);
+// The double model and normaliser back (for resuming training). Error as above, or if the file's
+// network does not fit (space, obs_dim, hidden).
+void load_trpo_model(const std::filesystem::path& path, TrpoPolicyModel& model,
+                     std::optional<nn::Normalizer>& normalizer);
 
 }  // namespace batchirl::rl

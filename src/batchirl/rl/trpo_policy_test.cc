@@ -5,7 +5,9 @@
 #include <cmath>
 #include <numbers>
 
+#include "batchirl/core/error.h"
 #include "batchirl/core/rng.h"
+#include "batchirl/data/test_util.h"
 #include "batchirl/nn/gradcheck.h"
 
 namespace batchirl::rl {
@@ -156,6 +158,51 @@ TEST_P(TrpoPolicyKinds, PolicySnapshotAgreesWithTheModel) {
   }
 }
 
+// Saved and loaded back, the policy acts exactly as the snapshot it was saved from: the same
+// log-probabilities and the same sampled actions for the same draws, with the normaliser applied
+// (a normaliser far from the identity, so dropping it would change everything).
+TEST_P(TrpoPolicyKinds, SavedPolicyLoadsBackIdentically) {
+  batchirl::testing::TempDir dir;
+  Fixture f = make_fixture(GetParam(), 13);
+  const nn::Normalizer norm = nn::make_normalizer({0.5, -1.0, 2.0}, {2.0, 0.5, 3.0});
+  const std::shared_ptr<Policy> snapshot = f.model.policy(norm);
+  save_trpo_policy(dir / "p.h5", f.model, norm, R"({"iteration": 7})");
+  const std::shared_ptr<Policy> loaded = load_trpo_policy(dir / "p.h5");
+  EXPECT_EQ(loaded->name(), GetParam() ? "gaussian" : "categorical");
+  EXPECT_EQ(loaded->obs_dim(), 3);
+  const RowMatrixF obs = (3 * f.x).cast<float>();
+  std::vector<double> lp_a, lp_b;
+  snapshot->log_prob(obs, f.actions, lp_a);
+  loaded->log_prob(obs, f.actions, lp_b);
+  ASSERT_EQ(lp_a.size(), lp_b.size());
+  for (std::size_t i = 0; i < lp_a.size(); ++i) EXPECT_EQ(lp_a[i], lp_b[i]) << i;
+  // Without the normaliser the log-probabilities differ: the test above can see it.
+  std::vector<double> lp_plain;
+  f.model.policy(std::nullopt)->log_prob(obs, f.actions, lp_plain);
+  double diff = 0;
+  for (std::size_t i = 0; i < lp_a.size(); ++i) diff += std::abs(lp_plain[i] - lp_a[i]);
+  EXPECT_GT(diff, 1e-3);
+  Pcg64 r1(5), r2(5);
+  ActionBatch a1, a2;
+  snapshot->act(obs, &r1, a1);
+  loaded->act(obs, &r2, a2);
+  EXPECT_EQ(a1.indices, a2.indices);
+  EXPECT_EQ(a1.values, a2.values);
+  // The double model and normaliser come back exactly (for resuming).
+  TrpoPolicyModel other(GetParam() ? ActionSpace::box(2, -1, 1) : ActionSpace::discrete(3), 3,
+                        {6, 5}, -0.3, 99);
+  std::optional<nn::Normalizer> back;
+  load_trpo_model(dir / "p.h5", other, back);
+  EXPECT_EQ(other.params(), f.model.params());
+  ASSERT_TRUE(back);
+  EXPECT_EQ(back->mean, norm.mean);
+  EXPECT_EQ(back->std, norm.std);
+  // A model of another shape is refused with the file named.
+  TrpoPolicyModel wrong(GetParam() ? ActionSpace::box(2, -1, 1) : ActionSpace::discrete(3), 3, {4},
+                        -0.3, 1);
+  EXPECT_THROW(load_trpo_model(dir / "p.h5", wrong, back), Error);
+}
+
 INSTANTIATE_TEST_SUITE_P(Trpo, TrpoPolicyKinds, ::testing::Values(false, true),
                          [](const auto& info) { return info.param ? "Gaussian" : "Categorical"; });
 
@@ -180,6 +227,19 @@ TEST(TrpoPolicy, KlAndEntropyMatchClosedForms) {
   EXPECT_NEAR(TrpoPolicyModel::mean_kl(p, q),
               0.5 * std::log(0.5 / 0.75) + 0.5 * std::log(0.5 / 0.25), 1e-12);
   EXPECT_NEAR(TrpoPolicyModel::mean_entropy(p), std::log(2.0), 1e-12);
+}
+
+// A model file of another kind is not taken for a TRPO policy.
+TEST(TrpoPolicy, LoadRefusesAFileOfAnotherKind) {
+  batchirl::testing::TempDir dir;
+  TrpoPolicyModel model(ActionSpace::discrete(2), 2, {3}, 0.0, 1);
+  nn::save_model(dir / "q.h5", model.network(), nn::ModelExtras{std::nullopt, R"({"kind":"dqn"})"});
+  try {
+    load_trpo_policy(dir / "q.h5");
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("kind is not 'trpo'"), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace
