@@ -1,6 +1,7 @@
 // The registered Gymnasium ids (gymnasium/envs/__init__.py at 3f0476a8): entry point, TimeLimit
 // and reward threshold, plus each env's observation Box and action space; and Sepsis-Sim-v2
-// (env/sepsis_sim.h), which is not a Gymnasium env.
+// (env/sepsis_sim.h) and the HypercubeNav variants (env/hypercube_nav.h), which are not
+// Gymnasium envs.
 #include <fmt/ranges.h>
 
 #include <cmath>
@@ -11,6 +12,7 @@
 #include "batchirl/env/acrobot.h"
 #include "batchirl/env/cartpole.h"
 #include "batchirl/env/env.h"
+#include "batchirl/env/hypercube_nav.h"
 #include "batchirl/env/mountain_car.h"
 #include "batchirl/env/sepsis_sim.h"
 
@@ -80,6 +82,21 @@ const std::vector<Registration>& registry() {
                              {2, 2, 1, 4, 1, 1, 1},
                              ActionSpace::discrete(sepsis::kNumActions)},
                      [](EnvSpec sp) { return std::make_unique<SepsisSim>(std::move(sp)); }});
+    // The thesis's synthetic navigation task (§5.4.2, env/hypercube_nav.h): d ∈ {5, 50, 500},
+    // observation noise δ ∈ {0.01, 1} at d = 50, and a near-constant nuisance vector at d = 5.
+    auto hypercube = [](std::string id, HypercubeNavConfig c) {
+      EnvSpec s = HypercubeNav::make_spec(std::move(id), c);
+      return Registration{
+          s, [c](EnvSpec sp) { return std::make_unique<HypercubeNav>(std::move(sp), c); }};
+    };
+    for (int d : {5, 50, 500})
+      r.push_back(hypercube(fmt::format("HypercubeNav-d{}-v0", d), HypercubeNavConfig{.dim = d}));
+    r.push_back(hypercube("HypercubeNav-d50-Noise0.01-v0",
+                          HypercubeNavConfig{.dim = 50, .obs_noise = 0.01}));
+    r.push_back(
+        hypercube("HypercubeNav-d50-Noise1-v0", HypercubeNavConfig{.dim = 50, .obs_noise = 1.0}));
+    r.push_back(
+        hypercube("HypercubeNav-d5-Nuisance-v0", HypercubeNavConfig{.dim = 5, .nuisance_dim = 5}));
     // num_actions and action_space are written side by side above; a slip fails here.
     for (Registration& reg : r) reg.spec.complete_action_space();
     return r;

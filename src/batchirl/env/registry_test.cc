@@ -17,8 +17,11 @@ namespace batchirl {
 namespace {
 
 TEST(EnvRegistryTest, IdsAndSpecs) {
-  EXPECT_EQ(env_ids(), (std::vector<std::string>{"CartPole-v0", "CartPole-v1", "MountainCar-v0",
-                                                 "Acrobot-v1", "Sepsis-Sim-v2"}));
+  EXPECT_EQ(env_ids(), (std::vector<std::string>{
+                           "CartPole-v0", "CartPole-v1", "MountainCar-v0", "Acrobot-v1",
+                           "Sepsis-Sim-v2", "HypercubeNav-d5-v0", "HypercubeNav-d50-v0",
+                           "HypercubeNav-d500-v0", "HypercubeNav-d50-Noise0.01-v0",
+                           "HypercubeNav-d50-Noise1-v0", "HypercubeNav-d5-Nuisance-v0"}));
   struct Want {
     const char* id;
     int obs, state, actions, steps;
@@ -27,7 +30,10 @@ TEST(EnvRegistryTest, IdsAndSpecs) {
   for (const Want& w :
        {Want{"CartPole-v0", 4, 4, 2, 200, 195.0}, Want{"CartPole-v1", 4, 4, 2, 500, 475.0},
         Want{"MountainCar-v0", 2, 2, 3, 200, -110.0}, Want{"Acrobot-v1", 6, 4, 3, 500, -100.0},
-        Want{"Sepsis-Sim-v2", 7, 8, 8, 20, 0.0}}) {
+        Want{"Sepsis-Sim-v2", 7, 8, 8, 20, 0.0}, Want{"HypercubeNav-d5-v0", 5, 5, 4, 100, 0.0},
+        Want{"HypercubeNav-d500-v0", 500, 500, 4, 100, 0.0},
+        Want{"HypercubeNav-d50-Noise1-v0", 50, 50, 4, 100, 0.0},
+        Want{"HypercubeNav-d5-Nuisance-v0", 10, 10, 4, 100, 0.0}}) {
     const EnvSpec s = env_spec(w.id);
     EXPECT_EQ(s.id, w.id);
     EXPECT_EQ(s.obs_dim, w.obs);
@@ -117,7 +123,9 @@ TEST(EnvRegistryTest, UnknownIdListsKnownIds) {
   } catch (const Error& e) {
     EXPECT_STREQ(e.what(),
                  "unknown environment id 'Pendulum-v1' (known: CartPole-v0, CartPole-v1, "
-                 "MountainCar-v0, Acrobot-v1, Sepsis-Sim-v2)");
+                 "MountainCar-v0, Acrobot-v1, Sepsis-Sim-v2, HypercubeNav-d5-v0, "
+                 "HypercubeNav-d50-v0, HypercubeNav-d500-v0, HypercubeNav-d50-Noise0.01-v0, "
+                 "HypercubeNav-d50-Noise1-v0, HypercubeNav-d5-Nuisance-v0)");
   }
   EXPECT_THROW(env_spec("cartpole-v1"), Error);
 }
