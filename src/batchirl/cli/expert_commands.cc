@@ -20,6 +20,7 @@
 #include "batchirl/env/env.h"
 #include "batchirl/eval/collect.h"
 #include "batchirl/eval/sepsis.h"
+#include "batchirl/il/hypercube.h"
 #include "batchirl/rl/expert_preset.h"
 #include "batchirl/rl/online_dqn.h"
 #include "batchirl/rl/q_policy.h"
@@ -174,6 +175,13 @@ void run_demos(const DemosOptions& opt) {
   PolicyInput input = PolicyInput::kObservation;
   if (!opt.model.empty()) {
     policy = load_expert(opt.model, env->spec());
+  } else if (opt.policy == "expert") {
+    require(il::is_hypercube_env(opt.env_id),
+            "demos: --policy expert is HypercubeNav's hand-crafted expert; {} has none",
+            opt.env_id);
+    // The hand-crafted expert of the navigation task, which acts on the true state.
+    policy = il::hypercube_expert_policy(opt.env_id);
+    input = PolicyInput::kState;
   } else {
     require(opt.policy == "clinician", "demos: --policy: unknown policy '{}' (known: clinician)",
             opt.policy);
@@ -242,7 +250,8 @@ void add_demos_command(CLI::App& app) {
   demos->add_option("--env", d->env_id, "Gymnasium id")->required();
   demos->add_option("--model", d->model, "expert model file (greedy); or --policy");
   demos->add_option("--policy", d->policy,
-                    "clinician: Sepsis-Sim-v2's behaviour policy (samples; sees diabetes)");
+                    "clinician: Sepsis-Sim-v2's behaviour policy (samples; sees diabetes); "
+                    "expert: HypercubeNav's hand-crafted expert (sees the state)");
   demos->add_option("--episodes", d->episodes, "comma-separated dataset sizes, e.g. 1,10,100");
   demos->add_option("--seed", d->seed, "episode k starts from reset(seed + k)")->check(kSeedCheck);
   demos->add_option("--out", d->out, "output directory (one <env>-<n>.h5 per size)")->required();

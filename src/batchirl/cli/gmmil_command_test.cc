@@ -19,7 +19,14 @@ int lines(const std::string& s) { return static_cast<int>(std::count(s.begin(), 
 
 TEST(GmmilCli, TinyRunWritesAPolicyThatEvalReads) {
   batchirl::testing::TempDir dir;
-  save_dataset(dir / "demos.h5", il::hypercube_expert_demos("HypercubeNav-d5-v0", 5, 0));
+  // Demonstrations by `demos --policy expert` (the hand-crafted expert on the state).
+  test_util::CliRun d = test_util::run_cli(
+      "demos --env HypercubeNav-d5-v0 --policy expert --episodes 5 --out " + dir.path().string(),
+      dir.path());
+  ASSERT_EQ(d.code, 0) << d.output;
+  std::filesystem::rename(dir / "HypercubeNav-d5-v0-5.h5", dir / "demos.h5");
+  EXPECT_EQ(load_dataset(dir / "demos.h5").actions,
+            il::hypercube_expert_demos("HypercubeNav-d5-v0", 5, 0).actions);
   write_text_atomically(dir / "tiny.toml",
                         "eval_episodes = 5\n[trpo]\nbatch_steps = 300\nhidden = [16]\n"
                         "vf_hidden = [16]\n[mmd]\ndata_subsample = 2\n");
@@ -58,7 +65,8 @@ TEST(GmmilCli, TinyRunWritesAPolicyThatEvalReads) {
       << r.output;
   write_text_atomically(dir / "bad.toml", "[mmd]\nbandwidth_refrsh = 3\n");
   r = test_util::run_cli(
-      base + " --config " + (dir / "bad.toml").string() + " --out " + (dir / "x").string(), dir.path());
+      base + " --config " + (dir / "bad.toml").string() + " --out " + (dir / "x").string(),
+      dir.path());
   EXPECT_EQ(r.code, 2);
   EXPECT_EQ(lines(r.output), 1) << r.output;
   EXPECT_NE(r.output.find("unknown key 'bandwidth_refrsh'"), std::string::npos) << r.output;

@@ -9,6 +9,7 @@
 #include "batchirl/core/atomic_file.h"
 #include "batchirl/core/error.h"
 #include "batchirl/data/test_util.h"
+#include "batchirl/eval/collect.h"
 #include "batchirl/il/hypercube.h"
 #include "batchirl/rl/trpo_policy.h"
 
@@ -32,6 +33,24 @@ TEST(Hypercube, ExpertDemosRecordTheEnvsObservationsAndReachTheGoal) {
   EXPECT_GT(t.mean_steps, 20);
   EXPECT_LT(t.mean_steps, 25);
   EXPECT_THROW(hypercube_expert_demos("CartPole-v1", 1, 0), Error);
+}
+
+// The expert as a Policy on the state, recorded by the ordinary collector, gives the same
+// episodes as hypercube_expert_demos, also where the observation is noisy (it never sees it).
+TEST(Hypercube, ExpertPolicyOnTheStateRecordsTheSameDemos) {
+  for (const char* id : {"HypercubeNav-d50-Noise1-v0", "HypercubeNav-d5-Nuisance-v0"}) {
+    const Dataset want = hypercube_expert_demos(id, 4, 20);
+    auto env = make_env(id);
+    RolloutSettings rs;
+    rs.episodes = 4;
+    rs.seed = 20;
+    const Dataset got =
+        collect_episodes(*env, *hypercube_expert_policy(id), rs, PolicyInput::kState);
+    EXPECT_EQ(got.actions, want.actions) << id;
+    EXPECT_EQ(got.observations, want.observations) << id;
+    EXPECT_EQ(got.episode_starts, want.episode_starts) << id;
+  }
+  EXPECT_THROW(hypercube_expert_policy("CartPole-v1"), Error);
 }
 
 GmmilSettings small_settings() {

@@ -58,7 +58,38 @@ int run_episode(Env& env, uint64_t seed, Act&& act, Episode* record) {
   }
 }
 
+// hypercube_expert_action read off a state row: a group's count from its first coordinate.
+class ExpertOnState : public Policy {
+ public:
+  ExpertOnState(const HypercubeNavConfig& c, int state_dim) : c_(c), state_dim_(state_dim) {}
+  int num_actions() const override { return HypercubeNav::kNumActions; }
+  int obs_dim() const override { return state_dim_; }
+  std::string name() const override { return "hypercube-expert"; }
+  void probabilities(const RowMatrixF& obs, RowMatrixF& probs) const override {
+    require(obs.cols() == state_dim_, "hypercube expert: {} columns, the state has {}", obs.cols(),
+            state_dim_);
+    probs.setZero(obs.rows(), HypercubeNav::kNumActions);
+    HypercubeNav env(HypercubeNav::make_spec("expert", c_), c_);
+    std::vector<double> s(state_dim_);
+    for (Eigen::Index i = 0; i < obs.rows(); ++i) {
+      for (int j = 0; j < state_dim_; ++j) s[j] = obs(i, j);
+      env.set_state(s);
+      probs(i, hypercube_expert_action(env)) = 1.0f;
+    }
+  }
+
+ private:
+  HypercubeNavConfig c_;
+  int state_dim_;
+};
+
 }  // namespace
+
+std::shared_ptr<Policy> hypercube_expert_policy(const std::string& env_id) {
+  auto env = make_hypercube(env_id);
+  return std::make_shared<ExpertOnState>(dynamic_cast<const HypercubeNav&>(*env).config(),
+                                         env->spec().state_dim);
+}
 
 Dataset hypercube_expert_demos(const std::string& env_id, int episodes, uint64_t seed) {
   require(episodes >= 1, "hypercube demos: episodes must be >= 1, got {}", episodes);

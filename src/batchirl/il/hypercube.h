@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -19,6 +20,11 @@ bool is_hypercube_env(const std::string& env_id);
 // observations, nuisance dimensions included), episode e started with reset(seed + e). Error if
 // env_id is not a HypercubeNav id.
 Dataset hypercube_expert_demos(const std::string& env_id, int episodes, uint64_t seed);
+
+// The same expert as a Policy on the env's state (eval/collect.h's PolicyInput::kState: its
+// obs_dim is the state's width), greedy (one-hot probabilities), for `batchirl demos --policy
+// expert`. Error if env_id is not a HypercubeNav id.
+std::shared_ptr<Policy> hypercube_expert_policy(const std::string& env_id);
 
 struct TimeToGoal {
   std::vector<int> steps;  // per episode; the time limit where the goal was not reached
