@@ -75,7 +75,7 @@ TEST(Gmmil, LearnsToReachTheGoalOnTheFiveDimensionalCube) {
   const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   std::printf("[ GMMIL d5: normalised time to goal %.3f, reached %.2f, final MMD² %.4g, %.1f s ]\n",
               s.normalized_time_to_goal, s.reached_fraction, s.final_mmd2, secs);
-  EXPECT_LT(s.normalized_time_to_goal, 1.5);
+  EXPECT_LT(s.normalized_time_to_goal, 1.2);  // seeds 0-3 gave 0.999-1.009; 1 iteration 4.0
   EXPECT_GE(s.reached_fraction, 0.95);
   EXPECT_LT(secs, 60);
 
