@@ -7,6 +7,7 @@
 
 #include "batchirl/core/error.h"
 #include "batchirl/core/limits.h"
+#include "batchirl/rl/dqn_checkpoint.h"
 #include "batchirl/rl/gae.h"
 #include "batchirl/rl/trust_region.h"
 
@@ -89,6 +90,16 @@ nn::Normalizer RunningMeanStd::normalizer() const {
   n.mean = mean_;
   n.std = (variance().array() + 1e-8).sqrt();
   return n;
+}
+
+void RunningMeanStd::restore(int64_t count, const Eigen::VectorXd& mean,
+                             const Eigen::VectorXd& m2) {
+  require(count >= 0 && mean.size() == mean_.size() && m2.size() == m2_.size(),
+          "running mean/std: restore of width {} (count {}) into width {}", mean.size(), count,
+          mean_.size());
+  count_ = count;
+  mean_ = mean;
+  m2_ = m2;
 }
 
 // ---- TrpoValueFunction ----
@@ -397,6 +408,69 @@ TrpoIterationStats TrpoTrainer::iterate(Env& env, const TrpoRewardFn& reward) {
   ++iteration_;
   st.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
   return st;
+}
+
+// ---- checkpoints ----
+
+namespace {
+
+std::vector<double> to_vec(const Eigen::VectorXd& v) { return {v.data(), v.data() + v.size()}; }
+
+Eigen::VectorXd read_vec(DqnCheckpointReader& r, const std::string& name, Eigen::Index n) {
+  const std::vector<double> v = r.doubles(name);
+  require(static_cast<Eigen::Index>(v.size()) == n, "{}: {} has {} values, this run needs {}",
+          r.where(), name, v.size(), n);
+  return Eigen::Map<const Eigen::VectorXd>(v.data(), n);
+}
+
+}  // namespace
+
+void TrpoValueFunction::write_state(DqnCheckpointWriter& w, const std::string& p) const {
+  w.doubles(p + "_params", to_vec(net_.params()));
+  w.doubles(p + "_adam_m", to_vec(adam_.m()));
+  w.doubles(p + "_adam_v", to_vec(adam_.v()));
+  w.ints(p + "_adam_steps", {adam_.steps()});
+  w.ints(p + "_rng", rng_words(rng_.state()));
+  w.doubles(p + "_scale", {mu_, sigma_});
+}
+
+void TrpoValueFunction::read_state(DqnCheckpointReader& r, const std::string& p) {
+  const Eigen::Index n = net_.num_params();
+  net_.params() = read_vec(r, p + "_params", n);
+  const Eigen::VectorXd m = read_vec(r, p + "_adam_m", n), v = read_vec(r, p + "_adam_v", n);
+  adam_.restore(m, v, r.ints(p + "_adam_steps", 1)[0]);
+  rng_.set_state(rng_from_words(r.ints(p + "_rng", 6)));
+  const Eigen::VectorXd scale = read_vec(r, p + "_scale", 2);
+  mu_ = scale[0];
+  sigma_ = scale[1];
+}
+
+void TrpoTrainer::write_state(DqnCheckpointWriter& w) const {
+  w.doubles("trpo_policy_params", to_vec(model_.params()));
+  vf_.write_state(w, "trpo_vf");
+  w.ints("trpo_obs_count", {obs_stats_.count()});
+  w.doubles("trpo_obs_mean", to_vec(obs_stats_.mean()));
+  w.doubles("trpo_obs_m2", to_vec(obs_stats_.m2()));
+  w.ints("trpo_action_rng", rng_words(action_rng_.state()));
+  w.ints("trpo_counters", {static_cast<int64_t>(episodes_started_), iteration_, total_steps_});
+}
+
+void TrpoTrainer::read_state(DqnCheckpointReader& r) {
+  model_.set_params(read_vec(r, "trpo_policy_params", model_.num_params()));
+  vf_.read_state(r, "trpo_vf");
+  const int64_t count = r.ints("trpo_obs_count", 1)[0];
+  const Eigen::Index d = obs_stats_.mean().size();
+  obs_stats_.restore(count, read_vec(r, "trpo_obs_mean", d), read_vec(r, "trpo_obs_m2", d));
+  // The normaliser is a function of the statistics (set after each update).
+  if (settings_.normalize_observations && count > 0)
+    normalizer_ = obs_stats_.normalizer();
+  else
+    normalizer_.reset();
+  action_rng_.set_state(rng_from_words(r.ints("trpo_action_rng", 6)));
+  const std::vector<int64_t> c = r.ints("trpo_counters", 3);
+  episodes_started_ = static_cast<uint64_t>(c[0]);
+  iteration_ = static_cast<int>(c[1]);
+  total_steps_ = c[2];
 }
 
 }  // namespace batchirl::rl

@@ -31,6 +31,7 @@
 #include <limits>
 #include <memory>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include "batchirl/core/settings.h"
@@ -43,6 +44,9 @@
 #include "batchirl/rl/trpo_policy.h"
 
 namespace batchirl::rl {
+
+class DqnCheckpointWriter;  // rl/dqn_checkpoint.h: typed datasets of one checkpoint file
+class DqnCheckpointReader;
 
 struct TrpoSettings {
   // --- policy: MLP with tanh hidden layers (GMMIL's imitate_mj.py: 2×100) ---
@@ -122,6 +126,9 @@ class RunningMeanStd {
   Eigen::VectorXd variance() const;  // population variance (0 before any data)
   // (x − mean) / sqrt(var + 1e-8): the epsilon keeps a constant dimension finite.
   nn::Normalizer normalizer() const;
+  const Eigen::VectorXd& m2() const { return m2_; }
+  // From a checkpoint; Error on a width mismatch or a negative count.
+  void restore(int64_t count, const Eigen::VectorXd& mean, const Eigen::VectorXd& m2);
 
  private:
   int64_t count_ = 0;
@@ -135,6 +142,9 @@ class TrpoValueFunction {
   Eigen::VectorXd predict(const RowMatrixD& x) const;
   // Returns the mean squared error (in standardised units) of the last epoch.
   double fit(const RowMatrixD& x, const Eigen::VectorXd& targets);
+  // Parameters, Adam moments, minibatch generator and target scaling under names prefix_*.
+  void write_state(DqnCheckpointWriter& w, const std::string& prefix) const;
+  void read_state(DqnCheckpointReader& r, const std::string& prefix);
 
  private:
   nn::Network<double> net_;
@@ -162,6 +172,12 @@ class TrpoTrainer {
   const TrpoPolicyModel& model() const { return model_; }
   const std::optional<nn::Normalizer>& normalizer() const { return normalizer_; }
   const TrpoSettings& settings() const { return settings_; }
+  // Everything iterate() carries from one iteration to the next (policy and value parameters,
+  // Adam, observation statistics, the action and minibatch generators, the counters), so that a
+  // trainer built with the same spec and settings and given read_state continues bit-identically.
+  void write_state(DqnCheckpointWriter& w) const;
+  // Error naming the checkpoint if a width differs from this trainer's.
+  void read_state(DqnCheckpointReader& r);
   int iterations_done() const { return iteration_; }
   int64_t total_steps() const { return total_steps_; }
 
