@@ -19,6 +19,7 @@ struct GmmilOptions {
   std::optional<int> iterations;
   std::optional<uint64_t> seed;
   bool quiet = false;
+  bool resume = false;
 };
 
 void run_gmmil_command(const GmmilOptions& opt) {
@@ -29,7 +30,8 @@ void run_gmmil_command(const GmmilOptions& opt) {
   settings.quiet = settings.quiet || opt.quiet;
   env_spec(opt.env_id);  // an unknown id fails before the data is read
   const Dataset data = load_dataset(opt.data);
-  const il::GmmilRunSummary s = il::run_gmmil(opt.env_id, data, opt.data, settings, opt.out);
+  const il::GmmilRunSummary s =
+      il::run_gmmil(opt.env_id, data, opt.data, settings, opt.out, opt.resume);
   const std::string ttg = std::isnan(s.normalized_time_to_goal)
                               ? std::string()
                               : fmt::format(", time to goal {:.3f}× the expert's (reached {:.0f}%)",
@@ -53,6 +55,9 @@ void add_gmmil_command(CLI::App& app) {
   cmd->add_option("--seed", opt->seed, "seed of every part")->check(kSeedCheck);
   cmd->add_option("--config", opt->config, "TOML settings (tables trpo, mmd)");
   cmd->add_flag("--quiet", opt->quiet, "no progress lines");
+  cmd->add_flag("--resume", opt->resume,
+                "continue a killed run in --out from its checkpoint (same settings; --iterations "
+                "may grow)");
   cmd->callback([opt] { run_gmmil_command(*opt); });
 }
 

@@ -48,6 +48,14 @@ TEST(GmmilCli, TinyRunWritesAPolicyThatEvalReads) {
   EXPECT_NE(r.output.find("HypercubeNav-d5-v0: 5 episodes from seed 0: return"), std::string::npos)
       << r.output;
 
+  // --resume continues from the checkpoint (the tiny run wrote one after its last iteration).
+  r = test_util::run_cli(base + " --iterations 3 --seed 3 --quiet --resume --config " +
+                             (dir / "tiny.toml").string() + " --out " + (dir / "run").string(),
+                         dir.path());
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(read_text_file(dir / "run/log.txt").find("resume: continuing after iteration 1"),
+            std::string::npos);
+
   // Errors: one line, exit 2.
   r = test_util::run_cli("gmmil --env Nope-v0 --data " + (dir / "demos.h5").string() + " --out " +
                              (dir / "x").string(),

@@ -17,6 +17,7 @@
 #include "batchirl/env/env.h"
 #include "batchirl/env/hypercube_nav.h"
 #include "batchirl/il/hypercube.h"
+#include "batchirl/rl/dqn_checkpoint.h"
 #include "batchirl/rl/rollout.h"
 #include "batchirl/rl/trpo_policy.h"
 
@@ -27,6 +28,7 @@ using nlohmann::json;
 void validate(const GmmilSettings& s) {
   require(s.iterations >= 1, "iterations: must be >= 1, got {}", s.iterations);
   require(s.eval_episodes >= 1, "eval_episodes: must be >= 1, got {}", s.eval_episodes);
+  require(s.checkpoint_every >= 0, "checkpoint_every: must be >= 0, got {}", s.checkpoint_every);
 }
 
 GmmilSettings load_gmmil_config(const fs::path& path) {
@@ -85,7 +87,7 @@ void check_data_fits(const EnvSpec& spec, const Dataset& expert, const std::stri
 
 GmmilRunSummary run_gmmil(const std::string& env_id, const Dataset& expert,
                           const std::string& data_path, const GmmilSettings& settings,
-                          const fs::path& out_dir) {
+                          const fs::path& out_dir, bool resume) {
   const auto started = std::chrono::steady_clock::now();
   const EnvSpec spec = env_spec(env_id);  // Error listing the known ids
   check_data_fits(spec, expert, data_path);
@@ -99,6 +101,31 @@ GmmilRunSummary run_gmmil(const std::string& env_id, const Dataset& expert,
   const DirLock lock(out_dir, "gmmil --out");
   fs::create_directories(out_dir / "policies");
   fs::remove(out_dir / "result.json");  // a stale one would mark this run finished
+  const fs::path checkpoint = out_dir / "checkpoint.h5";
+  // What must agree between a checkpoint and the run resuming it: all but the run length, the
+  // checkpoint cadence and the progress output.
+  json fixed = settings_to_json(as_run);
+  fixed["trpo"].erase("iterations");
+  fixed["env"] = env_id;
+  fixed["expert_transitions"] = expert.num_transitions();
+  const std::initializer_list<const char*> may_change = {"iterations", "checkpoint_every", "quiet"};
+  json history = json::array();
+  if (resume && fs::exists(checkpoint)) {
+    rl::read_dqn_checkpoint(checkpoint, "gmmil", [&](rl::DqnCheckpointReader& r) {
+      rl::check_settings(r, fixed, may_change);
+      trainer.read_state(r);
+      const std::vector<double> m = r.doubles("mmd_state");
+      require(m.size() == 2, "{}: mmd_state malformed", r.where());
+      reward.restore({static_cast<int>(r.ints("mmd_calls", 1)[0]), m[0], m[1]});
+      history = json::parse(r.text("history"));
+    });
+    require(trainer.iterations_done() <= as_run.iterations &&
+                history.size() == static_cast<std::size_t>(trainer.iterations_done()),
+            "{}: resume: the checkpoint has {} iterations, the run asks for {}",
+            checkpoint.string(), trainer.iterations_done(), as_run.iterations);
+  } else {
+    fs::remove(checkpoint);
+  }
   Log log(out_dir / "log.txt", as_run.quiet);
   write_text_atomically(out_dir / "config.toml",
                         fmt::format("# batchirl gmmil: configuration as run\n# env = {}\n"
@@ -110,11 +137,13 @@ GmmilRunSummary run_gmmil(const std::string& env_id, const Dataset& expert,
       as_run.mmd.data_subsample, as_run.iterations, as_run.seed,
       as_run.mmd.favor_zero_expert_reward ? "favour-zero (<= 0)" : "positive (>= 0)");
 
-  json history = json::array();
+  if (trainer.iterations_done() > 0)
+    log("resume: continuing after iteration {} from {}", trainer.iterations_done() - 1,
+        checkpoint.string());
   Progress progress("gmmil", static_cast<uint64_t>(as_run.iterations), as_run.quiet);
   const rl::TrpoRewardFn hook = [&](const RowMatrixF& obs, const ActionBatch& acts,
                                     std::vector<double>& r) { reward(obs, acts, r); };
-  for (int it = 0; it < as_run.iterations; ++it) {
+  for (int it = trainer.iterations_done(); it < as_run.iterations; ++it) {
     const rl::TrpoIterationStats st = trainer.iterate(*env, hook);
     history.push_back({{"iteration", it},
                        {"mmd2", reward.mmd2()},
@@ -135,6 +164,17 @@ GmmilRunSummary run_gmmil(const std::string& env_id, const Dataset& expert,
         st.seconds);
     progress.update(static_cast<uint64_t>(it + 1),
                     fmt::format("MMD² {:.4g}, return {:.1f}", reward.mmd2(), st.mean_return));
+    if (as_run.checkpoint_every > 0 &&
+        ((it + 1) % as_run.checkpoint_every == 0 || it + 1 == as_run.iterations)) {
+      rl::write_dqn_checkpoint(checkpoint, "gmmil", [&](rl::DqnCheckpointWriter& w) {
+        rl::write_settings(w, fixed, may_change);
+        trainer.write_state(w);
+        const MmdReward::State ms = reward.state();
+        w.ints("mmd_calls", {ms.calls});
+        w.doubles("mmd_state", {ms.sigma_pi, ms.last_positive_mmd2});
+        w.text("history", history.dump());
+      });
+    }
   }
   progress.finish();
 

@@ -8,9 +8,10 @@
 //   policies/gmmil.h5  the final TRPO policy (rl/trpo_policy.h; `batchirl eval --model`)
 //   result.json   per-iteration history, the final evaluation (true return; for a HypercubeNav
 //                 env the time to goal normalised by the expert's), final_policy {"kind": "file"}
-// each written atomically, result.json last (its presence marks a finished run). There are no
-// checkpoints: TrpoTrainer keeps its value function's Adam state and generators privately, so a
-// killed run starts over (--resume is not offered yet).
+//   checkpoint.h5 every checkpoint_every iterations and after the last: the trainer's whole state
+//                 (rl/trpo.h write_state), the reward's (calls, σ_π, last MMD²) and the history,
+//                 so that resume continues bit-identically (a longer run may resume a shorter one)
+// each written atomically, result.json last (its presence marks a finished run).
 #pragma once
 
 #include <cstdint>
@@ -39,11 +40,12 @@ struct GmmilSettings {
   int eval_episodes = 50;       // of the final policy on the env's reward (the pipeline's 50)
   bool eval_stochastic = true;  // sample from π in the evaluation (as trained), else greedy
   bool quiet = false;
+  int checkpoint_every = 10;  // iterations; 0 = no checkpoints
   rl::TrpoSettings trpo{};
   MmdRewardSettings mmd{};
 };
 BATCHIRL_SETTINGS(GmmilSettings, iterations, seed, reward_sign, eval_episodes, eval_stochastic,
-                  quiet, trpo, mmd)
+                  quiet, checkpoint_every, trpo, mmd)
 void validate(const GmmilSettings& s);
 
 // The settings of a TOML file (unknown keys, types and ranges checked; Error naming the file).
@@ -65,8 +67,10 @@ struct GmmilRunSummary {
 // GMMIL on env_id from the demonstrations in expert (data_path for messages and config.toml).
 // Error, before anything is written, for an unknown env id or data whose observation width or
 // action space does not fit the env; Error if out_dir is locked by another batchirl process.
+// resume: continue from out_dir/checkpoint.h5 if there is one (Error if it was written with other
+// settings, the run length aside), else start afresh.
 GmmilRunSummary run_gmmil(const std::string& env_id, const Dataset& expert,
                           const std::string& data_path, const GmmilSettings& settings,
-                          const std::filesystem::path& out_dir);
+                          const std::filesystem::path& out_dir, bool resume = false);
 
 }  // namespace batchirl::il

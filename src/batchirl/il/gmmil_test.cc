@@ -102,6 +102,53 @@ TEST(Gmmil, LearnsToReachTheGoalOnTheFiveDimensionalCube) {
   EXPECT_NEAR(again.mean_steps / expert.mean_steps, s.normalized_time_to_goal, 1e-12);
 }
 
+// A run stopped after 2 iterations and resumed to 5 ends exactly where an uninterrupted 5-iteration
+// run does: the same history (MMD², σ_π refreshed at call 3, i.e. after the resume; returns) and
+// the same policy parameters. A checkpoint of other settings is refused.
+TEST(Gmmil, ResumeFromACheckpointContinuesBitIdentically) {
+  batchirl::testing::TempDir dir;
+  const Dataset demos = hypercube_expert_demos("HypercubeNav-d5-v0", 10, 1);
+  GmmilSettings s;
+  s.quiet = true;
+  s.eval_episodes = 5;
+  s.checkpoint_every = 1;
+  s.trpo.batch_steps = 300;
+  s.trpo.hidden = {16};
+  s.trpo.vf_hidden = {16};
+  s.mmd.bandwidth_refresh = 3;
+  s.iterations = 5;
+  run_gmmil("HypercubeNav-d5-v0", demos, "d", s, dir / "straight");
+  s.iterations = 2;
+  run_gmmil("HypercubeNav-d5-v0", demos, "d", s, dir / "resumed");
+  s.iterations = 5;
+  run_gmmil("HypercubeNav-d5-v0", demos, "d", s, dir / "resumed", /*resume=*/true);
+  const json a = json::parse(read_text_file(dir / "straight/result.json"));
+  const json b = json::parse(read_text_file(dir / "resumed/result.json"));
+  ASSERT_EQ(b["history"].size(), 5u);
+  for (int i = 0; i < 5; ++i) {
+    EXPECT_EQ(a["history"][i]["mmd2"], b["history"][i]["mmd2"]) << i;
+    EXPECT_EQ(a["history"][i]["sigma_pi"], b["history"][i]["sigma_pi"]) << i;
+    EXPECT_EQ(a["history"][i]["mean_return"], b["history"][i]["mean_return"]) << i;
+  }
+  EXPECT_NE(a["history"][2]["sigma_pi"], a["history"][3]["sigma_pi"]);  // refreshed at call 3
+  rl::TrpoPolicyModel pa(ActionSpace::discrete(4), 5, {16}, 0.0, 0), pb = pa;
+  std::optional<nn::Normalizer> na, nb;
+  rl::load_trpo_model(dir / "straight/policies/gmmil.h5", pa, na);
+  rl::load_trpo_model(dir / "resumed/policies/gmmil.h5", pb, nb);
+  EXPECT_EQ(pa.params(), pb.params());
+  ASSERT_TRUE(na && nb);
+  EXPECT_EQ(na->mean, nb->mean);
+  EXPECT_NE(read_text_file(dir / "resumed/log.txt").find("resume: continuing after iteration 1"),
+            std::string::npos);
+  s.seed = 9;
+  try {
+    run_gmmil("HypercubeNav-d5-v0", demos, "d", s, dir / "resumed", true);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("different settings"), std::string::npos) << e.what();
+  }
+}
+
 TEST(Gmmil, BadInputIsAOneLineErrorBeforeAnythingIsWritten) {
   batchirl::testing::TempDir dir;
   const Dataset demos = hypercube_expert_demos("HypercubeNav-d5-v0", 3, 0);
