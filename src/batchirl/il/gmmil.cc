@@ -125,6 +125,7 @@ GmmilRunSummary run_gmmil(const std::string& env_id, const Dataset& expert,
             checkpoint.string(), trainer.iterations_done(), as_run.iterations);
   } else {
     fs::remove(checkpoint);
+    if (!resume) fs::remove(out_dir / "log.txt");  // a fresh run's log starts empty
   }
   Log log(out_dir / "log.txt", as_run.quiet);
   write_text_atomically(out_dir / "config.toml",
