@@ -48,6 +48,12 @@ TEST(GmmilCli, TinyRunWritesAPolicyThatEvalReads) {
   EXPECT_NE(r.output.find("HypercubeNav-d5-v0: 5 episodes from seed 0: return"), std::string::npos)
       << r.output;
 
+  // eval --run reads the run directory too (its policy, the TRPO discount; no held-out demos).
+  r = test_util::run_cli(
+      "eval --env HypercubeNav-d5-v0 --episodes 5 --run " + (dir / "run").string(), dir.path());
+  EXPECT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("discounted return (gamma 0.995)"), std::string::npos) << r.output;
+
   // --resume continues from the checkpoint (the tiny run wrote one after its last iteration).
   r = test_util::run_cli(base + " --iterations 3 --seed 3 --quiet --resume --config " +
                              (dir / "tiny.toml").string() + " --out " + (dir / "run").string(),

@@ -17,6 +17,7 @@
 #include "batchirl/eval/evaluate.h"
 #include "batchirl/eval/sepsis.h"
 #include "batchirl/exp/irl_pipeline.h"
+#include "batchirl/il/gmmil.h"
 #include "batchirl/methods/run_settings.h"
 
 namespace batchirl::cli {
@@ -70,9 +71,20 @@ struct HeldOut {
 // --demos FILE (held-out expert episodes: the test set); else a run's test episodes
 // (IrlConfig::test_fraction), else its validation episodes, labelled validation since early
 // stopping and policy selection have seen them.
+// A run directory of `batchirl gmmil` (result.json's method), which trains on every demonstration
+// (no held-out episodes) and records its discount in the TRPO table.
+bool is_gmmil_run(const std::string& run) {
+  const fs::path result = fs::path(run) / "result.json";
+  if (run.empty() || !fs::exists(result)) return false;
+  return reading_json(result.string(), [&] {
+    const json j = json::parse(read_text_file(result));
+    return j.is_object() && j.value("method", "") == "gmmil";
+  });
+}
+
 std::optional<HeldOut> held_out_demos(const EvalOptions& opt) {
   if (!opt.demos.empty()) return HeldOut{load_dataset(opt.demos), "test", "held-out " + opt.demos};
-  if (opt.run.empty()) return std::nullopt;
+  if (opt.run.empty() || is_gmmil_run(opt.run)) return std::nullopt;
   const std::string where = (fs::path(opt.run) / "result.json").string();
   return reading_json(where, [&]() -> std::optional<HeldOut> {
     json result = json::parse(read_text_file(where));
@@ -92,6 +104,7 @@ std::optional<double> eval_gamma(const EvalOptions& opt) {
   if (opt.gamma || opt.run.empty()) return opt.gamma;
   const fs::path config = fs::path(opt.run) / "config.toml";
   if (!fs::exists(config)) return std::nullopt;
+  if (is_gmmil_run(opt.run)) return il::load_gmmil_config(config).trpo.gamma;
   return load_irl_config(config).dqn.gamma;
 }
 
