@@ -27,7 +27,7 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 using test_util::run_cli;
 
-const fs::path kRepo = fs::path(BATCHIRL_TEST_DATA).parent_path().parent_path();
+const fs::path kRepo = test_util::repo_root();
 
 fs::path fresh(const std::string& name) {
   const fs::path d =
@@ -63,16 +63,6 @@ bool run_and_kill(const std::string& args, const fs::path& cwd, const fs::path& 
   ::kill(pid, SIGKILL);
   ::waitpid(pid, &status, 0);
   return false;
-}
-
-// `batchirl <args>` run from the repository (where the smoke grid's experts are), its output in
-// scratch/out.txt (never in the repository).
-test_util::CliRun run_in_repo(const std::string& args, const fs::path& scratch) {
-  const fs::path out = scratch / "out.txt";
-  const int status = std::system(fmt::format("cd '{}' && '{}' {} > '{}' 2>&1", kRepo.string(),
-                                             BATCHIRL_CLI, args, out.string())
-                                     .c_str());
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, read_text_file(out)};
 }
 
 json without_wall_clock(json j) {
@@ -123,7 +113,8 @@ TEST(KillResume, ExpertTrainingKilledAfterACheckpoint) {
 TEST(KillResume, GridKilledMidCell) {
   const fs::path dir = fresh("grid");
   const fs::path whole = dir / "whole", killed = dir / "killed";
-  const auto a = run_in_repo(
+  const auto a = test_util::run_cli_from(
+      kRepo,
       fmt::format("experiment experiments/smoke.toml --out '{}' --jobs 2 --quiet", whole.string()),
       dir);
   ASSERT_EQ(a.code, 0) << a.output;
@@ -156,7 +147,8 @@ TEST(KillResume, GridKilledMidCell) {
     }
   }
   ASSERT_TRUE(free) << "the killed grid's workers still hold its lock after 5 s";
-  const auto b = run_in_repo(
+  const auto b = test_util::run_cli_from(
+      kRepo,
       fmt::format("experiment experiments/smoke.toml --out '{}' --jobs 2 --quiet", killed.string()),
       dir);
   ASSERT_EQ(b.code, 0) << b.output;

@@ -34,7 +34,7 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 using test_util::run_cli;
 
-const fs::path kRepo = fs::path(BATCHIRL_TEST_DATA).parent_path().parent_path();
+const fs::path kRepo = test_util::repo_root();
 const fs::path kHostile = fs::path(BATCHIRL_TEST_DATA) / "hostile";
 
 fs::path fresh(const std::string& name) {

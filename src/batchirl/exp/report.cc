@@ -144,16 +144,6 @@ std::string mean_se_fields(const MeanSe& m) {
   return num(m.mean) + "," + num(m.se);
 }
 
-// gnuplot's single-quoted strings: a quote is doubled.
-std::string gp_quote(const std::string& s) {
-  std::string out = "'";
-  for (char ch : s) {
-    out += ch;
-    if (ch == '\'') out += '\'';
-  }
-  return out + "'";
-}
-
 std::string shell_quote(const std::string& s) {
   std::string out = "'";
   for (char ch : s) {
@@ -326,6 +316,26 @@ std::vector<ReportRow> aggregate_runs(const fs::path& dir) {
            std::make_tuple(rank_in(env_order, b.env), b.n, b.method_rank);
   });
   return rows;
+}
+
+std::string gnuplot_quote(const std::string& s) {
+  std::string out = "'";
+  for (char ch : s) {
+    out += ch;
+    if (ch == '\'') out += '\'';
+  }
+  return out + "'";
+}
+
+std::string gnuplot_png_and_svg(const std::string& body, int width, int height, const fs::path& png,
+                                const fs::path& svg) {
+  return fmt::format("set terminal pngcairo size {},{} enhanced font 'DejaVu Sans,11'\n", width,
+                     height) +
+         fmt::format("set output {}\n", gnuplot_quote(png.string())) + body + "set output\n" +
+         fmt::format(
+             "set terminal svg size {},{} enhanced font 'DejaVu Sans,11' background 'white'\n",
+             width, height) +
+         fmt::format("set output {}\n", gnuplot_quote(svg.string())) + body + "set output\n";
 }
 
 std::string summary_csv(const std::vector<ReportRow>& rows) {
@@ -589,8 +599,8 @@ std::string figure_script(const std::vector<ReportRow>& rows, const fs::path& pn
   const int panel_w = 520, panel_h = 460;
   const int width = std::max(860, panel_w * static_cast<int>(envs.size())), height = panel_h + 40;
   std::string body;
-  body +=
-      fmt::format("set multiplot layout 1,{} title {} font ',15'\n", envs.size(), gp_quote(title));
+  body += fmt::format("set multiplot layout 1,{} title {} font ',15'\n", envs.size(),
+                      gnuplot_quote(title));
   body +=
       "set logscale x 10\nset grid xtics ytics lc rgb '#dddddd'\nset border 3\nset tics nomirror\n"
       "set xlabel 'demonstration episodes'\nset ylabel 'normalised return'\n";
@@ -608,7 +618,7 @@ std::string figure_script(const std::vector<ReportRow>& rows, const fs::path& pn
   body += fmt::format("set xrange [{}:{}]\nset yrange [{}:{}]\n", n_min / 1.8, n_max * 1.8,
                       y_lo - pad, y_hi + pad);
   for (std::size_t e = 0; e < envs.size(); ++e) {
-    body += fmt::format("set title {} font ',13'\n", gp_quote(envs[e]));
+    body += fmt::format("set title {} font ',13'\n", gnuplot_quote(envs[e]));
     // One legend, in the second panel (the first when there is one), at mid height on the right:
     // methods cluster near 1 (expert) or 0 (random), so that band is usually free.
     const std::size_t key_panel = envs.size() > 1 ? 1 : 0;
@@ -621,19 +631,12 @@ std::string figure_script(const std::vector<ReportRow>& rows, const fs::path& pn
       body += fmt::format(
           ", \\\n  $d_{}_{} using ($1*{}):2:3 with yerrorlines lw 2 pt {} ps 1.1 lc rgb '{}' "
           "title {}",
-          e, m, x_shift(m), kPoints[m % 8], kColors[m % 8], gp_quote(methods[m]));
+          e, m, x_shift(m), kPoints[m % 8], kColors[m % 8], gnuplot_quote(methods[m]));
     }
     body += "\n";
   }
   body += "unset multiplot\n";
-  s += fmt::format("set terminal pngcairo size {},{} enhanced font 'DejaVu Sans,11'\n", width,
-                   height);
-  s += fmt::format("set output {}\n", gp_quote(png_path.string())) + body + "set output\n";
-  s +=
-      fmt::format("set terminal svg size {},{} enhanced font 'DejaVu Sans,11' background 'white'\n",
-                  width, height);
-  s += fmt::format("set output {}\n", gp_quote(svg_path.string())) + body + "set output\n";
-  return s;
+  return s + gnuplot_png_and_svg(body, width, height, png_path, svg_path);
 }
 
 ReportResult write_report(const fs::path& dir) {

@@ -89,6 +89,13 @@ std::string summary_markdown(const std::vector<ReportRow>& rows, const std::stri
 // no row has patient cells.
 std::string table_4_5_2_markdown(const std::vector<ReportRow>& rows);
 
+// gnuplot's single-quoted string for s (a quote is doubled).
+std::string gnuplot_quote(const std::string& s);
+// The script lines that draw `body` (plot commands, data defined before) once into png and once
+// into svg, both width × height, in the project's font.
+std::string gnuplot_png_and_svg(const std::string& body, int width, int height,
+                                const std::filesystem::path& png, const std::filesystem::path& svg);
+
 // The gnuplot script that draws the rows into png_path and svg_path (data inline).
 std::string figure_script(const std::vector<ReportRow>& rows, const std::filesystem::path& png_path,
                           const std::filesystem::path& svg_path, const std::string& title);

@@ -76,15 +76,6 @@ Layout layout_for(const Dataset& d, const std::string& where) {
        d.env_id);
 }
 
-std::string gp_text(const std::string& s) {
-  std::string out = "'";
-  for (char ch : s) {
-    out += ch;
-    if (ch == '\'') out += '\'';
-  }
-  return out + "'";
-}
-
 std::string figure_gp(const std::vector<RewardFigurePoint>& points, const fs::path& png,
                       const fs::path& svg, const std::string& title) {
   std::vector<std::string> vitals, arms;
@@ -107,33 +98,26 @@ std::string figure_gp(const std::vector<RewardFigurePoint>& points, const fs::pa
   }
   // As the thesis draws it: no vasopressor dashed, vasopressor solid.
   constexpr const char* kColors[] = {"#0072B2", "#D55E00"};
-  std::string body =
-      fmt::format("set multiplot layout 1,{} title {} font ',14'\n", vitals.size(), gp_text(title));
+  std::string body = fmt::format("set multiplot layout 1,{} title {} font ',14'\n", vitals.size(),
+                                 gnuplot_quote(title));
   body +=
       "set grid xtics ytics lc rgb '#dddddd'\nset border 3\nset tics nomirror\n"
       "set ylabel 'learned reward w^T{/Symbol f}(s,a)'\nset key top left font ',10'\n";
   for (std::size_t v = 0; v < vitals.size(); ++v) {
-    body += fmt::format("set title {} font ',12'\nset xlabel {}\n", gp_text(vitals[v]),
-                        gp_text("standardised " + vitals[v] + " (z)"));
+    body += fmt::format("set title {} font ',12'\nset xlabel {}\n", gnuplot_quote(vitals[v]),
+                        gnuplot_quote("standardised " + vitals[v] + " (z)"));
     body += v == 0 ? "set key\n" : "unset key\n";
     body += "plot ";
     for (std::size_t a = 0; a < arms.size(); ++a) {
-      body +=
-          fmt::format("{}$d_{}_{} using 1:2 with linespoints lw 2 dt {} pt 7 lc rgb '{}' title {}",
-                      a ? ", \\\n  " : "", v, a, a == 0 ? 2 : 1, kColors[a % 2], gp_text(arms[a]));
+      body += fmt::format(
+          "{}$d_{}_{} using 1:2 with linespoints lw 2 dt {} pt 7 lc rgb '{}' title {}",
+          a ? ", \\\n  " : "", v, a, a == 0 ? 2 : 1, kColors[a % 2], gnuplot_quote(arms[a]));
     }
     body += "\n";
   }
   body += "unset multiplot\n";
   const int width = std::max(860, 440 * static_cast<int>(vitals.size())), height = 420;
-  s += fmt::format("set terminal pngcairo size {},{} enhanced font 'DejaVu Sans,11'\n", width,
-                   height);
-  s += fmt::format("set output {}\n", gp_text(png.string())) + body + "set output\n";
-  s +=
-      fmt::format("set terminal svg size {},{} enhanced font 'DejaVu Sans,11' background 'white'\n",
-                  width, height);
-  s += fmt::format("set output {}\n", gp_text(svg.string())) + body + "set output\n";
-  return s;
+  return s + gnuplot_png_and_svg(body, width, height, png, svg);
 }
 
 }  // namespace
