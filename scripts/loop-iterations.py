@@ -4,8 +4,9 @@
     scripts/loop-iterations.py GRID_DIR [--batchirl build/batchirl] [--out GRID_DIR/iterations.csv]
                                [--reuse OLD_iterations.csv]
 
-For each cell of GRID_DIR whose result.json has an IRL history (tril+dsfn, lstd-mu), each π_i with a
-policy file is rolled out by `batchirl eval --model` on the cell's own evaluation start states (the
+For each cell of GRID_DIR whose result.json has an IRL history (tril+dsfn, lstd-mu), the true return
+of each π_i is read from the cell's eval.json ("iterations": the grid rolls every π_i out after the run)
+or, for cells made before the grid did so, each π_i with a policy file is rolled out by `batchirl eval --model` on the cell's own evaluation start states (the
 cell's eval_seed, as many episodes as the cell) with the cell's held-out episodes as the test set.
 The loop itself never saw a simulator: these true returns are for the report only. Writes one CSV
 row per (cell, iteration) with what the loop recorded (validation top-1, gap, matched, margin,
@@ -48,11 +49,17 @@ def main():
         if "history" not in res:
             continue
         heldout = os.path.join(a.grid, "demos", ev["env"], "seed-%d-heldout.h5" % ev["seed"])
+        # Cells made since session 7 carry their π_i's true returns (eval.json "iterations",
+        # rolled out by the grid after the run on the same starts): no policy files needed.
+        in_cell = {it["iteration"]: it.get("normalized_return")
+                   for it in ev.get("iterations", [])}
         for h in res["history"]:
             true_norm = None
             key = (ev["env"], ev["n"], ev["method"], ev.get("variant", ""), ev["seed"],
                    h["iteration"], h["policy"] or "uniform")
-            if key in known:
+            if h["iteration"] in in_cell:
+                true_norm = in_cell[h["iteration"]]
+            elif key in known:
                 true_norm = known[key]
             elif h["policy"]:
                 cmd = [a.batchirl, "eval", "--env", ev["env"], "--model",

@@ -35,6 +35,9 @@ void run_ope_command(OpeOptions& opt) {
   if (opt.gamma_option->count() > 0) opt.run.gamma = opt.gamma;
   opt.run.fqe.bootstrap = opt.run.wis.bootstrap = opt.bootstrap;
   const json j = run_ope(opt.run);
+  // On stderr, so that it shows with --json too and never mixes into the JSON line.
+  if (j["support"]["warning"].is_string())
+    fmt::print(stderr, "batchirl: warning: {}\n", j["support"]["warning"].get<std::string>());
   if (opt.json_output) {
     fmt::print("{}\n", j.dump());
     return;
@@ -48,6 +51,15 @@ void run_ope_command(OpeOptions& opt) {
       j["policy"].get<std::string>(), j["acting"].get<std::string>(), j["data"].get<std::string>(),
       j["episode_count"].get<int>(), j["episodes"].get<std::string>(), seen,
       j["reward"].get<std::string>(), j["gamma"].get<double>(), j["gamma_from"].get<std::string>());
+  const json& sup = j["support"];
+  fmt::print("  support: the policy's action is the logged one in {:.1f}% of states{}\n",
+             100 * sup["logged_action_share"].get<double>(),
+             sup["behaviour_supported_share"].is_number()
+                 ? fmt::format("; {:.1f}% of its probability on actions the behaviour model "
+                               "gives ≥ {}",
+                               100 * sup["behaviour_supported_share"].get<double>(),
+                               sup["threshold"].get<double>())
+                 : std::string());
   if (j.contains("fqe")) {
     const json& f = j["fqe"];
     fmt::print("  fqe  {}  {:.0f}% CI, {}; horizon {}; Bellman RMSE {}; {:.1f}s\n", interval(f),

@@ -506,4 +506,60 @@ json to_json(const OpeResult& r) {
   return j;
 }
 
+std::string support_warning(const ActionSupport& s) {
+  if (s.support_share() >= kOpeSupportWarnBelow) return "";
+  const double off = 100.0 * (1.0 - s.support_share());
+  if (s.behaviour_supported_share) {
+    return fmt::format(
+        "the policy puts {:.0f}% of its probability on actions the behaviour model gives less "
+        "than {} on this batch; FQE extrapolates there and WIS has few episodes to weight, so "
+        "read both with care",
+        off, s.threshold);
+  }
+  return fmt::format(
+      "the policy takes an action other than the logged one in {:.0f}% of this batch's states; "
+      "FQE extrapolates there, so read its estimate with care",
+      off);
+}
+
+ActionSupport action_support(const Dataset& data, const Policy& policy, const Policy* behaviour,
+                             double threshold) {
+  require(std::isfinite(threshold) && threshold >= 0.0 && threshold <= 1.0,
+          "ope: support threshold must be in [0, 1], got {}", threshold);
+  require(data.num_transitions() > 0, "ope: support: the dataset is empty");
+  check_policy(policy, data, "ope", "evaluated");
+  const RowMatrixF pi = probabilities(policy, data.observations, "ope", "evaluated");
+  RowMatrixF b;
+  if (behaviour != nullptr) {
+    check_policy(*behaviour, data, "ope", "behaviour");
+    b = probabilities(*behaviour, data.observations, "ope", "behaviour");
+  }
+  ActionSupport s;
+  s.threshold = threshold;
+  double logged = 0.0, supported = 0.0;
+  for (Eigen::Index i = 0; i < pi.rows(); ++i) {
+    logged += pi(i, data.actions[static_cast<std::size_t>(i)]);
+    if (behaviour != nullptr)
+      for (Eigen::Index a = 0; a < pi.cols(); ++a)
+        if (b(i, a) >= threshold) supported += pi(i, a);
+  }
+  const double n = static_cast<double>(pi.rows());
+  s.logged_action_share = logged / n;
+  if (behaviour != nullptr) s.behaviour_supported_share = supported / n;
+  s.warning = support_warning(s);
+  return s;
+}
+
+nlohmann::json to_json(const ActionSupport& s) {
+  nlohmann::json j = {
+      {"logged_action_share", s.logged_action_share},
+      {"behaviour_supported_share", s.behaviour_supported_share
+                                        ? nlohmann::json(*s.behaviour_supported_share)
+                                        : nlohmann::json(nullptr)},
+      {"threshold", s.threshold},
+      {"support_share", s.support_share()},
+      {"warning", s.warning.empty() ? nlohmann::json(nullptr) : nlohmann::json(s.warning)}};
+  return j;
+}
+
 }  // namespace batchirl

@@ -155,6 +155,36 @@ OpeResult fqe(const Dataset& data, const Policy& policy, const OpeRewards& rewar
 OpeResult wis(const Dataset& data, const Policy& policy, const Policy& behaviour,
               const OpeRewards& rewards, const WisSettings& settings = {});
 
+// How much of the batch shows the actions the evaluated policy takes. FQE's estimate is only as
+// good as the batch's coverage of π's actions: on expert-only data its error is a few percent for
+// policies that mostly agree with the logged actions and unbounded for the rest
+// (results/ope-calibration/). Both shares are means over the batch's transitions of π's
+// probability mass:
+//   logged_action_share      E_i[π(a_i | s_i)]: on the logged action (for a greedy π, the share
+//                            of states where it takes the logged action);
+//   behaviour_supported_share E_i[Σ_a π(a|s_i)·1{b(a|s_i) ≥ threshold}]: on actions a behaviour
+//                            model b (the run's π0) gives at least `threshold` (none without b).
+// The support share is the behaviour's where there is one (a stochastic behaviour, as a
+// clinician, logs only one of the actions it takes), else the logged one; `warning` is non-empty
+// when it is below kOpeSupportWarnBelow.
+inline constexpr double kOpeSupportThreshold = 0.05;
+inline constexpr double kOpeSupportWarnBelow = 0.8;
+struct ActionSupport {
+  double logged_action_share = 0.0;
+  std::optional<double> behaviour_supported_share;
+  double threshold = kOpeSupportThreshold;
+  double support_share() const {
+    return behaviour_supported_share ? *behaviour_supported_share : logged_action_share;
+  }
+  std::string warning;
+};
+// Error as fqe for a policy (or behaviour) that does not fit the data. behaviour may be null.
+ActionSupport action_support(const Dataset& data, const Policy& policy, const Policy* behaviour,
+                             double threshold = kOpeSupportThreshold);
+// The warning for s's shares ("" when the support share is at least kOpeSupportWarnBelow).
+std::string support_warning(const ActionSupport& s);
+nlohmann::json to_json(const ActionSupport& support);
+
 // The PDWIS estimate alone from per-episode step ratios π/b and rewards (ratios[i][t],
 // rewards[i][t]), over the episodes `ids` (repeats allowed: a bootstrap resample). NaN if every
 // episode's weight is 0 at t = 0. From the first step at which every weight is 0 on, nothing is

@@ -379,6 +379,41 @@ TEST(OpeTest, BadInputsAreOneLineErrorsNamingTheField) {
 
 // π never takes the first action any episode took: nothing to weight, and the result says so
 // instead of inventing a number.
+// The support shares by hand: data logs (a0, a1) = (0, 0) three times and (1, 1) once.
+TEST(OpeTest, ActionSupportSharesAndTheWarning) {
+  Dataset d = chain_dataset();
+  for (int k = 0; k < 3; ++k) append_chain(d, 0, 0);
+  append_chain(d, 1, 1);
+  // π always takes action 1: logged in 2 of 8 transitions.
+  const TablePolicy always1(chain_table(1.0, 1.0), 1);
+  ActionSupport s = action_support(d, always1, nullptr);
+  EXPECT_DOUBLE_EQ(s.logged_action_share, 0.25);
+  EXPECT_FALSE(s.behaviour_supported_share.has_value());
+  EXPECT_DOUBLE_EQ(s.support_share(), 0.25);
+  EXPECT_NE(s.warning.find("75%"), std::string::npos) << s.warning;
+  // A behaviour model that gives action 1 probability 0.25 at s = 0 and 0.01 at s = 1: π's action
+  // is supported (≥ 0.05) at s = 0 only, half the transitions.
+  const TablePolicy b(chain_table(0.25, 0.01), 1);
+  s = action_support(d, always1, &b);
+  EXPECT_DOUBLE_EQ(*s.behaviour_supported_share, 0.5);
+  EXPECT_DOUBLE_EQ(s.support_share(), 0.5);
+  EXPECT_NE(s.warning.find("behaviour model"), std::string::npos) << s.warning;
+  // A stochastic π's mass counts: 0.5 on action 0, supported everywhere by b.
+  const TablePolicy half(chain_table(0.5, 0.5), 1);
+  s = action_support(d, half, &b);
+  EXPECT_DOUBLE_EQ(s.logged_action_share, 0.5);
+  EXPECT_DOUBLE_EQ(*s.behaviour_supported_share, 0.5 + 0.5 * 0.5);
+  // The logged policy itself: no warning.
+  const TablePolicy always0(chain_table(0.0, 0.0), 1);
+  s = action_support(d, always0, &b);
+  EXPECT_DOUBLE_EQ(s.logged_action_share, 0.75);
+  EXPECT_DOUBLE_EQ(*s.behaviour_supported_share, 1.0);
+  EXPECT_TRUE(s.warning.empty()) << s.warning;  // the behaviour's share decides
+  EXPECT_TRUE(to_json(s)["warning"].is_null());
+  EXPECT_NE(error_of([&] { action_support(d, always0, &b, 1.5); }).find("threshold"),
+            std::string::npos);
+}
+
 TEST(OpeTest, WisWithNothingToWeightHasNoEstimate) {
   Dataset only_a0 = chain_dataset();
   append_chain(only_a0, 0, 0);

@@ -27,6 +27,7 @@
 #include "batchirl/exp/report.h"
 #include "batchirl/exp/transfer.h"
 #include "batchirl/methods/run_reward.h"
+#include "batchirl/rl/action_match.h"
 #include "batchirl/rl/expert_preset.h"
 #include "batchirl/rl/rollout.h"
 
@@ -580,10 +581,14 @@ json cell_ope(const ExperimentConfig& config, const fs::path& run_dir, const Cel
     o.seed = block_seed(cell.seed) + config.ope.seed;
     o.fqe.iterations = config.ope.iterations;
     try {
-      const json r = run_ope(o).at(est);
+      const json all = run_ope(o);
+      const json& r = all.at(est);
       json kept = {{"data", test_patients ? "test patients" : "held-out expert episodes"}};
       for (const char* key : {"estimate", "ci_low", "ci_high", "ess", "gamma", "episodes"})
         if (r.contains(key)) kept[key] = r.at(key);
+      // The batch's coverage of the policy's actions (eval/ope.h action_support).
+      for (const char* key : {"support_share", "logged_action_share", "behaviour_supported_share"})
+        kept[key] = all.at("support").at(key);
       // The truth where the grid knows it (simulator rollouts, the sepsis MDP's exact value).
       kept["truth"] = truth;
       kept["error"] = truth.is_number() && kept.value("estimate", json()).is_number()
@@ -595,6 +600,39 @@ json cell_ope(const ExperimentConfig& config, const fs::path& run_dir, const Cel
     }
   }
   return out;
+}
+
+// The true return of every policy π_i of an apprenticeship loop (result.json "history"), rolled
+// out after the run on the cell's evaluation start states, for the report only: the loop never
+// saw a simulator. Normalised against the expert and random returns of the cell's evaluation
+// (same starts). The uniform π0 (no policy file) is rolled out as RandomPolicy. Empty without a
+// history (methods without a loop).
+json iteration_returns(Env& sim, const fs::path& run_dir, const EvalResult& cell_eval,
+                       const Dataset& heldout, const EvalSettings& eval) {
+  const json result = json::parse(read_text_file(run_dir / "result.json"));
+  json rows = json::array();
+  if (!result.contains("history") || !result["history"].is_array()) return rows;
+  const int chosen = result.value("chosen", 0);
+  for (const json& h : result["history"]) {
+    const std::string file =
+        h.value("policy", json("")).is_string() ? h.value("policy", std::string()) : std::string();
+    const std::shared_ptr<const Policy> pi =
+        file.empty() ? std::make_shared<RandomPolicy>(sim.spec().obs_dim, sim.spec().num_actions)
+                     : load_policy_file(run_dir / file);
+    const ReturnStats ret = rollout_returns(sim, *pi, eval_rollout_settings(*pi, eval));
+    json row = {{"iteration", h.value("iteration", 0)},
+                {"policy", file.empty() ? std::string("uniform") : file},
+                {"chosen", h.value("iteration", 0) == chosen},
+                {"mean_return", ret.mean}};
+    row["normalized_return"] =
+        cell_eval.expert && cell_eval.expert->mean > cell_eval.random.mean
+            ? json(normalized_return(ret.mean, cell_eval.random.mean, cell_eval.expert->mean))
+            : json(nullptr);
+    const std::optional<double> top1 = top_k_match(*pi, heldout, 1);
+    row["test_top1"] = top1 ? json(*top1) : json(nullptr);
+    rows.push_back(row);
+  }
+  return rows;
 }
 
 json run_cell(const ExperimentConfig& config, const fs::path& out, const Cell& cell) {
@@ -716,6 +754,8 @@ json run_cell(const ExperimentConfig& config, const fs::path& out, const Cell& c
     }
 
     json e = to_json(r);
+    const json iterations = iteration_returns(*sim, tmp, r, heldout, eval);
+    if (!iterations.empty()) e["iterations"] = iterations;
     e.update(json{{"env", cell.env},
                   {"n", cell.n},
                   {"method", cell.method},

@@ -635,6 +635,22 @@ TEST(ExperimentCli, TransferAndVariantsEndToEnd) {
   EXPECT_EQ(loop["variant"], "loop");
   EXPECT_EQ(loop["irl"]["stop_reason"], "max_iterations");  // margin 0: the loop ran
   EXPECT_EQ(loop["irl"]["iterations"], 1);
+  // Every π_i rolled out after the fact on the cell's evaluation starts: π0 and π1, and the
+  // returned one's return is the cell's own (same starts, same rule).
+  ASSERT_TRUE(loop.contains("iterations")) << loop.dump();
+  ASSERT_EQ(loop["iterations"].size(), 2u) << loop["iterations"].dump();
+  int chosen_rows = 0;
+  for (const json& it : loop["iterations"]) {
+    EXPECT_TRUE(it.contains("normalized_return")) << it.dump();
+    EXPECT_TRUE(it.contains("test_top1")) << it.dump();
+    if (it["chosen"].get<bool>()) {
+      ++chosen_rows;
+      EXPECT_EQ(it["mean_return"].get<double>(), loop["mean_return"].get<double>()) << it.dump();
+      EXPECT_EQ(it["test_top1"], loop["test_top1"]) << it.dump();
+    }
+  }
+  EXPECT_EQ(chosen_rows, loop["irl"]["chosen"].get<int>() >= 0 ? 1 : 0);
+  EXPECT_EQ(loop["iterations"][0]["iteration"], 0);
   ASSERT_TRUE(loop.contains("transfer")) << loop.dump();
   for (const char* kind : {"learned", "random", "zero"}) {
     const json& t = loop["transfer"][kind];
@@ -645,7 +661,8 @@ TEST(ExperimentCli, TransferAndVariantsEndToEnd) {
     EXPECT_GT(t["mean_return"].get<double>(), 0.0) << kind;  // CartPole: ≥ 1 per episode
   }
   const json bc = json::parse(read_text_file(out / "CartPole-v0/1/bc@thesis/seed-2/eval.json"));
-  EXPECT_FALSE(bc.contains("transfer"));  // bc learns no reward
+  EXPECT_FALSE(bc.contains("transfer"));    // bc learns no reward
+  EXPECT_FALSE(bc.contains("iterations"));  // nor has a loop
   EXPECT_EQ(bc["variant"], "thesis");
   EXPECT_TRUE(fs::exists(out / "CartPole-v0/1/tril+dsfn@thesis/seed-2/eval.json"));
   EXPECT_TRUE(fs::exists(out / "CartPole-v0/1/bc@loop/seed-2/eval.json"));
@@ -704,9 +721,17 @@ TEST(ExperimentCli, OpeColumnBesideTheTruth) {
     EXPECT_DOUBLE_EQ(o["error"].get<double>(),
                      o["estimate"].get<double>() - tril["discounted_return"].get<double>());
     EXPECT_EQ(o["episodes"], 2);
+    // The batch's coverage: TRIL's π0 is its behaviour model, which supports TRIL's own actions.
+    EXPECT_DOUBLE_EQ(o["support_share"].get<double>(),
+                     o["behaviour_supported_share"].get<double>());
+    EXPECT_GT(o["support_share"].get<double>(), 0.99);
   }
   const json random = json::parse(read_text_file(out / "CartPole-v0/1/random/seed-1/eval.json"));
   EXPECT_TRUE(random["ope"]["fqe"].contains("estimate"));
+  // No π0: the logged-action share alone (the uniform policy, acting as it samples, puts 1/2 on
+  // each action, so exactly 0.5 on the logged one).
+  EXPECT_TRUE(random["ope"]["fqe"]["behaviour_supported_share"].is_null());
+  EXPECT_DOUBLE_EQ(random["ope"]["fqe"]["support_share"].get<double>(), 0.5);
   EXPECT_FALSE(random["ope"]["wis"].contains("estimate"));  // no π0: WIS has no behaviour
   EXPECT_TRUE(random["ope"]["wis"]["error"].is_string());
   const std::string csv = read_text_file(out / "summary.csv");

@@ -249,6 +249,30 @@ json run_ope(const OpeRunOptions& o) {
   j["transitions"] = d.num_transitions();
   j["seen_by_run"] = seen_by_run;
   j["seed"] = o.seed;
+  // How much of these episodes shows the policy's actions (eval/ope.h action_support): with the
+  // behaviour model WIS uses, else the run's π0 where it has one, else the logged actions only.
+  {
+    std::optional<Behaviour> b = behaviour;
+    if (!b) {
+      try {
+        b = load_behaviour("pi0", o.run_dir, config);
+      } catch (const Error&) {
+        // No π0 in this run (random): the logged-action share alone.
+      }
+    }
+    ActionSupport support;
+    double supported = 0.0;
+    support.logged_action_share = 0.0;
+    for (std::size_t k = 0; k < parts.size(); ++k) {
+      const ActionSupport part = action_support(d, *parts[k], b ? b->policy.get() : nullptr);
+      support.logged_action_share += weights[k] * part.logged_action_share;
+      if (part.behaviour_supported_share) supported += weights[k] * *part.behaviour_supported_share;
+    }
+    if (b) support.behaviour_supported_share = supported;
+    support.warning = support_warning(support);
+    j["support"] = to_json(support);
+    if (b) j["support"]["behaviour"] = b->record;
+  }
   if (fqe_wanted) {
     FqeSettings s = o.fqe;
     s.gamma = gamma;
