@@ -78,8 +78,10 @@ def run_one(batchirl, grid, cell, env, n, method, seed, iterations):
         estimators = "both" if os.path.exists(os.path.join(cell, "tril.h5")) else "fqe"
         extra = ["--episodes", "test"]
     else:
+        # WIS too where the run has a π0 (its behaviour model of the expert): the held-out
+        # episodes' actions are the expert's greedy ones.
         data = os.path.join(grid, "demos", env, f"seed-{seed}-heldout.h5")
-        estimators = "fqe"
+        estimators = "both" if os.path.exists(os.path.join(cell, "tril.h5")) else "fqe"
         extra = ["--episodes", "all", "--reward", "recorded"]
     cmd = [batchirl, "ope", "--data", data, "--run", cell, "--method", estimators, "--json",
            "--seed", str(seed)] + extra
@@ -105,6 +107,8 @@ def run_one(batchirl, grid, cell, env, n, method, seed, iterations):
                      "estimate": r["estimate"], "ci_low": r.get("ci_low"),
                      "ci_high": r.get("ci_high"), "truth": truth, "truth_kind": truth_kind,
                      "gamma": out["gamma"], "episodes": out["episode_count"],
+                     "support_share": out.get("support", {}).get("support_share"),
+                     "logged_action_share": out.get("support", {}).get("logged_action_share"),
                      "seconds": out["seconds"]})
     return rows, None
 
@@ -170,6 +174,29 @@ def summarise(rows, errors, out):
             kinds = ", ".join(sorted({r["truth_kind"] for r in sel}))
             lines.append(f"| {env} | {est.upper()} | {kinds} | {len(sel)} | {spearman(x, y):.3f} | "
                          f"{mae:.3f} | {med:.3f} | {bias:+.3f} | {covered}/{len(cov)} |")
+    # Does `ope`'s support warning (support share < 0.8) mark the estimates not to trust?
+    split = ["", "By the batch's support of the policy's actions (`ope` warns below 0.8):", "",
+             "| env | estimator | support | cells | median abs. error | MAE | Spearman ρ |",
+             "|---|---|---|---|---|---|---|"]
+    any_support = False
+    for env in sorted({r["env"] for r in rows}):
+        for est in ("fqe", "wis"):
+            for label, keep in (("≥ 0.8", lambda v: v >= 0.8), ("< 0.8 (warned)", lambda v: v < 0.8)):
+                sel = [r for r in rows if r["env"] == env and r["estimator"] == est
+                       and r.get("support_share") not in (None, "")
+                       and keep(float(r["support_share"]))]
+                if not sel:
+                    continue
+                any_support = True
+                errs = sorted(abs(r["estimate"] - r["truth"]) for r in sel)
+                mid = len(errs) // 2
+                med = errs[mid] if len(errs) % 2 else (errs[mid - 1] + errs[mid]) / 2
+                x = [r["truth"] for r in sel]
+                y = [r["estimate"] for r in sel]
+                split.append(f"| {env} | {est.upper()} | {label} | {len(sel)} | {med:.3f} | "
+                             f"{sum(errs) / len(errs):.3f} | {spearman(x, y):.3f} |")
+    if any_support:
+        lines += split
     summary = "\n".join(lines) + "\n"
     if errors:
         summary += "\nCells OPE refused (one line each):\n\n" + "\n".join(f"- {e}" for e in errors) + "\n"

@@ -12,7 +12,17 @@
 
 // Counts malloc calls while enabled, to prove a warm train step allocates nothing. glibc lets a
 // program replace malloc; __libc_malloc is the allocator it replaces, so free() stays consistent.
-#if defined(__GLIBC__)
+// Not under AddressSanitizer, whose runtime owns malloc (a second definition crashes it before
+// main): the sanitizer build (scripts/test-sanitized) skips the allocation test.
+#if defined(__SANITIZE_ADDRESS__)
+#define BATCHIRL_UNDER_ASAN 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define BATCHIRL_UNDER_ASAN 1
+#endif
+#endif
+#if defined(__GLIBC__) && !defined(BATCHIRL_UNDER_ASAN)
+#define BATCHIRL_COUNT_MALLOCS 1
 extern "C" void* __libc_malloc(std::size_t size);
 namespace {
 std::atomic<bool> g_count_mallocs{false};
@@ -247,7 +257,7 @@ TEST(NnNetworkTest, FloatTrainingFitsASmoothFunction) {
   EXPECT_LT(last, 2e-3);
 }
 
-#if defined(__GLIBC__)
+#if defined(BATCHIRL_COUNT_MALLOCS)
 TEST(NnNetworkTest, WarmTrainStepsDoNotAllocate) {
   // A DQN step (forward, Huber, backward, clip, Adam, Polyak) and a TRIL step (two heads, concat).
   Architecture q_arch;
