@@ -57,9 +57,9 @@ enum class StopRule { kThesis, kNoise, kNone };
 //   kAuto (default): kUniformModel where most of the train split's expert episodes end
 //             terminated (the goal tasks: MountainCar, Acrobot) and the method has a transition
 //             model, kUniform otherwise (time-limit episodes: CartPole; lstd-mu). Measured in
-//             results/loop-ablation/: on seeds 0–1 and a fresh seed 2 the contrast this rule
-//             picks gave the better reward transfer in every env × size group, and imitation is
-//             the same either way.
+//             results/loop-ablation/before-auto/: on seeds 0–1 and a fresh seed 2 the contrast
+//             this rule picks gave the better reward transfer in every env × size group, and
+//             imitation is the same either way.
 enum class Contrast { kNone, kUniform, kUniformModel, kAuto };
 
 struct BatchAlSettings {
