@@ -47,6 +47,10 @@ def main():
     if len(sys.argv) != 2:
         sys.exit(__doc__)
     grid = sys.argv[1]
+    for f in ("summary.csv", "iterations.csv"):
+        if not os.path.isfile(os.path.join(grid, f)):
+            sys.exit(f"loop-ablation-tables: {os.path.join(grid, f)}: missing (run `batchirl report "
+                     f"{grid}` and scripts/loop-iterations.py {grid} first)")
     summary = list(csv.DictReader(open(os.path.join(grid, "summary.csv"), encoding="utf-8")))
     summary.sort(key=lambda r: key(r["env"], r["n"], r["variant"]))
     print("| env | n | variant | cells | returned policy (normalised) | transfer: learned | "
