@@ -50,7 +50,11 @@ EvalResult evaluate(Env& env, const Policy& policy, const Policy* expert, const 
             "evaluate: gamma must be in [0, 1], got {}", *settings.gamma);
   }
   require_fits(policy, "policy", spec);
-  if (expert) require_fits(*expert, "expert", spec);
+  if (expert) {
+    EnvSpec expert_spec = spec;
+    if (settings.expert_acts_on_state) expert_spec.obs_dim = spec.state_dim;
+    require_fits(*expert, "expert", expert_spec);
+  }
   // Before any rollout, so a wrong file fails at once rather than after minutes of simulation.
   if (heldout) {
     require(heldout->obs_dim() == spec.obs_dim && heldout->num_actions == spec.num_actions,
@@ -64,7 +68,9 @@ EvalResult evaluate(Env& env, const Policy& policy, const Policy* expert, const 
   const RandomPolicy random(spec.obs_dim, spec.num_actions);
   result.random = rollout_returns(env, random, eval_rollout_settings(random, settings));
   if (expert) {
-    result.expert = rollout_returns(env, *expert, eval_rollout_settings(*expert, settings));
+    RolloutSettings rs = eval_rollout_settings(*expert, settings);
+    rs.act_on_state = settings.expert_acts_on_state;
+    result.expert = rollout_returns(env, *expert, rs);
     if (result.expert->mean > result.random.mean) {
       result.normalized_return =
           normalized_return(result.policy.mean, result.random.mean, result.expert->mean);

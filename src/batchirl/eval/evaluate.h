@@ -37,6 +37,9 @@ struct EvalSettings {
   // When set, every rollout's discounted return Σ_t γ^t r_t (true reward, t from 0) is recorded
   // for the policy, the expert and random, and the value error follows.
   std::optional<double> gamma;
+  // The expert acts on env.state() (RolloutSettings::act_on_state): the navigation task's
+  // hand-crafted expert, which observation noise must not reach (il/hypercube.h).
+  bool expert_acts_on_state = false;
 };
 
 struct TopKMatch {

@@ -17,6 +17,7 @@
 #include "batchirl/core/toml_json.h"
 #include "batchirl/data/io.h"
 #include "batchirl/env/env.h"
+#include "batchirl/env/hypercube_nav.h"
 #include "batchirl/eval/collect.h"
 #include "batchirl/eval/evaluate.h"
 #include "batchirl/eval/sepsis.h"
@@ -26,6 +27,7 @@
 #include "batchirl/exp/process_pool.h"
 #include "batchirl/exp/report.h"
 #include "batchirl/exp/transfer.h"
+#include "batchirl/il/hypercube.h"
 #include "batchirl/methods/run_reward.h"
 #include "batchirl/rl/action_match.h"
 #include "batchirl/rl/expert_preset.h"
@@ -172,10 +174,13 @@ void record_experiment(const ExperimentConfig& c, const fs::path& out) {
     json experts = old_shared.value("experts", json::object());
     const json now_experts = now_shared.value("experts", json::object());
     for (const auto& [env, expert] : now_experts.items()) {
-      require(!experts.contains(env) || experts[env] == expert,
+      // Read without operator[], which would insert a null for an env new to the directory
+      // (the message's arguments are evaluated whether or not the check fails).
+      const json recorded = experts.value(env, json());
+      require(recorded.is_null() || recorded == expert,
               "{}: {}'s demonstrations were recorded from expert {}, but {} names {}; use another "
               "--out",
-              path.string(), env, experts[env].dump(), c.source, expert.dump());
+              path.string(), env, recorded.dump(), c.source, expert.dump());
       experts[env] = expert;
     }
     old_shared.erase("experts");
@@ -210,6 +215,7 @@ void record_experiment(const ExperimentConfig& c, const fs::path& out) {
 std::string ExperimentConfig::expert_path(const std::string& env) const {
   auto it = experts.find(env);
   if (it != experts.end()) return it->second;
+  if (il::is_hypercube_env(env)) return kHandCraftedExpert;
   if (env == "Sepsis-Sim-v2") return kClinicianExpert;
   return (fs::path(experts_dir) / env / "model.h5").string();
 }
@@ -264,6 +270,8 @@ json ExperimentConfig::shared_settings() const {
                  {"experts", experts_json}};
   if (!transfer.rewards.empty()) shared["transfer"] = settings_to_json(transfer);
   if (!ope.estimators.empty()) shared["ope"] = settings_to_json(ope);
+  // Only when written, so directories made before [gmmil] existed stay reusable.
+  if (!gmmil.empty()) shared["gmmil"] = gmmil;
   if (!data.empty()) {
     shared["data"] = data;
     shared.erase("experts");
@@ -284,7 +292,7 @@ ExperimentConfig experiment_from_json(const json& j, const std::string& source) 
   require(j.is_object(), "{}: must be a TOML table", source);
   check_keys(j,
              {"envs", "sizes", "methods", "seeds", "experts_dir", "experts", "demos", "eval",
-              "transfer", "ope", "irl", "variants", "out"},
+              "transfer", "ope", "irl", "variants", "gmmil", "out"},
              source);
 
   c.envs = string_list(j, "envs", source);
@@ -299,6 +307,7 @@ ExperimentConfig experiment_from_json(const json& j, const std::string& source) 
   }
   c.methods = string_list(j, "methods", source);
   for (std::size_t i = 0; i < c.methods.size(); ++i) {
+    if (c.methods[i] == kGmmilMethod) continue;  // not a batch method (see kGmmilMethod)
     try {
       find_method(c.methods[i]);
     } catch (const Error& e) {
@@ -390,7 +399,34 @@ ExperimentConfig experiment_from_json(const json& j, const std::string& source) 
       c.variants[name] = override_table;
     }
   }
+  const bool lists_gmmil =
+      std::find(c.methods.begin(), c.methods.end(), kGmmilMethod) != c.methods.end();
+  if (j.contains("gmmil")) {
+    const std::string where = source + ": gmmil";
+    require(j.at("gmmil").is_object(), "{}: must be a table", where);
+    require(!j.at("gmmil").contains("seed"),
+            "{}.seed: set per cell by the grid (use seeds = [...])", where);
+    require(lists_gmmil, "{}: no cell runs gmmil (methods does not list it)", where);
+    c.gmmil = j.at("gmmil");
+    validate(settings_from_json<il::GmmilSettings>(c.gmmil, where));
+  }
+  if (lists_gmmil) {
+    require(c.variants.empty(),
+            "{}: variants are [irl] overrides and gmmil takes no [irl]: run gmmil in a grid "
+            "without [variants]",
+            source);
+  }
   for (const std::string& env : c.envs) {
+    if (c.expert_path(env) == kHandCraftedExpert) {
+      require(il::is_hypercube_env(env),
+              "{}: experts.\"{}\": the hand-crafted expert is the HypercubeNav envs'", source, env);
+    }
+    if (lists_gmmil) {
+      require(c.expert_path(env) != kClinicianExpert,
+              "{}: gmmil learns in a simulator; {}'s clinician cohort has no expert model to "
+              "compare with in it",
+              source, env);
+    }
     if (c.expert_path(env) != kClinicianExpert) continue;
     require(env == "Sepsis-Sim-v2", "{}: experts.\"{}\": the clinician is Sepsis-Sim-v2's", source,
             env);
@@ -408,6 +444,10 @@ void use_dataset(ExperimentConfig& config, const fs::path& file) {
   require(config.transfer.rewards.empty(),
           "{}: [transfer] needs a simulator; a grid with --data {} cannot run it", config.source,
           file.string());
+  require(
+      std::find(config.methods.begin(), config.methods.end(), kGmmilMethod) == config.methods.end(),
+      "{}: gmmil learns in a simulator; a grid with --data {} cannot run it", config.source,
+      file.string());
   check_test_fraction(config, fmt::format("{} with --data {}", config.source, file.string()));
 }
 
@@ -420,11 +460,15 @@ bool uses_clinician(const ExperimentConfig& config, const std::string& env) {
   return config.data.empty() && config.expert_path(env) == kClinicianExpert;
 }
 
+bool uses_hand_crafted_expert(const ExperimentConfig& config, const std::string& env) {
+  return config.data.empty() && config.expert_path(env) == kHandCraftedExpert;
+}
+
 void check_experts_exist(const ExperimentConfig& config) {
   if (!config.data.empty()) return;  // no simulator, no expert
   for (const std::string& env : config.envs) {
     const std::string path = config.expert_path(env);
-    if (uses_clinician(config, env)) continue;
+    if (uses_clinician(config, env) || uses_hand_crafted_expert(config, env)) continue;
     require(fs::exists(path),
             "{}: expert model {} for {} not found (run from the repository root, or set "
             "experts_dir or [experts])",
@@ -470,6 +514,14 @@ IrlConfig cell_irl_config(const ExperimentConfig& config, const Cell& cell) {
   c.seed = cell.seed;
   c.quiet = true;  // each run's log is in its directory; the grid prints one progress line
   return c;
+}
+
+il::GmmilSettings cell_gmmil_settings(const ExperimentConfig& config, const Cell& cell) {
+  il::GmmilSettings s =
+      settings_from_json<il::GmmilSettings>(config.gmmil, config.source + ": gmmil");
+  s.seed = cell.seed;
+  s.quiet = true;  // each run's log is in its directory; the grid prints one progress line
+  return s;
 }
 
 fs::path demos_path(const fs::path& out, const std::string& env, uint64_t seed) {
@@ -519,6 +571,17 @@ void prepare_demos(const ExperimentConfig& config, const fs::path& out, const st
     write_meta(demos);
     return;
   }
+  if (uses_hand_crafted_expert(config, env)) {
+    // As `batchirl demos --policy expert`: the expert acts on the true state; episode k starts
+    // from reset(start seed + k), as every recording does.
+    const Dataset demos = il::hypercube_expert_demos(env, needed, rs.seed);
+    const Dataset heldout = il::hypercube_expert_demos(env, config.demos.heldout_episodes,
+                                                       rule["heldout_start_seed"].get<uint64_t>());
+    save_dataset(demos_path(out, env, seed), demos);
+    save_dataset(heldout_path(out, env, seed), heldout);
+    write_meta(demos);
+    return;
+  }
   auto expert = load_policy_file(config.expert_path(env));
   Dataset demos = collect_episodes(*sim, *expert, rs);
   rs.episodes = config.demos.heldout_episodes;
@@ -549,6 +612,20 @@ CellStatus cell_status(const ExperimentConfig& config, const fs::path& out, cons
   const fs::path dir = out / cell.relative_dir();
   if (!fs::exists(dir / "eval.json")) return {};
   json recorded;
+  if (cell.method == kGmmilMethod) {
+    json now;
+    try {
+      recorded = settings_to_json(il::load_gmmil_config(dir / "config.toml"));
+      now =
+          settings_to_json(il::gmmil_settings_as_run(cell_gmmil_settings(config, cell), cell.env));
+    } catch (const Error& e) {
+      return {CellState::kStale, e.what()};
+    }
+    // As text: a NaN setting (TRPO's target_return, "none") never equals itself as a number.
+    if (recorded.dump() == now.dump()) return {CellState::kDone, ""};
+    const json patch = json::diff(json::parse(recorded.dump()), json::parse(now.dump()));
+    return {CellState::kStale, patch.empty() ? std::string("?") : patch[0].value("path", "?")};
+  }
   try {
     IrlConfig before = load_irl_config(dir / "config.toml");
     before.quiet = true;  // as the grid runs every cell
@@ -602,6 +679,25 @@ json cell_ope(const ExperimentConfig& config, const fs::path& run_dir, const Cel
   return out;
 }
 
+// Table 5.4.1's metric from the cell's own evaluation rollouts: an episode lasts until the goal
+// or the time limit, so its length is its time to goal (the limit where never reached, as
+// il/hypercube.h counts it), and the expert's are on the same start states.
+json time_to_goal_json(const EvalResult& r) {
+  auto mean_length = [](const ReturnStats& st) {
+    double sum = 0;
+    for (int l : st.lengths) sum += l;
+    return sum / static_cast<double>(st.lengths.size());
+  };
+  int reached = 0;
+  for (int l : r.policy.lengths) reached += l < HypercubeNav::kMaxEpisodeSteps ? 1 : 0;
+  const double policy_steps = mean_length(r.policy), expert_steps = mean_length(*r.expert);
+  return {{"mean_steps", policy_steps},
+          {"expert_mean_steps", expert_steps},
+          {"random_mean_steps", mean_length(r.random)},
+          {"normalized", normalized_time_to_goal(policy_steps, expert_steps)},
+          {"reached_fraction", reached / static_cast<double>(r.policy.lengths.size())}};
+}
+
 // The true return of every policy π_i of an apprenticeship loop (result.json "history"), rolled
 // out after the run on the cell's evaluation start states, for the report only: the loop never
 // saw a simulator. Normalised against the expert and random returns of the cell's evaluation
@@ -651,14 +747,30 @@ json run_cell(const ExperimentConfig& config, const fs::path& out, const Cell& c
     require(all.num_episodes() >= cell.n, "{}: {} episodes, the cell needs {}", demo_file.string(),
             all.num_episodes(), cell.n);
     const Dataset data = all.first_n_episodes(cell.n);
-    const IrlRunSummary s = run_irl(data, demo_file.string(), irl, tmp);
+    const bool gmmil = cell.method == kGmmilMethod;
+    IrlRunSummary s;
+    json irl_summary;
+    if (gmmil) {
+      // Learns in the simulator (no split, no loop): every demonstration episode is expert data.
+      const il::GmmilRunSummary g =
+          il::run_gmmil(cell.env, data, demo_file.string(), cell_gmmil_settings(config, cell), tmp);
+      irl_summary = {{"stop_reason", "n/a"},
+                     {"iterations", 0},
+                     {"chosen", 0},
+                     {"validation_top1", nullptr},
+                     {"validation_top3", nullptr},
+                     {"gmmil_iterations", g.iterations},
+                     {"final_mmd2", g.final_mmd2}};
+    } else {
+      s = run_irl(data, demo_file.string(), irl, tmp);
+      const json top3 = s.validation_top3 ? json(*s.validation_top3) : json(nullptr);
+      irl_summary = {{"stop_reason", s.stop_reason},
+                     {"iterations", s.iterations},
+                     {"chosen", s.chosen},
+                     {"validation_top1", s.validation_top1},
+                     {"validation_top3", top3}};
+    }
     const double train_seconds = seconds_since(t0);
-    const json top3 = s.validation_top3 ? json(*s.validation_top3) : json(nullptr);
-    const json irl_summary = {{"stop_reason", s.stop_reason},
-                              {"iterations", s.iterations},
-                              {"chosen", s.chosen},
-                              {"validation_top1", s.validation_top1},
-                              {"validation_top3", top3}};
 
     if (from_file || uses_clinician(config, cell.env)) {
       // Patient cells: action match on the test patients the run held out; no rollouts.
@@ -726,7 +838,11 @@ json run_cell(const ExperimentConfig& config, const fs::path& out, const Cell& c
     eval.seed = block_seed(cell.seed) + config.eval.seed;
     eval.gamma = cell_irl_config(config, cell).dqn.gamma;  // value error (Def. 2) at the run's γ
     const Dataset heldout = load_dataset(heldout_path(out, cell.env, cell.seed));
-    auto expert = load_policy_file(config.expert_path(cell.env));
+    const bool hand_crafted = uses_hand_crafted_expert(config, cell.env);
+    eval.expert_acts_on_state = hand_crafted;
+    const std::shared_ptr<const Policy> expert =
+        hand_crafted ? il::hypercube_expert_policy(cell.env)
+                     : load_policy_file(config.expert_path(cell.env));
     const EvalResult r = evaluate(*sim, *policy, expert.get(), &heldout, eval);
 
     // Reward transfer: what the learned reward (and its controls) teach an online learner.
@@ -754,8 +870,11 @@ json run_cell(const ExperimentConfig& config, const fs::path& out, const Cell& c
     }
 
     json e = to_json(r);
-    const json iterations = iteration_returns(*sim, tmp, r, heldout, eval);
-    if (!iterations.empty()) e["iterations"] = iterations;
+    if (!gmmil) {
+      const json iterations = iteration_returns(*sim, tmp, r, heldout, eval);
+      if (!iterations.empty()) e["iterations"] = iterations;
+    }
+    if (il::is_hypercube_env(cell.env)) e["time_to_goal"] = time_to_goal_json(r);
     e.update(json{{"env", cell.env},
                   {"n", cell.n},
                   {"method", cell.method},

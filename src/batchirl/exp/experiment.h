@@ -14,6 +14,7 @@
 #include "batchirl/core/settings.h"
 #include "batchirl/exp/cluster.h"
 #include "batchirl/exp/irl_pipeline.h"
+#include "batchirl/il/gmmil.h"
 
 namespace batchirl {
 
@@ -92,6 +93,9 @@ struct ExperimentConfig {
   // [variants.<name>] tables: [irl]-style overrides merged over [irl] (JSON merge patch), one more
   // grid axis. Empty: no variant axis (cells as before). Ordered by name.
   std::map<std::string, nlohmann::json> variants;
+  // The [gmmil] table (il/gmmil.h GmmilSettings, seed excepted: set per cell) of the cells whose
+  // method is gmmil (kGmmilMethod), as written; empty = the defaults.
+  nlohmann::json gmmil = nlohmann::json::object();
   std::string out;     // default output directory ("" = runs/<file stem>)
   std::string source;  // file name, for messages
   // A prepared dataset instead of a simulator (`batchirl experiment --data FILE`, use_dataset):
@@ -115,6 +119,21 @@ struct ExperimentConfig {
 // (run_cell).
 inline constexpr const char* kClinicianExpert = "clinician";
 bool uses_clinician(const ExperimentConfig& config, const std::string& env);
+
+// The expert name of the navigation task's hand-crafted expert (il/hypercube.h), not a model
+// file, and the default of every HypercubeNav-* env: it alternates right and up and acts on the
+// true state, so the grid's evaluation rolls it out on the state (observation noise never
+// reaches it; EvalSettings::expert_acts_on_state). Its demonstrations record observations.
+inline constexpr const char* kHandCraftedExpert = "hand-crafted";
+bool uses_hand_crafted_expert(const ExperimentConfig& config, const std::string& env);
+
+// The one method a grid may list that is not a batch method: GMMIL (thesis ch. 5) learns in the
+// simulator, so it is not in the method registry (methods/method.h, whose methods never see an
+// environment). Its cells run il::run_gmmil on the cell's demonstrations with the [gmmil] table
+// and the cell's seed, then are evaluated like every other cell (greedy, on the same starts).
+// It takes no [irl] and no variants (a grid listing it has no [variants]), learns no reward
+// ([transfer] skips it), and needs a simulator (no --data grids, no clinician cohorts).
+inline constexpr const char* kGmmilMethod = "gmmil";
 
 // Parses and checks everything up front (unknown keys, unknown env or method, empty or repeated
 // lists, non-positive sizes, overlapping seed ranges, a bad [irl], [transfer] or variant table, a
@@ -150,6 +169,8 @@ struct Cell {
 std::vector<Cell> expand_grid(const ExperimentConfig& config);
 // The IRL settings of one cell: [irl], merged with the cell's variant, with its method and seed.
 IrlConfig cell_irl_config(const ExperimentConfig& config, const Cell& cell);
+// The GMMIL settings of one cell: [gmmil] with the cell's seed, quiet.
+il::GmmilSettings cell_gmmil_settings(const ExperimentConfig& config, const Cell& cell);
 
 // Cached expert episodes of one (env, seed): demonstrations (the largest size; a cell of size n
 // uses the first n) and held-out episodes, under <out>/demos/<env>/.

@@ -266,6 +266,21 @@ TEST(ExperimentGrid, RecordAcceptsFewerEnvsButKeepsEachEnvsExpert) {
   fs::remove_all(out);
 }
 
+// A grid over an env the directory has not seen joins it (an ablation run one env at a time).
+TEST(ExperimentGrid, RecordAcceptsAnEnvNewToTheDirectory) {
+  const fs::path out = fresh_dir("record_new_env");
+  json first = base_grid();
+  first["envs"] = {"CartPole-v0"};
+  record_experiment(experiment_from_json(first, "first.toml"), out);
+  json second = base_grid();
+  second["envs"] = {"Acrobot-v1"};
+  EXPECT_NO_THROW(record_experiment(experiment_from_json(second, "second.toml"), out));
+  const json record = json::parse(read_text_file(out / "experiment.json"));
+  EXPECT_EQ(record["envs"], json({"CartPole-v0", "Acrobot-v1"}));
+  EXPECT_EQ(record["shared"]["experts"]["Acrobot-v1"], "models/experts/Acrobot-v1/model.h5");
+  fs::remove_all(out);
+}
+
 TEST(ExperimentGrid, MissingExpertIsAnError) {
   json j = base_grid();
   j["experts_dir"] = "/nonexistent/experts";

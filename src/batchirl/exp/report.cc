@@ -41,6 +41,7 @@ struct CellValues {
   std::map<std::string, std::vector<double>> ope, ope_abs_error;
   std::vector<double> test_patients;
   std::map<std::string, std::vector<double>> sepsis;
+  std::vector<double> time_to_goal, reached_goal;
 };
 
 // Patient cells: test_patients, and on Sepsis-Sim-v2 "sepsis" {key: number or null}.
@@ -300,6 +301,11 @@ std::vector<ReportRow> aggregate_runs(const fs::path& dir) {
     // Value error (Definition 2) at the run's γ; cells written before it existed have none.
     if (e.contains("value_error")) add_value(e, "value_error", g.value_error, path);
     add_patient_values(e, g, path);
+    if (e.contains("time_to_goal")) {
+      require(e["time_to_goal"].is_object(), "{}: time_to_goal: must be an object", path.string());
+      add_value(e["time_to_goal"], "normalized", g.time_to_goal, path);
+      add_value(e["time_to_goal"], "reached_fraction", g.reached_goal, path);
+    }
   }
 
   std::vector<ReportRow> rows;
@@ -323,6 +329,8 @@ std::vector<ReportRow> aggregate_runs(const fs::path& dir) {
     for (const auto& [est, values] : g.ope_abs_error) r.ope_abs_error[est] = mean_se(values);
     r.test_patients = mean_se(g.test_patients);
     for (const auto& [key, values] : g.sepsis) r.sepsis[key] = mean_se(values);
+    r.time_to_goal = mean_se(g.time_to_goal);
+    r.reached_goal = mean_se(g.reached_goal);
     rows.push_back(r);
   }
   // Methods and variants missing from experiment.json go after the listed ones, sorted.
@@ -391,6 +399,10 @@ std::string summary_csv(const std::vector<ReportRow>& rows) {
       csv += fmt::format(",sepsis_{}_mean,sepsis_{}_se", k, k);
     }
   }
+  // Time to goal only where there are navigation cells, likewise.
+  const bool navigation = std::any_of(rows.begin(), rows.end(),
+                                      [](const ReportRow& r) { return r.time_to_goal.count > 0; });
+  if (navigation) csv += ",time_to_goal_mean,time_to_goal_se";
   csv += "\n";
   for (const ReportRow& r : rows) {
     csv += fmt::format("{},{},{},{},{},{},{},{}", csv_field(r.env), r.n, csv_field(r.method),
@@ -421,6 +433,7 @@ std::string summary_csv(const std::vector<ReportRow>& rows) {
         csv += it == r.sepsis.end() ? std::string(",") : mean_se_fields(it->second);
       }
     }
+    if (navigation) csv += "," + mean_se_fields(r.time_to_goal);
     csv += "\n";
   }
   return csv;
@@ -477,6 +490,12 @@ std::string summary_markdown(const std::vector<ReportRow>& rows, const std::stri
       rule += "---|";
     }
   }
+  const bool navigation = std::any_of(rows.begin(), rows.end(),
+                                      [](const ReportRow& r) { return r.time_to_goal.count > 0; });
+  if (navigation) {
+    md += " time to goal |";
+    rule += "---|";
+  }
   md += "\n" + rule + "\n";
   for (const ReportRow& r : rows) {
     md += fmt::format("| {} | {} | {} |", text(r.env), r.n, text(r.method));
@@ -504,7 +523,46 @@ std::string summary_markdown(const std::vector<ReportRow>& rows, const std::stri
         md += " |";
       }
     }
+    if (navigation) md += " " + cell(r.time_to_goal) + " |";
     md += "\n";
+  }
+  return md;
+}
+
+std::string table_5_4_1_markdown(const std::vector<ReportRow>& rows) {
+  // Thesis Table 5.4.1 (mean ± one standard error over 5 trials), by env id.
+  const std::map<std::string, std::pair<std::string, std::string>> thesis{
+      {"HypercubeNav-d5-v0", {"1.11 ± 0.03", "1.29 ± 0.13"}},
+      {"HypercubeNav-d50-v0", {"1.17 ± 0.05", "1.34 ± 0.17"}},
+      {"HypercubeNav-d500-v0", {"1.36 ± 0.04", "1.55 ± 0.22"}},
+      {"HypercubeNav-d50-Noise0.01-v0", {"1.15 ± 0.05", "1.32 ± 0.17"}},
+      {"HypercubeNav-d50-Noise1-v0", {"2.93 ± 0.16", "3.95 ± 1.30"}},
+      {"HypercubeNav-d5-Nuisance-v0", {"1.27 ± 0.05", "1.42 ± 0.16"}}};
+  std::vector<const ReportRow*> nav;
+  for (const ReportRow& r : rows) {
+    if (r.time_to_goal.count > 0) nav.push_back(&r);
+  }
+  if (nav.empty()) return "";
+  std::string md = "# Table 5.4.1: normalised time to goal on the navigation task\n\n";
+  md +=
+      "Mean steps to the goal (the time limit, 100, where never reached) over the expert's on the "
+      "same start states, mean ± one standard error over the trials; 1 = the expert's time. Each "
+      "policy acts greedily, the hand-crafted expert on the true state. Thesis: its Table 5.4.1 "
+      "(GMMIL / BC), whose geometry, demonstration count and step size it does not give "
+      "(env/hypercube_nav.h says what batchirl chose).\n\n";
+  md +=
+      "| env | n | method | trials | time to goal | reached | thesis "
+      "|\n|---|---|---|---|---|---|---|\n";
+  for (const ReportRow* r : nav) {
+    auto it = thesis.find(r->env);
+    std::string quoted = "—";
+    if (it != thesis.end()) {
+      if (r->method == "gmmil") quoted = it->second.first;
+      if (r->method == "bc") quoted = it->second.second;
+    }
+    md += fmt::format("| {} | {} | {} | {} | {:.3f} ± {:.3f} | {:.0f} % | {} |\n", r->env, r->n,
+                      r->series(), r->time_to_goal.count, r->time_to_goal.mean, r->time_to_goal.se,
+                      100 * r->reached_goal.mean, quoted);
   }
   return md;
 }
@@ -692,6 +750,8 @@ ReportResult write_report(const fs::path& dir) {
   write_text_atomically(result.md, summary_markdown(result.rows, "Grid summary"));
   const std::string table = table_4_5_2_markdown(result.rows);
   if (!table.empty()) write_text_atomically(dir / "table.md", table);
+  const std::string nav_table = table_5_4_1_markdown(result.rows);
+  if (!nav_table.empty()) write_text_atomically(dir / "table-5-4-1.md", nav_table);
 
   if (std::none_of(result.rows.begin(), result.rows.end(),
                    [](const ReportRow& r) { return r.normalized.count > 0; })) {

@@ -48,6 +48,10 @@ struct ReportRow {
   // key (sepsis_value_keys()); empty for other cells.
   MeanSe test_patients;
   std::map<std::string, MeanSe> sepsis;
+  // HypercubeNav cells (Table 5.4.1): eval.json time_to_goal.normalized, the policy's mean steps
+  // to the goal over the expert's on the same starts; empty for other cells.
+  MeanSe time_to_goal;
+  MeanSe reached_goal;  // time_to_goal.reached_fraction: the share of episodes that reach it
 
   // "method" or "method@variant": the figure's line and the tables' label.
   std::string series() const { return variant.empty() ? method : method + "@" + variant; }
@@ -90,6 +94,9 @@ std::string summary_markdown(const std::vector<ReportRow>& rows, const std::stri
 // the clinician's and the optimal policy's values and the thesis's MIMIC numbers beside. "" when
 // no row has patient cells.
 std::string table_4_5_2_markdown(const std::vector<ReportRow>& rows);
+// Thesis Table 5.4.1 from the HypercubeNav rows: normalised time to goal per env and method,
+// beside the thesis's numbers; "" when there are none.
+std::string table_5_4_1_markdown(const std::vector<ReportRow>& rows);
 
 // gnuplot's single-quoted string for s (a quote is doubled).
 std::string gnuplot_quote(const std::string& s);

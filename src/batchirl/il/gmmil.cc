@@ -40,6 +40,18 @@ bool episodes_end_on_success(const std::string& env_id) {
          is_hypercube_env(env_id);
 }
 
+GmmilSettings gmmil_settings_as_run(const GmmilSettings& s, const std::string& env_id) {
+  GmmilSettings r = s;
+  r.trpo.iterations = s.iterations;
+  r.trpo.seed = s.seed;
+  r.mmd.seed = s.seed;
+  r.mmd.favor_zero_expert_reward = s.reward_sign == RewardSign::kAuto
+                                       ? episodes_end_on_success(env_id)
+                                       : s.reward_sign == RewardSign::kFavorZero;
+  // Reading the table back runs every validate (TRPO's and MMD's too) before anything is written.
+  return settings_from_json<GmmilSettings>(settings_to_json(r), "settings");
+}
+
 namespace {
 
 // One line to log.txt and, unless quiet, to stderr.
@@ -58,19 +70,6 @@ class Log {
   std::ofstream out_;
   bool quiet_;
 };
-
-// The settings as run: one seed and one iteration count for every part, the sign resolved.
-GmmilSettings settings_as_run(const GmmilSettings& s, const std::string& env_id) {
-  GmmilSettings r = s;
-  r.trpo.iterations = s.iterations;
-  r.trpo.seed = s.seed;
-  r.mmd.seed = s.seed;
-  r.mmd.favor_zero_expert_reward = s.reward_sign == RewardSign::kAuto
-                                       ? episodes_end_on_success(env_id)
-                                       : s.reward_sign == RewardSign::kFavorZero;
-  // Reading the table back runs every validate (TRPO's and MMD's too) before anything is written.
-  return settings_from_json<GmmilSettings>(settings_to_json(r), "settings");
-}
 
 void check_data_fits(const EnvSpec& spec, const Dataset& expert, const std::string& data_path) {
   require(expert.num_transitions() > 0, "{}: no transitions", data_path);
@@ -91,7 +90,7 @@ GmmilRunSummary run_gmmil(const std::string& env_id, const Dataset& expert,
   const auto started = std::chrono::steady_clock::now();
   const EnvSpec spec = env_spec(env_id);  // Error listing the known ids
   check_data_fits(spec, expert, data_path);
-  const GmmilSettings as_run = settings_as_run(settings, env_id);
+  const GmmilSettings as_run = gmmil_settings_as_run(settings, env_id);
   // The reward's own checks (e.g. a constant expert sample) before the run directory exists.
   MmdReward reward(expert, spec.action_space, as_run.mmd);
   rl::TrpoTrainer trainer(spec, as_run.trpo);

@@ -50,6 +50,9 @@ void validate(const GmmilSettings& s);
 
 // The settings of a TOML file (unknown keys, types and ranges checked; Error naming the file).
 GmmilSettings load_gmmil_config(const std::filesystem::path& path);
+// The settings as run (what config.toml records): one seed and one iteration count for every
+// part, the reward sign resolved for env_id; Error if any table is invalid.
+GmmilSettings gmmil_settings_as_run(const GmmilSettings& settings, const std::string& env_id);
 // True where auto means favour zero (see RewardSign).
 bool episodes_end_on_success(const std::string& env_id);
 

@@ -48,7 +48,20 @@ ActionView RolloutActor::choose(const Policy& policy, std::span<const float> obs
 
 ReturnStats rollout_returns(Env& env, const Policy& policy, const RolloutSettings& settings) {
   require(settings.episodes > 0, "rollout: episodes must be positive, got {}", settings.episodes);
-  require_policy_fits(policy, env.spec(), "rollout");
+  if (settings.act_on_state) {
+    EnvSpec state_spec = env.spec();
+    state_spec.obs_dim = state_spec.state_dim;
+    require_policy_fits(policy, state_spec, "rollout (acting on the state)");
+  } else {
+    require_policy_fits(policy, env.spec(), "rollout");
+  }
+  std::vector<float> state_obs(settings.act_on_state ? env.spec().state_dim : 0);
+  auto seen = [&]() -> std::span<const float> {
+    if (!settings.act_on_state) return env.observation();
+    const std::span<const double> st = env.state();
+    for (std::size_t i = 0; i < state_obs.size(); ++i) state_obs[i] = static_cast<float>(st[i]);
+    return state_obs;
+  };
   RolloutActor action_chooser(env.spec(), settings.stochastic,
                               settings.action_seed.value_or(settings.seed));
   Pcg64 mix_rng(settings.seed + 1000000000ULL);
@@ -64,7 +77,7 @@ ReturnStats rollout_returns(Env& env, const Policy& policy, const RolloutSetting
     double total = 0.0, total_discounted = 0.0, weight = 1.0;
     int steps = 0;
     while (true) {
-      StepResult r = env.step(action_chooser.choose(actor, env.observation()));
+      StepResult r = env.step(action_chooser.choose(actor, seen()));
       total += r.reward;
       if (settings.gamma) {
         total_discounted += weight * r.reward;

@@ -34,6 +34,10 @@ struct RolloutSettings {
   // When set, each episode's discounted return Σ_t γ^t r_t (t from 0) is recorded too
   // (ReturnStats::discounted), from the same steps as the return.
   std::optional<double> gamma;
+  // The policy sees env.state() (as float) instead of the observation: an expert that knows what
+  // the observations hide (the navigation task's hand-crafted expert under observation noise, as
+  // collect_episodes' PolicyInput::kState records it). Its obs_dim must be the env's state_dim.
+  bool act_on_state = false;
 };
 
 struct ReturnStats {
