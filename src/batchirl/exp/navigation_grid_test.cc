@@ -72,6 +72,10 @@ TEST(NavigationGrid, ParsesGmmilAndTheHandCraftedExpert) {
   const ExperimentConfig t = load_experiment(repo / "experiments/table-5-4-1.toml");
   EXPECT_EQ(expand_grid(t).size(), 6u * 2u * 5u);
   EXPECT_EQ(cell_gmmil_settings(t, expand_grid(t)[0]).iterations, 100);
+  // Figure 5.4.1's MountainCar panel: GMMIL at its defaults beside BC and random.
+  const ExperimentConfig f = load_experiment(repo / "experiments/figure-5-4-1.toml");
+  EXPECT_EQ(expand_grid(f).size(), 4u * 3u * 5u);
+  EXPECT_EQ(cell_gmmil_settings(f, expand_grid(f)[0]).iterations, il::GmmilSettings{}.iterations);
 }
 
 TEST(NavigationGrid, BadGmmilTablesAndExpertsNameTheField) {
