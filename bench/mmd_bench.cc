@@ -7,8 +7,10 @@
 #include <benchmark/benchmark.h>
 
 #include <cmath>
+#include <utility>
 #include <vector>
 
+#include "batchirl/core/action_space.h"
 #include "batchirl/core/rng.h"
 #include "batchirl/il/mmd_reward.h"
 
@@ -65,6 +67,43 @@ void BM_KernelRowMeansNaive(benchmark::State& state) {
   }
   state.SetItemsProcessed(state.iterations() * n * n);
 }
+
+// GMMIL's reward at d = 500 (D = 4 · 2 · 500 + 1 = 4001): the same rows as dense features and as
+// GroupedFeatures (only same-action pairs need a product; il/mmd_reward.h). "dense / grouped" is
+// the speed-up of the form MmdReward uses, for N = M rows with actions drawn uniformly.
+std::pair<RowMatrixD, batchirl::il::GroupedFeatures> discrete_rows(Eigen::Index n, int obs_dim,
+                                                                   uint64_t seed) {
+  batchirl::Pcg64 rng(seed);
+  batchirl::RowMatrixF obs(n, obs_dim);
+  for (Eigen::Index i = 0; i < obs.size(); ++i) obs.data()[i] = static_cast<float>(rng.normal());
+  batchirl::ActionBatch a;
+  for (Eigen::Index i = 0; i < n; ++i) a.indices.push_back(static_cast<int32_t>(rng.below(4)));
+  const batchirl::il::MmdFeatures feat(obs, a, batchirl::ActionSpace::discrete(4));
+  return {feat(obs, a) / static_cast<double>(feat.dim()), feat.grouped(obs, a)};
+}
+
+void BM_KernelRowMeansDiscreteDense(benchmark::State& state) {
+  const auto [x, gx] = discrete_rows(state.range(0), static_cast<int>(state.range(1)), 3);
+  const std::vector<double> sigmas{0.5 * 4001 * 4001, 0.05 * 4001 * 4001};
+  for (auto _ : state) {
+    Eigen::VectorXd m = batchirl::il::kernel_row_means(x, x, sigmas);
+    benchmark::DoNotOptimize(m.data());
+  }
+  state.SetItemsProcessed(state.iterations() * state.range(0) * state.range(0));
+}
+
+void BM_KernelRowMeansDiscreteGrouped(benchmark::State& state) {
+  const auto [x, gx] = discrete_rows(state.range(0), static_cast<int>(state.range(1)), 3);
+  const std::vector<double> sigmas{0.5 * 4001 * 4001, 0.05 * 4001 * 4001};
+  for (auto _ : state) {
+    Eigen::VectorXd m = batchirl::il::kernel_row_means(gx, gx, sigmas);
+    benchmark::DoNotOptimize(m.data());
+  }
+  state.SetItemsProcessed(state.iterations() * state.range(0) * state.range(0));
+}
+
+BENCHMARK(BM_KernelRowMeansDiscreteDense)->Args({2048, 500})->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_KernelRowMeansDiscreteGrouped)->Args({2048, 500})->Unit(benchmark::kMillisecond);
 
 BENCHMARK(BM_KernelRowMeansBlocked)
     ->Args({4096, 21})

@@ -53,6 +53,45 @@ std::vector<Eigen::Index> choose_rows(Eigen::Index n, Eigen::Index k, Pcg64& rng
   return idx;
 }
 
+// 1 / the median of d's entries (reordered in place), as np.median. Error if it is 0.
+double median_of_inverse(RowMatrixD& d) {
+  const Eigen::Index n = d.size();
+  require(n > 0, "median heuristic: empty sample");
+  double* p = d.data();
+  // np.median: the middle value, or the mean of the two middle values for an even count.
+  std::nth_element(p, p + n / 2, p + n);
+  double med = p[n / 2];
+  if (n % 2 == 0) med = 0.5 * (med + *std::max_element(p, p + n / 2));
+  require(med > 0, "median heuristic: the median squared distance is 0 (identical points)");
+  return 1.0 / med;
+}
+
+// Rows of x at the given indices, groups with them.
+GroupedFeatures rows_at(const GroupedFeatures& x, const std::vector<Eigen::Index>& idx) {
+  GroupedFeatures out;
+  out.u = rows_at(x.u, idx);
+  out.groups = x.groups;
+  for (Eigen::Index i : idx) out.group.push_back(x.group[static_cast<std::size_t>(i)]);
+  return out;
+}
+
+// The indices of x's rows in group a.
+std::vector<Eigen::Index> rows_of_group(const GroupedFeatures& x, int a) {
+  std::vector<Eigen::Index> idx;
+  for (std::size_t i = 0; i < x.group.size(); ++i)
+    if (x.group[i] == a) idx.push_back(static_cast<Eigen::Index>(i));
+  return idx;
+}
+
+void require_same_layout(const GroupedFeatures& x, const GroupedFeatures& y, const char* who) {
+  require(x.groups == y.groups && x.u.cols() == y.u.cols(),
+          "{}: {} groups of {} columns against {} of {}", who, x.groups, x.u.cols(), y.groups,
+          y.u.cols());
+  require(static_cast<Eigen::Index>(x.group.size()) == x.rows() &&
+              static_cast<Eigen::Index>(y.group.size()) == y.rows(),
+          "{}: a group per row is needed", who);
+}
+
 // Sum over the block's entries of mean_σ exp(−σ·s), row by row into row_sums.
 void add_kernel_rows(const RowMatrixD& s, const std::vector<double>& sigmas, Eigen::Index row0,
                      Eigen::VectorXd& row_sums) {
@@ -117,6 +156,36 @@ RowMatrixD MmdFeatures::operator()(const RowMatrixF& obs, const ActionBatch& act
   return f;
 }
 
+GroupedFeatures MmdFeatures::grouped(const RowMatrixF& obs, const ActionBatch& actions) const {
+  GroupedFeatures g;
+  const auto n = obs.rows();
+  if (!space_.is_discrete()) {
+    g.u = (*this)(obs, actions) / static_cast<double>(dim_);  // as the dense rows, exactly
+    g.group.assign(static_cast<std::size_t>(n), 0);
+    return g;
+  }
+  const int d = obs_dim();
+  require(obs.cols() == d, "MMD features: observations have {} columns, the expert's {}",
+          obs.cols(), d);
+  require(actions.size() == n, "MMD features: {} actions for {} observations", actions.size(), n);
+  require(actions.kind == ActionKind::kDiscrete, "MMD features: expected discrete actions");
+  const RowMatrixD z =
+      (obs.cast<double>().rowwise() - obs_mean_).array().rowwise() / obs_std_.array();
+  g.u.resize(n, 2 * d);
+  g.u.leftCols(d) = z;
+  g.u.rightCols(d) = (0.01 * z.array()).square().matrix();
+  g.u /= static_cast<double>(dim_);
+  g.groups = space_.n();
+  g.group.resize(static_cast<std::size_t>(n));
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const int a = actions.indices[static_cast<std::size_t>(i)];
+    require(a >= 0 && a < space_.n(), "MMD features: action {} out of range [0, {})", a,
+            space_.n());
+    g.group[static_cast<std::size_t>(i)] = a;
+  }
+  return g;
+}
+
 RowMatrixD squared_distances(const RowMatrixD& x, const RowMatrixD& y, int block_rows) {
   require(x.cols() == y.cols(), "squared distances: {} and {} columns", x.cols(), y.cols());
   const Eigen::VectorXd xx = x.rowwise().squaredNorm();
@@ -133,8 +202,11 @@ RowMatrixD squared_distances(const RowMatrixD& x, const RowMatrixD& y, int block
   return out;
 }
 
-Eigen::VectorXd kernel_row_means(const RowMatrixD& x, const RowMatrixD& y,
-                                 const std::vector<double>& sigmas, int block_rows) {
+namespace {
+
+// Σ_j k(x_i, y_j) for every row i of x, block by block.
+Eigen::VectorXd kernel_row_sums(const RowMatrixD& x, const RowMatrixD& y,
+                                const std::vector<double>& sigmas, int block_rows) {
   require(!sigmas.empty(), "kernel: no bandwidths");
   require(x.cols() == y.cols(), "kernel: {} and {} columns", x.cols(), y.cols());
   require(y.rows() > 0, "kernel: empty second sample");
@@ -156,7 +228,14 @@ Eigen::VectorXd kernel_row_means(const RowMatrixD& x, const RowMatrixD& y,
       add_kernel_rows(s, sigmas, r0, sums);
     }
   }
-  return sums / static_cast<double>(y.rows());
+  return sums;
+}
+
+}  // namespace
+
+Eigen::VectorXd kernel_row_means(const RowMatrixD& x, const RowMatrixD& y,
+                                 const std::vector<double>& sigmas, int block_rows) {
+  return kernel_row_sums(x, y, sigmas, block_rows) / static_cast<double>(y.rows());
 }
 
 double mmd2_biased(const RowMatrixD& x, const RowMatrixD& y, const std::vector<double>& sigmas,
@@ -171,15 +250,72 @@ double median_bandwidth(const RowMatrixD& x, const RowMatrixD& y, int max_points
   const RowMatrixD xs = rows_at(x, choose_rows(x.rows(), max_points, rng));
   const RowMatrixD ys = rows_at(y, choose_rows(y.rows(), max_points, rng));
   RowMatrixD d = squared_distances(xs, ys, block_rows);
-  const Eigen::Index n = d.size();
-  require(n > 0, "median heuristic: empty sample");
-  double* p = d.data();
-  // np.median: the middle value, or the mean of the two middle values for an even count.
-  std::nth_element(p, p + n / 2, p + n);
-  double med = p[n / 2];
-  if (n % 2 == 0) med = 0.5 * (med + *std::max_element(p, p + n / 2));
-  require(med > 0, "median heuristic: the median squared distance is 0 (identical points)");
-  return 1.0 / med;
+  return median_of_inverse(d);
+}
+
+RowMatrixD squared_distances(const GroupedFeatures& x, const GroupedFeatures& y, int block_rows) {
+  require_same_layout(x, y, "squared distances");
+  if (x.groups == 1) return squared_distances(x.u, y.u, block_rows);
+  const Eigen::VectorXd xx = x.u.rowwise().squaredNorm(), yy = y.u.rowwise().squaredNorm();
+  RowMatrixD out = xx.replicate(1, y.rows());
+  out.rowwise() += yy.transpose();
+  for (int a = 0; a < x.groups; ++a) {
+    const std::vector<Eigen::Index> ix = rows_of_group(x, a), iy = rows_of_group(y, a);
+    if (ix.empty() || iy.empty()) continue;
+    const RowMatrixD dot = rows_at(x.u, ix) * rows_at(y.u, iy).transpose();
+    for (std::size_t p = 0; p < ix.size(); ++p)
+      for (std::size_t q = 0; q < iy.size(); ++q)
+        out(ix[p], iy[q]) -= 2.0 * dot(static_cast<Eigen::Index>(p), static_cast<Eigen::Index>(q));
+  }
+  return out.cwiseMax(0.0);
+}
+
+Eigen::VectorXd kernel_row_means(const GroupedFeatures& x, const GroupedFeatures& y,
+                                 const std::vector<double>& sigmas, int block_rows) {
+  require_same_layout(x, y, "kernel");
+  if (x.groups == 1) return kernel_row_means(x.u, y.u, sigmas, block_rows);
+  require(!sigmas.empty(), "kernel: no bandwidths");
+  require(y.rows() > 0, "kernel: empty second sample");
+  const double inv = 1.0 / static_cast<double>(sigmas.size());
+  const Eigen::VectorXd xx = x.u.rowwise().squaredNorm(), yy = y.u.rowwise().squaredNorm();
+  // Pairs of different groups: exp(−σ(‖x‖² + ‖y‖²)) factors, so Σ over group b of y is one sum.
+  const auto groups = static_cast<Eigen::Index>(x.groups);
+  const auto ns = static_cast<Eigen::Index>(sigmas.size());
+  Eigen::MatrixXd e_y = Eigen::MatrixXd::Zero(groups, ns);  // Σ_{j ∈ b} exp(−σ_s ‖y_j‖²)
+  for (Eigen::Index j = 0; j < y.rows(); ++j)
+    for (Eigen::Index k = 0; k < ns; ++k)
+      e_y(y.group[static_cast<std::size_t>(j)], k) += std::exp(-sigmas[k] * yy[j]);
+  Eigen::VectorXd sums(x.rows());
+  for (Eigen::Index i = 0; i < x.rows(); ++i) {
+    const int g = x.group[static_cast<std::size_t>(i)];
+    double acc = 0;
+    for (Eigen::Index k = 0; k < ns; ++k) {
+      double other = 0;
+      for (Eigen::Index b = 0; b < groups; ++b)
+        if (b != g) other += e_y(b, k);
+      acc += std::exp(-sigmas[k] * xx[i]) * other;
+    }
+    sums[i] = acc * inv;
+  }
+  // Same-group pairs: the dense blocked form on that group's rows alone.
+  for (int a = 0; a < x.groups; ++a) {
+    const std::vector<Eigen::Index> ix = rows_of_group(x, a), iy = rows_of_group(y, a);
+    if (ix.empty() || iy.empty()) continue;
+    const Eigen::VectorXd same =
+        kernel_row_sums(rows_at(x.u, ix), rows_at(y.u, iy), sigmas, block_rows);
+    for (std::size_t p = 0; p < ix.size(); ++p) sums[ix[p]] += same[static_cast<Eigen::Index>(p)];
+  }
+  return sums / static_cast<double>(y.rows());
+}
+
+double median_bandwidth(const GroupedFeatures& x, const GroupedFeatures& y, int max_points,
+                        Pcg64& rng, int block_rows) {
+  require_same_layout(x, y, "median heuristic");
+  if (x.groups == 1) return median_bandwidth(x.u, y.u, max_points, rng, block_rows);
+  const GroupedFeatures xs = rows_at(x, choose_rows(x.rows(), max_points, rng));
+  const GroupedFeatures ys = rows_at(y, choose_rows(y.rows(), max_points, rng));
+  RowMatrixD d = squared_distances(xs, ys, block_rows);
+  return median_of_inverse(d);
 }
 
 void squash_rewards(std::vector<double>& r, bool favor_zero_expert_reward, bool log_reward,
@@ -257,14 +393,14 @@ MmdReward::MmdReward(const Dataset& expert, const ActionSpace& space,
 MmdReward::MmdReward(SubsampledExpert sub, const ActionSpace& space,
                      const MmdRewardSettings& settings)
     : settings_(settings), features_(sub.obs, sub.actions, space) {
-  expert_feat_ = features_(sub.obs, sub.actions) / static_cast<double>(features_.dim());
+  expert_ = features_.grouped(sub.obs, sub.actions);
   Pcg64 rng = call_rng(settings_.seed, -1);
-  sigmas_[1] = median_bandwidth(expert_feat_, expert_feat_, settings_.median_max_points, rng,
-                                settings_.block_rows);
+  sigmas_[1] =
+      median_bandwidth(expert_, expert_, settings_.median_max_points, rng, settings_.block_rows);
 }
 
 void MmdReward::refresh_expert_term() {
-  kee_mean_ = kernel_row_means(expert_feat_, expert_feat_, sigmas_, settings_.block_rows).mean();
+  kee_mean_ = kernel_row_means(expert_, expert_, sigmas_, settings_.block_rows).mean();
 }
 
 void MmdReward::restore(const State& s) {
@@ -278,20 +414,20 @@ void MmdReward::restore(const State& s) {
 
 void MmdReward::operator()(const RowMatrixF& obs, const ActionBatch& actions,
                            std::vector<double>& rewards) {
-  const RowMatrixD f = features_(obs, actions) / static_cast<double>(features_.dim());
+  const GroupedFeatures f = features_.grouped(obs, actions);
   const Eigen::Index n = f.rows();
   require(n > 0, "GMMIL: empty batch");
   if (calls_ % settings_.bandwidth_refresh == 0) {
     // σ_π from M policy points against the expert's, as the authors' _get_median_bandwidth.
     Pcg64 rng = call_rng(settings_.seed, calls_);
-    const RowMatrixD pts = rows_at(f, choose_rows(n, expert_feat_.rows(), rng));
+    const GroupedFeatures pts = rows_at(f, choose_rows(n, expert_.rows(), rng));
     sigmas_[0] =
-        median_bandwidth(pts, expert_feat_, settings_.median_max_points, rng, settings_.block_rows);
+        median_bandwidth(pts, expert_, settings_.median_max_points, rng, settings_.block_rows);
     refresh_expert_term();
   }
   ++calls_;
   const Eigen::VectorXd k_pp = kernel_row_means(f, f, sigmas_, settings_.block_rows);
-  const Eigen::VectorXd k_pe = kernel_row_means(f, expert_feat_, sigmas_, settings_.block_rows);
+  const Eigen::VectorXd k_pe = kernel_row_means(f, expert_, sigmas_, settings_.block_rows);
   mmd2_ = k_pp.mean() - 2 * k_pe.mean() + kee_mean_;
   if (mmd2_ > 0) last_positive_mmd2_ = mmd2_;
   const double scale = 1.0 / std::sqrt(last_positive_mmd2_);

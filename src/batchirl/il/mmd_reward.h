@@ -31,6 +31,11 @@
 //    [0, data_subsample) (Ho's subsample, as GMMIL's data_subsamp_freq).
 // Kernel sums are computed in blocks of rows with ‖x‖² + ‖y‖² − 2·X·Yᵀ (one GEMM per block, so
 // never an N × M matrix in memory), which bench/mmd_bench.cc measures against the naive loop.
+// For discrete actions the reward works on GroupedFeatures: two rows of different actions share
+// no non-zero feature, so their distance is ‖x‖² + ‖y‖² and their kernel sums factor
+// (Σ_j exp(−σ(‖x‖² + ‖y_j‖²)) = exp(−σ‖x‖²)·Σ_j exp(−σ‖y_j‖²)); only same-action pairs need a
+// product, over one action's 2·obs_dim columns instead of D. At d = 500 (D = 4001) that is most of
+// an iteration's time; the sums equal the dense ones up to rounding.
 #pragma once
 
 #include <cstdint>
@@ -62,6 +67,16 @@ BATCHIRL_SETTINGS(MmdRewardSettings, bandwidth_refresh, data_subsample, favor_ze
                   log_reward, log_margin, median_max_points, block_rows, seed)
 void validate(const MmdRewardSettings& s);
 
+// Rows of features in the form the kernels use (see above): for discrete actions only the
+// taken action's block [z, (0.01·z)²] (the constant 1 cancels in every distance), grouped by the
+// action; for Box actions the whole row, one group. Already divided by D.
+struct GroupedFeatures {
+  RowMatrixD u;            // n × 2·obs_dim (discrete) or n × D (Box)
+  std::vector<int> group;  // n entries in [0, groups)
+  int groups = 1;
+  Eigen::Index rows() const { return u.rows(); }
+};
+
 // The feature map above, fitted to the expert data's statistics.
 class MmdFeatures {
  public:
@@ -73,6 +88,8 @@ class MmdFeatures {
   int obs_dim() const { return static_cast<int>(obs_mean_.size()); }
   // One row of features per row of obs (raw observations) and action.
   RowMatrixD operator()(const RowMatrixF& obs, const ActionBatch& actions) const;
+  // The same rows divided by D, as GroupedFeatures.
+  GroupedFeatures grouped(const RowMatrixF& obs, const ActionBatch& actions) const;
 
  private:
   ActionSpace space_;
@@ -86,6 +103,14 @@ RowMatrixD squared_distances(const RowMatrixD& x, const RowMatrixD& y, int block
 // already divided by D), computed block by block without storing the Gram matrix.
 Eigen::VectorXd kernel_row_means(const RowMatrixD& x, const RowMatrixD& y,
                                  const std::vector<double>& sigmas, int block_rows = 256);
+// The same three on grouped rows (equal to the dense forms on the features they stand for, up to
+// rounding; Error if the two sides' groups or widths differ).
+RowMatrixD squared_distances(const GroupedFeatures& x, const GroupedFeatures& y,
+                             int block_rows = 256);
+Eigen::VectorXd kernel_row_means(const GroupedFeatures& x, const GroupedFeatures& y,
+                                 const std::vector<double>& sigmas, int block_rows = 256);
+double median_bandwidth(const GroupedFeatures& x, const GroupedFeatures& y, int max_points,
+                        Pcg64& rng, int block_rows = 256);
 // Biased MMD² of the two samples.
 double mmd2_biased(const RowMatrixD& x, const RowMatrixD& y, const std::vector<double>& sigmas,
                    int block_rows = 256);
@@ -117,7 +142,7 @@ class MmdReward {
   double mmd2() const { return mmd2_; }  // of the last call (NaN before any)
   const std::vector<double>& sigmas() const { return sigmas_; }  // [σ_π, σ_E]
   int calls() const { return calls_; }
-  int64_t expert_points() const { return expert_feat_.rows(); }
+  int64_t expert_points() const { return expert_.rows(); }
   const MmdFeatures& features() const { return features_; }
 
   // What a resumed run needs to continue exactly where a checkpoint was taken (the random
@@ -135,7 +160,7 @@ class MmdReward {
 
   MmdRewardSettings settings_;
   MmdFeatures features_;
-  RowMatrixD expert_feat_;  // already divided by D
+  GroupedFeatures expert_;
   std::vector<double> sigmas_{0.0, 0.0};
   double kee_mean_ = 0;  // mean K_EE under the current sigmas
   double mmd2_ = std::numeric_limits<double>::quiet_NaN();

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <tuple>
 
 #include "batchirl/core/error.h"
 
@@ -106,6 +107,66 @@ TEST(MmdKernel, BlockedDistancesAndRowMeansMatchBruteForce) {
     for (Eigen::Index j = 0; j < 7; ++j) want += brute_kernel(x, i, y, j, sigmas);
     EXPECT_NEAR(m[i], want / 7, 1e-12) << i;
   }
+}
+
+// The grouped forms give the dense forms' numbers on the features they stand for: discrete
+// rows (4 actions, one of them never taken by y) to rounding, Box rows exactly.
+TEST(MmdKernel, GroupedFormsEqualTheDenseOnes) {
+  RowMatrixF expert_obs(6, 3);
+  Pcg64 rng(41);
+  for (Eigen::Index i = 0; i < expert_obs.size(); ++i)
+    expert_obs.data()[i] = static_cast<float>(rng.normal());
+  ActionBatch ea;
+  ea.indices = {0, 1, 2, 3, 0, 1};
+  const MmdFeatures feat(expert_obs, ea, ActionSpace::discrete(4));
+  auto sample = [&](Eigen::Index n, int actions, uint64_t seed) {
+    Pcg64 r(seed);
+    RowMatrixF obs(n, 3);
+    for (Eigen::Index i = 0; i < obs.size(); ++i)
+      obs.data()[i] = static_cast<float>(r.normal() * 0.5 + 0.2);
+    ActionBatch a;
+    for (Eigen::Index i = 0; i < n; ++i)
+      a.indices.push_back(static_cast<int32_t>(r.below(actions)));
+    return std::make_pair(obs, a);
+  };
+  const auto [ox, ax] = sample(37, 4, 1);
+  const auto [oy, ay] = sample(23, 3, 2);  // action 3 absent
+  const double D = feat.dim();
+  const RowMatrixD dx = feat(ox, ax) / D, dy = feat(oy, ay) / D;
+  const GroupedFeatures gx = feat.grouped(ox, ax), gy = feat.grouped(oy, ay);
+  EXPECT_EQ(gx.groups, 4);
+  EXPECT_EQ(gx.u.cols(), 6);
+  const RowMatrixD sd = squared_distances(dx, dy, 5), sg = squared_distances(gx, gy, 5);
+  ASSERT_EQ(sg.rows(), 37);
+  ASSERT_EQ(sg.cols(), 23);
+  EXPECT_LT((sd - sg).cwiseAbs().maxCoeff(), 1e-15 * (1 + sd.cwiseAbs().maxCoeff()));
+  const std::vector<double> sigmas{0.5 * D * D, 0.02 * D * D};
+  for (const auto& [x, y, gxx, gyy] :
+       {std::tuple{&dx, &dy, &gx, &gy}, std::tuple{&dx, &dx, &gx, &gx}}) {
+    const Eigen::VectorXd kd = kernel_row_means(*x, *y, sigmas, 7);
+    const Eigen::VectorXd kg = kernel_row_means(*gxx, *gyy, sigmas, 7);
+    ASSERT_EQ(kg.size(), kd.size());
+    for (Eigen::Index i = 0; i < kd.size(); ++i) EXPECT_NEAR(kg[i], kd[i], 1e-13) << i;
+    EXPECT_GT(kd.maxCoeff() - kd.minCoeff(), 1e-3);  // the kernels are not all alike
+  }
+  Pcg64 r1(5), r2(5);
+  EXPECT_NEAR(median_bandwidth(gx, gy, 10, r1), median_bandwidth(dx, dy, 10, r2),
+              1e-12 * median_bandwidth(dx, dy, 1000, r1));
+  // Box rows: one group, the dense computation itself.
+  RowMatrixF box_obs = expert_obs;
+  ActionBatch box;
+  box.kind = ActionKind::kContinuous;
+  box.values = RowMatrixF::Constant(6, 2, 0.3f);
+  box.values(1, 0) = -0.4f;
+  const MmdFeatures bfeat(box_obs, box, ActionSpace::box({-1, -1}, {1, 1}));
+  const GroupedFeatures gb = bfeat.grouped(box_obs, box);
+  EXPECT_EQ(gb.groups, 1);
+  const RowMatrixD db = bfeat(box_obs, box) / static_cast<double>(bfeat.dim());
+  EXPECT_EQ(gb.u, db);
+  EXPECT_EQ(kernel_row_means(gb, gb, sigmas), kernel_row_means(db, db, sigmas));
+  GroupedFeatures wrong = gy;
+  wrong.groups = 3;
+  EXPECT_THROW(kernel_row_means(gx, wrong, sigmas), Error);
 }
 
 TEST(MmdKernel, Mmd2IsZeroForIdenticalSamplesAndGrowsWithAShift) {
