@@ -42,6 +42,22 @@ std::vector<int64_t> Dataset::episode_lengths() const {
   return lengths;
 }
 
+std::vector<int64_t> Dataset::time_steps() const {
+  if (!time_index.empty()) return time_index;
+  std::vector<int64_t> t(static_cast<std::size_t>(num_transitions()));
+  for (int e = 0; e < num_episodes(); ++e)
+    for (int64_t i = episode_begin(e); i < episode_end(e); ++i) t[i] = i - episode_begin(e);
+  return t;
+}
+
+bool Dataset::time_steps_are_consecutive() const {
+  if (time_index.empty()) return true;
+  for (int e = 0; e < num_episodes(); ++e)
+    for (int64_t i = episode_begin(e); i < episode_end(e); ++i)
+      if (time_index[i] != i - episode_begin(e)) return false;
+  return true;
+}
+
 double Dataset::episode_return(int e) const {
   return std::accumulate(rewards.begin() + episode_begin(e), rewards.begin() + episode_end(e), 0.0);
 }
@@ -95,6 +111,18 @@ void Dataset::append_episode(const Episode& ep) {
               ep.continuous_actions.cols(), continuous_actions.cols());
     }
   }
+  require(ep.time_steps.empty() || static_cast<Eigen::Index>(ep.time_steps.size()) == t,
+          "append_episode: {} time steps for {} observations", ep.time_steps.size(), t);
+  // One side with a time index, the other without: spell out 0, 1, ... for the one without.
+  const bool indexed = !ep.time_steps.empty() || !time_index.empty();
+  if (!ep.time_steps.empty() && time_index.empty()) time_index = time_steps();
+  if (indexed) {
+    if (ep.time_steps.empty()) {
+      for (Eigen::Index i = 0; i < t; ++i) time_index.push_back(i);
+    } else {
+      time_index.insert(time_index.end(), ep.time_steps.begin(), ep.time_steps.end());
+    }
+  }
   if (observations.rows() == 0) observations.resize(0, ep.observations.cols());
   if (next_observations.rows() == 0) next_observations.resize(0, ep.observations.cols());
   append_rows(observations, ep.observations);
@@ -128,6 +156,7 @@ Episode Dataset::episode(int e) const {
   ep.rewards.assign(rewards.begin() + b, rewards.begin() + b + t);
   ep.terminated = terminated[b + t - 1] != 0;
   ep.truncated = truncated[b + t - 1] != 0;
+  if (!time_index.empty()) ep.time_steps.assign(time_index.begin() + b, time_index.begin() + b + t);
   return ep;
 }
 
@@ -162,6 +191,7 @@ Dataset Dataset::subset(std::span<const int> episode_ids) const {
   out.rewards.reserve(total);
   out.terminated.reserve(total);
   out.truncated.reserve(total);
+  out.time_index.reserve(time_index.empty() ? 0 : total);
   out.episode_starts.reserve(episode_ids.size() + 1);
   int64_t row = 0;
   for (int e : episode_ids) {
@@ -176,6 +206,9 @@ Dataset Dataset::subset(std::span<const int> episode_ids) const {
     out.rewards.insert(out.rewards.end(), rewards.begin() + b, rewards.begin() + b + t);
     out.terminated.insert(out.terminated.end(), terminated.begin() + b, terminated.begin() + b + t);
     out.truncated.insert(out.truncated.end(), truncated.begin() + b, truncated.begin() + b + t);
+    if (!time_index.empty())
+      out.time_index.insert(out.time_index.end(), time_index.begin() + b,
+                            time_index.begin() + b + t);
     row += t;
     out.episode_starts.push_back(row);
   }
@@ -186,6 +219,44 @@ Dataset Dataset::first_n_episodes(int n) const {
   std::vector<int> ids(std::max(0, std::min(n, num_episodes())));
   std::iota(ids.begin(), ids.end(), 0);
   return subset(ids);
+}
+
+Dataset subsample_episodes(const Dataset& data, int every) {
+  require(every >= 1, "subsample: every must be >= 1, got {}", every);
+  if (every == 1) return data;
+  const std::vector<int64_t> t_all = data.time_steps();
+  Dataset out = data.empty_like();
+  for (int e = 0; e < data.num_episodes(); ++e) {
+    const int64_t b = data.episode_begin(e), end = data.episode_end(e);
+    std::vector<int64_t> rows;
+    for (int64_t i = b; i < end; i += every) rows.push_back(i);
+    const Eigen::Index k = static_cast<Eigen::Index>(rows.size());
+    Episode ep;
+    ep.observations.resize(k, data.obs_dim());
+    ep.next_observations.resize(k, data.obs_dim());
+    if (data.action_kind == ActionKind::kContinuous)
+      ep.continuous_actions.resize(k, data.act_dim());
+    for (Eigen::Index j = 0; j < k; ++j) {
+      const int64_t i = rows[j];
+      ep.observations.row(j) = data.observations.row(i);
+      ep.next_observations.row(j) = data.next_observations.row(i);
+      if (data.action_kind == ActionKind::kDiscrete) {
+        ep.actions.push_back(data.actions[i]);
+      } else {
+        ep.continuous_actions.row(j) = data.continuous_actions.row(i);
+      }
+      ep.rewards.push_back(data.rewards[i]);
+      ep.time_steps.push_back(t_all[i]);
+    }
+    // Flags sit on an episode's last row only: they survive when that row is kept; a fragment
+    // that stops earlier is truncated (append_episode's rule for neither flag).
+    const bool last_kept = rows.back() == end - 1;
+    ep.terminated = last_kept && data.terminated[end - 1];
+    ep.truncated = last_kept && data.truncated[end - 1];
+    out.append_episode(ep);
+  }
+  if (out.time_steps_are_consecutive()) out.time_index.clear();  // nothing was left out
+  return out;
 }
 
 }  // namespace batchirl

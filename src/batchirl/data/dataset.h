@@ -29,6 +29,9 @@ struct Episode {
   std::vector<double> rewards;    // T
   bool terminated = false;        // the last transition reached a terminal state
   bool truncated = false;         // the last transition was cut off (time limit, file end)
+  // Original time step of each transition (T entries), or empty for 0, 1, ..., T-1 (see
+  // Dataset::time_index).
+  std::vector<int64_t> time_steps;
 };
 
 // Invariants (checked by validate()):
@@ -38,6 +41,8 @@ struct Episode {
 //   is stored as truncated: the MDP did not end there, so learners must bootstrap. Both flags may
 //   be set (Gymnasium reports both when the terminal step is also the time-limit step); then
 //   terminated wins for bootstrapping.
+// * time_index, when not empty, has N entries, each >= 0 and strictly increasing within an
+//   episode.
 struct Dataset {
   std::string env_id;  // Gymnasium id if known, else ""
   ActionKind action_kind = ActionKind::kDiscrete;
@@ -50,6 +55,13 @@ struct Dataset {
   std::vector<uint8_t> terminated;         // N, 0/1
   std::vector<uint8_t> truncated;          // N, 0/1
   std::vector<int64_t> episode_starts{0};  // E+1 offsets; episode e = [starts[e], starts[e+1])
+  // The time step t at which each transition was recorded in its original episode (N entries),
+  // or empty: t = 0, 1, 2, ... from each episode's first transition (every whole-episode
+  // recording). It is set where steps are missing: subsampled demonstrations (every K-th step,
+  // subsample_episodes) or a file whose t column skips steps. Each transition keeps its own
+  // (s, a, r, s', flags), so s' is the state at t + 1, not the next stored transition's s.
+  // Discounting uses it: μ_E weighs transition j by γ^(t_j - t_first) (irl/feature_expectations.h).
+  std::vector<int64_t> time_index;
   // Continuous: the Box bounds where the source gave them (act_dim values each), else empty for
   // unbounded. Not enforced on the actions: Gymnasium does not enforce them on step either.
   std::vector<float> action_low, action_high;
@@ -67,6 +79,11 @@ struct Dataset {
   int64_t episode_end(int e) const { return episode_starts[e + 1]; }
   int64_t episode_length(int e) const { return episode_end(e) - episode_begin(e); }
   std::vector<int64_t> episode_lengths() const;
+  // time_index, or 0, 1, ... per episode when it is empty (N entries either way).
+  std::vector<int64_t> time_steps() const;
+  // True when every episode's steps are 0, 1, ..., T-1 (time_index empty or spelling that out):
+  // nothing is missing and no writer needs to store the index.
+  bool time_steps_are_consecutive() const;
   // Undiscounted sum of rewards of episode e, and of every episode.
   double episode_return(int e) const;
   std::vector<double> episode_returns() const;
@@ -85,5 +102,14 @@ struct Dataset {
   // An empty dataset with the same env_id, action space and dimensions.
   Dataset empty_like() const;
 };
+
+// Keeps the transitions at positions 0, every, 2·every, ... of each episode (IQ-Learn's
+// `trajs[k][i][0::subsample_frequency]`, the strict-batch protocol's subsampling), each with its
+// own (s, a, r, s', terminated, truncated) and its time step (time_index: the original t, so a
+// whole recording's kept steps are t = 0, K, 2K, ...). The episode's last kept transition keeps
+// its flags when it is the episode's last one; otherwise it is marked truncated, as any
+// fragment that stops before the MDP ends (its s' is recorded, so learners bootstrap there).
+// every = 1 returns the dataset unchanged. Error for every < 1.
+Dataset subsample_episodes(const Dataset& dataset, int every);
 
 }  // namespace batchirl

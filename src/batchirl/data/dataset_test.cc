@@ -220,5 +220,89 @@ TEST(DataValidationFloats, DiscreteActionsFromFloats) {
   EXPECT_THROW(discrete_actions_from_floats(neg, 0, "f", "actions"), Error);
 }
 
+TEST(DataDataset, SubsampleKeepsEveryKthStepWithItsOwnFields) {
+  const Dataset ds = toy_dataset(ActionKind::kDiscrete, 4);  // lengths 2, 5, 3, 6
+  const Dataset sub = subsample_episodes(ds, 2);
+  EXPECT_NO_THROW(validate(sub, "sub"));
+  // Positions 0, 2, 4, ... of each episode: 1, 3, 2, 3 steps.
+  EXPECT_EQ(sub.episode_lengths(), (std::vector<int64_t>{1, 3, 2, 3}));
+  EXPECT_EQ(sub.time_index, (std::vector<int64_t>{0, 0, 2, 4, 0, 2, 0, 2, 4}));
+  EXPECT_FALSE(sub.time_steps_are_consecutive());
+  for (int e = 0; e < ds.num_episodes(); ++e) {
+    for (int64_t j = sub.episode_begin(e); j < sub.episode_end(e); ++j) {
+      const int64_t i = ds.episode_begin(e) + sub.time_index[j];  // the original row
+      EXPECT_TRUE(sub.observations.row(j) == ds.observations.row(i)) << e << " " << j;
+      EXPECT_TRUE(sub.next_observations.row(j) == ds.next_observations.row(i)) << e << " " << j;
+      EXPECT_EQ(sub.actions[j], ds.actions[i]);
+      EXPECT_EQ(sub.rewards[j], ds.rewards[i]);
+    }
+  }
+  // Episode 0 (terminated) ends at t = 1, not kept: its fragment is truncated. Episode 1
+  // (truncated, t = 0..4) keeps its last step t = 4 and so its flags; episode 3 (both flags,
+  // t = 0..5) ends at t = 5, not kept.
+  EXPECT_EQ(sub.terminated, (std::vector<uint8_t>{0, 0, 0, 0, 0, 0, 0, 0, 0}));
+  EXPECT_EQ(sub.truncated, (std::vector<uint8_t>{1, 0, 0, 1, 0, 1, 0, 0, 1}));
+  const Dataset sub5 = subsample_episodes(ds, 5);  // t = 0 and 5 of episode 3 (its last step)
+  EXPECT_EQ(sub5.time_index, (std::vector<int64_t>{0, 0, 0, 0, 5}));
+  EXPECT_EQ(sub5.terminated.back(), 1);
+  EXPECT_EQ(sub5.truncated.back(), 1);
+  // K = 1 changes nothing; K < 1 is an error.
+  const Dataset same = subsample_episodes(ds, 1);
+  testing::expect_same_dataset(same, ds);
+  EXPECT_TRUE(same.time_index.empty());
+  EXPECT_THROW(subsample_episodes(ds, 0), Error);
+  // Subsampling a subsampled set keeps positions of what is stored, with the original t.
+  EXPECT_EQ(subsample_episodes(sub, 2).time_index, (std::vector<int64_t>{0, 0, 4, 0, 0, 4}));
+}
+
+TEST(DataDataset, TimeIndexTravelsWithEpisodesSubsetsAndSplits) {
+  const Dataset sub = subsample_episodes(toy_dataset(ActionKind::kContinuous, 4), 2);
+  const std::vector<int> ids{3, 1};
+  const Dataset part = sub.subset(ids);
+  EXPECT_EQ(part.time_index, (std::vector<int64_t>{0, 2, 4, 0, 2, 4}));
+  EXPECT_EQ(sub.first_n_episodes(2).time_index, (std::vector<int64_t>{0, 0, 2, 4}));
+  EXPECT_EQ(sub.episode(1).time_steps, (std::vector<int64_t>{0, 2, 4}));
+  Dataset rebuilt = sub.empty_like();
+  for (int e = 0; e < sub.num_episodes(); ++e) rebuilt.append_episode(sub.episode(e));
+  testing::expect_same_dataset(rebuilt, sub);
+  // An indexed episode after plain ones spells out 0, 1, ... for those; a plain one after it too.
+  Dataset mixed = toy_dataset(ActionKind::kDiscrete, 1);  // 2 steps
+  Episode ep = mixed.episode(0);
+  ep.time_steps = {3, 7};
+  mixed.append_episode(ep);
+  ep.time_steps.clear();
+  mixed.append_episode(ep);
+  EXPECT_EQ(mixed.time_index, (std::vector<int64_t>{0, 1, 3, 7, 0, 1}));
+  EXPECT_NO_THROW(validate(mixed, "mixed"));
+  ep.time_steps = {1};
+  EXPECT_THROW(mixed.append_episode(ep), Error);  // 1 step for 2 transitions
+  EXPECT_EQ(mixed.time_index.size(), 6u);         // and nothing was appended
+  // time_steps() fills in the consecutive default.
+  EXPECT_EQ(toy_dataset(ActionKind::kDiscrete, 2).time_steps(),
+            (std::vector<int64_t>{0, 1, 0, 1, 2, 3, 4}));
+  EXPECT_TRUE(toy_dataset(ActionKind::kDiscrete, 2).time_steps_are_consecutive());
+}
+
+TEST(DataDataset, ValidateChecksTheTimeIndex) {
+  Dataset ds = toy_dataset(ActionKind::kDiscrete, 2);  // lengths 2, 5
+  ds.time_index = {0, 3, 1, 2, 5, 6, 9};               // episode 1 starts afresh at 1
+  EXPECT_NO_THROW(validate(ds, "ok"));
+  auto message = [&](std::vector<int64_t> t) {
+    ds.time_index = std::move(t);
+    try {
+      validate(ds, "x.h5");
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string("(no error)");
+  };
+  EXPECT_EQ(message({0, 1, 2}), "x.h5: time_index has 3 entries, expected 7");
+  EXPECT_EQ(message({0, 1, 0, -1, 2, 3, 4}).find("x.h5: time_index row 3: t = -1 is negative"), 0u);
+  EXPECT_EQ(message({0, 1, 0, 2, 2, 3, 4}),
+            "x.h5: time_index row 4: t = 2 does not follow t = 2 (must increase within episode 1)");
+  EXPECT_EQ(message({4, 3, 0, 1, 2, 3, 4}).find("x.h5: time_index row 1: t = 3 does not follow"),
+            0u);
+}
+
 }  // namespace
 }  // namespace batchirl

@@ -110,6 +110,7 @@ inline void expect_same_dataset(const Dataset& a, const Dataset& b, bool compare
   EXPECT_EQ(a.terminated, b.terminated);
   EXPECT_EQ(a.truncated, b.truncated);
   EXPECT_EQ(a.episode_starts, b.episode_starts);
+  EXPECT_EQ(a.time_index, b.time_index);
 }
 
 // One row of tests/data/gymnasium/CartPole-v1.csv.

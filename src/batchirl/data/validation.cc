@@ -110,6 +110,21 @@ void validate(const Dataset& ds, std::string_view source) {
            source, last, e);
     }
   }
+  if (ds.time_index.empty()) return;
+  require(static_cast<int64_t>(ds.time_index.size()) == n,
+          "{}: time_index has {} entries, expected {}", source, ds.time_index.size(), n);
+  for (std::size_t e = 0; e + 1 < starts.size(); ++e) {
+    for (int64_t i = starts[e]; i < starts[e + 1]; ++i) {
+      if (ds.time_index[i] < 0)
+        fail("{}: time_index row {}: t = {} is negative", source, i, ds.time_index[i]);
+      if (i > starts[e] && ds.time_index[i] <= ds.time_index[i - 1]) {
+        fail(
+            "{}: time_index row {}: t = {} does not follow t = {} (must increase within episode "
+            "{})",
+            source, i, ds.time_index[i], ds.time_index[i - 1], e);
+      }
+    }
+  }
 }
 
 std::vector<int32_t> discrete_actions_from_floats(std::span<const double> values, int num_actions,
