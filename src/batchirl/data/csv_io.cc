@@ -215,7 +215,7 @@ Dataset read_csv(const std::filesystem::path& path) {
 
   std::vector<float> obs, next_obs, cont;
   std::vector<double> disc;
-  std::vector<int64_t> row_lines;
+  std::vector<int64_t> row_lines, steps;
   std::set<int64_t> seen_episodes;
   int64_t cur_episode = 0, prev_t = 0;
   bool open_episode = false;
@@ -236,8 +236,10 @@ Dataset read_csv(const std::filesystem::path& path) {
       if (t < 0) at.bad(c_t, f[c_t], "t must be >= 0, got");
       cur_episode = episode;
       open_episode = true;
-    } else if (t != prev_t + 1) {
-      at.bad(c_t, f[c_t], fmt::format("t must follow {} in episode {}, got", prev_t, episode));
+    } else if (t <= prev_t) {
+      at.bad(c_t, f[c_t],
+             fmt::format("t must increase within an episode (after {} in episode {}), got", prev_t,
+                         episode));
     }
     // A flag on the previous row of this episode would have ended it.
     if (ds.episode_starts.back() < static_cast<int64_t>(ds.rewards.size()) &&
@@ -246,6 +248,7 @@ Dataset read_csv(const std::filesystem::path& path) {
            src, line_no, episode, row_lines.back());
     }
     prev_t = t;
+    steps.push_back(t);
     for (int j = 0; j < d; ++j) obs.push_back(parse_float(f[c_obs[j]], c_obs[j], at));
     for (int j = 0; j < d; ++j) next_obs.push_back(parse_float(f[c_next[j]], c_next[j], at));
     if (ds.action_kind == ActionKind::kDiscrete) {
@@ -283,6 +286,13 @@ Dataset read_csv(const std::filesystem::path& path) {
   } else {
     ds.continuous_actions = Eigen::Map<RowMatrixF>(cont.data(), n, k);
   }
+  // t becomes the time index only where steps are missing. Files where t rises by 1 in every
+  // episode (all that older versions accepted, which ignored an episode's first t) read as before.
+  bool gaps = false;
+  for (int e = 0; e < ds.num_episodes() && !gaps; ++e)
+    for (int64_t i = ds.episode_begin(e) + 1; i < ds.episode_end(e) && !gaps; ++i)
+      gaps = steps[i] != steps[i - 1] + 1;
+  if (gaps) ds.time_index = std::move(steps);
   validate(ds, src);
   return ds;
 }
@@ -307,9 +317,10 @@ std::string to_csv(const Dataset& ds) {
   put(",reward,terminated,truncated");
   for (int j = 0; j < d; ++j) put(",next_obs_{}", j);
   put("\n");
+  const std::vector<int64_t> steps = ds.time_steps();
   for (int e = 0; e < ds.num_episodes(); ++e) {
     for (int64_t i = ds.episode_begin(e); i < ds.episode_end(e); ++i) {
-      put("{},{}", e, i - ds.episode_begin(e));
+      put("{},{}", e, steps[i]);
       for (int j = 0; j < d; ++j) put(",{}", ds.observations(i, j));
       if (ds.action_kind == ActionKind::kDiscrete) {
         put(",{}", ds.actions[i]);

@@ -16,9 +16,12 @@
 namespace batchirl {
 
 // Columns may come in any order; unknown columns are ignored. Rows of one episode must be
-// contiguous with t increasing by 1; terminated/truncated may be set only on an episode's last
-// row (an episode with neither is stored as truncated). Without num_actions, it is max + 1.
-// Errors name the file, line and column.
+// contiguous with t >= 0 strictly increasing; terminated/truncated may be set only on an
+// episode's last row (an episode with neither is stored as truncated). Where t skips a step in
+// some episode (subsampled demonstrations), the t column becomes Dataset::time_index; where it
+// rises by 1 in every episode (the only layout older versions read) the index is empty, as it
+// always was, whatever t an episode starts at. Without num_actions, it is max + 1. Errors name
+// the file, line and column.
 Dataset read_csv(const std::filesystem::path& path);
 
 // The field rules every CSV reader here shares: a line split at commas (no quoting), each field
@@ -26,7 +29,8 @@ Dataset read_csv(const std::filesystem::path& path);
 std::string_view trim_csv_field(std::string_view s);
 std::vector<std::string_view> split_csv_fields(std::string_view line);
 
-// The CSV text of a dataset (floats in shortest round-trip form, so reading it back is exact).
+// The CSV text of a dataset (floats in shortest round-trip form, so reading it back is exact);
+// the t column is the time index (0, 1, ... per episode when it is empty).
 std::string to_csv(const Dataset& dataset);
 // Writes to_csv(dataset) atomically.
 void write_csv(const std::filesystem::path& path, const Dataset& dataset);

@@ -68,6 +68,40 @@ TEST(DataCsv, ReadsHandWrittenFiles) {
   EXPECT_EQ(ds.terminated, (std::vector<uint8_t>{0, 1, 0}));
   EXPECT_EQ(ds.truncated, (std::vector<uint8_t>{0, 0, 1}));
   EXPECT_EQ(ds.env_id, "");
+  // t rises by 1 in every episode (the second starts at 3): read as before, with no time index.
+  EXPECT_TRUE(ds.time_index.empty());
+}
+
+TEST(DataCsv, NonConsecutiveTBecomesTheTimeIndex) {
+  TempDir tmp;
+  testing::write_file(tmp / "s.csv",
+                      "episode,t,obs_0,action,reward,terminated,truncated,next_obs_0\n"
+                      "0,0,1,1,1,0,0,2\n"
+                      "0,20,21,0,1,0,0,22\n"
+                      "0,40,41,1,1,1,0,42\n"
+                      "1,5,6,0,1,0,0,7\n"
+                      "1,6,7,0,1,0,1,8\n");
+  const Dataset ds = read_csv(tmp / "s.csv");
+  EXPECT_EQ(ds.episode_lengths(), (std::vector<int64_t>{3, 2}));
+  // Every row's own t, the consecutive episode's too.
+  EXPECT_EQ(ds.time_index, (std::vector<int64_t>{0, 20, 40, 5, 6}));
+  EXPECT_EQ(ds.next_observations(1, 0), 22.0f);  // each row keeps its own s'
+  EXPECT_EQ(ds.terminated, (std::vector<uint8_t>{0, 0, 1, 0, 0}));
+}
+
+TEST(DataCsv, TimeIndexRoundTrips) {
+  TempDir tmp;
+  for (ActionKind kind : {ActionKind::kDiscrete, ActionKind::kContinuous}) {
+    const Dataset sub = subsample_episodes(testing::toy_dataset(kind, 5), 3);
+    ASSERT_FALSE(sub.time_index.empty());
+    write_csv(tmp / "sub.csv", sub);
+    testing::expect_same_dataset(read_csv(tmp / "sub.csv"), sub);
+  }
+  const std::string text =
+      to_csv(subsample_episodes(testing::toy_dataset(ActionKind::kDiscrete, 2), 3));
+  // Episode 1 (5 steps) keeps t = 0 and 3.
+  EXPECT_NE(text.find("\n1,3,"), std::string::npos) << text;
+  EXPECT_EQ(text.find("\n1,1,"), std::string::npos) << text;
 }
 
 TEST(DataCsv, BadLinesNameFileLineAndColumn) {
@@ -88,8 +122,11 @@ TEST(DataCsv, BadLinesNameFileLineAndColumn) {
        "line 3 column 4 (action): discrete action must be an integer in [0, 2), got '2'"},
       {"fraction", "0,0,1,0.5,1,0,0,1\n", "line 3 column 4 (action)"},
       {"flag", "0,0,1,1,1,0,7,1\n", "line 3 column 7 (truncated): expected 0 or 1, got '7'"},
-      {"t_gap", "0,0,1,1,1,0,0,1\n0,2,1,1,1,0,0,1\n",
-       "line 4 column 2 (t): t must follow 0 in episode 0, got '2'"},
+      {"t_back", "0,0,1,1,1,0,0,1\n0,2,1,1,1,0,0,1\n0,1,1,1,1,0,0,1\n",
+       "line 5 column 2 (t): t must increase within an episode (after 2 in episode 0), got '1'"},
+      {"t_same", "0,3,1,1,1,0,0,1\n0,3,1,1,1,0,0,1\n",
+       "line 4 column 2 (t): t must increase within an episode (after 3 in episode 0), got '3'"},
+      {"t_negative", "0,-1,1,1,1,0,0,1\n", "line 3 column 2 (t): t must be >= 0, got '-1'"},
       {"mid_episode", "0,0,1,1,1,1,0,1\n0,1,1,1,1,0,0,1\n",
        "line 4: episode 0 continues after a row with terminated/truncated set (line 3)"},
       {"reappears", "0,0,1,1,1,1,0,1\n1,0,1,1,1,1,0,1\n0,0,1,1,1,1,0,1\n",

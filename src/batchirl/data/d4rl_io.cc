@@ -105,6 +105,28 @@ Dataset read_d4rl(const std::filesystem::path& path) {
             "{}: next_observations must have shape ({}, {}) like observations", src, n, d);
   }
 
+  // batchirl's optional per-transition time step (Dataset::time_index): the original t of each
+  // row where steps are missing (subsampled demonstrations). Gaps leave s' = observations[i+1]
+  // wrong, so the index needs next_observations.
+  std::vector<int64_t> timesteps;
+  if (h5::exists(file, "timesteps")) {
+    const h5::Array<double> ts = h5::read_numeric<double>(file, "timesteps", src);
+    require(ts.dims.size() == 1 && static_cast<int64_t>(ts.dims[0]) == n,
+            "{}: timesteps must have shape ({},), got rank {} with {} rows", src, n, ts.dims.size(),
+            ts.rows());
+    require(has_next,
+            "{}: timesteps needs next_observations (s' of a row is unknown where steps "
+            "are missing)",
+            src);
+    timesteps.resize(n);
+    for (int64_t i = 0; i < n; ++i) {
+      const double v = ts.values[i];
+      if (!std::isfinite(v) || v != std::floor(v) || v < 0 || v >= 9007199254740992.0)
+        fail("{}: timesteps row {}: {} is not a non-negative integer", src, i, v);
+      timesteps[i] = static_cast<int64_t>(v);
+    }
+  }
+
   Dataset ds;
   ds.env_id = meta.env_id;
   if (!meta.action_kind.empty()) {
@@ -197,6 +219,17 @@ Dataset read_d4rl(const std::filesystem::path& path) {
   ds.terminated = std::move(term_out);
   ds.truncated = std::move(trunc_out);
   ds.episode_starts = std::move(starts);
+  if (!timesteps.empty()) {  // has_next: every row is kept
+    for (int e = 0; e < ds.num_episodes(); ++e)
+      for (int64_t i = ds.episode_begin(e) + 1; i < ds.episode_end(e); ++i)
+        if (timesteps[i] <= timesteps[i - 1])
+          fail(
+              "{}: timesteps row {}: t = {} does not follow t = {} (must increase within an "
+              "episode)",
+              src, i, timesteps[i], timesteps[i - 1]);
+    ds.time_index = std::move(timesteps);
+    if (ds.time_steps_are_consecutive()) ds.time_index.clear();
+  }
   validate(ds, src);
   return ds;
 }
@@ -231,6 +264,9 @@ void write_d4rl(const std::filesystem::path& path, const Dataset& ds) {
       }
       h5::write_bools(file, "terminals", ds.terminated, gz);
       h5::write_bools(file, "timeouts", ds.truncated, gz);
+      // Only where steps are missing: whole recordings stay byte-identical to older versions.
+      if (!ds.time_steps_are_consecutive())
+        h5::write_int64s(file, "timesteps", ds.time_index.data(), {n}, gz);
       H5::Group meta = h5::create_group(file, "metadata");
       h5::write_string(meta, "env_id", ds.env_id);
       h5::write_string(meta, "action_kind", action_kind_name(ds.action_kind));

@@ -27,6 +27,7 @@ struct RawD4rl {
   int num_actions = 0;             // metadata/num_actions if > 0
   int max_episode_steps = 0;       // metadata/max_episode_steps if > 0
   bool obs_rank1 = false;
+  std::vector<double> timesteps;  // written as float64 'timesteps' if not empty
 
   static RawD4rl from(const Dataset& ds) {
     RawD4rl r;
@@ -81,6 +82,8 @@ struct RawD4rl {
     h5::write_floats(f, "rewards", r.data(), {r.size()}, {});
     if (with_terminals) write_flags(f, "terminals", terminals);
     if (with_timeouts) write_flags(f, "timeouts", timeouts);
+    if (!timesteps.empty())
+      h5::write_doubles(f, "timesteps", timesteps.data(), {timesteps.size()}, {});
     H5::Group meta = f.createGroup("metadata");
     h5::write_string(meta, "algorithm", "test");
     if (!action_kind.empty()) h5::write_string(meta, "action_kind", action_kind);
@@ -126,6 +129,7 @@ TEST(DataD4rl, SampleMatchesTheReferenceRows) {
     EXPECT_EQ(ds.truncated[i], r.truncated);
   }
   EXPECT_EQ(episode, 19);
+  EXPECT_TRUE(ds.time_index.empty());  // a whole recording, as before time indices existed
 }
 
 TEST(DataD4rl, RoundTripIsExact) {
@@ -343,6 +347,68 @@ TEST(DataD4rl, WriterRefusesInvalidDatasetsAndLeavesNoFile) {
   EXPECT_THROW(write_d4rl(tmp / "out.hdf5", ds), Error);
   EXPECT_FALSE(std::filesystem::exists(tmp / "out.hdf5"));
   EXPECT_TRUE(std::filesystem::is_empty(tmp.path()));
+}
+
+TEST(DataD4rl, TimeIndexRoundTripsAndWholeEpisodesStoreNone) {
+  TempDir tmp;
+  for (ActionKind kind : {ActionKind::kDiscrete, ActionKind::kContinuous}) {
+    const Dataset sub = subsample_episodes(testing::toy_dataset(kind, 5), 2);
+    ASSERT_FALSE(sub.time_index.empty());
+    write_d4rl(tmp / "sub.hdf5", sub);
+    const Dataset back = read_d4rl(tmp / "sub.hdf5");
+    testing::expect_same_dataset(back, sub);
+    H5::H5File f((tmp / "sub.hdf5").string(), H5F_ACC_RDONLY);
+    EXPECT_TRUE(h5::exists(f, "timesteps"));
+  }
+  // Whole episodes write no timesteps (files stay as older versions wrote them), even when the
+  // index spells out 0, 1, ...
+  Dataset whole = testing::toy_dataset(ActionKind::kDiscrete, 3);
+  write_d4rl(tmp / "plain.hdf5", whole);
+  whole.time_index = whole.time_steps();
+  write_d4rl(tmp / "spelled.hdf5", whole);
+  EXPECT_EQ(testing::read_file(tmp / "plain.hdf5"), testing::read_file(tmp / "spelled.hdf5"));
+  H5::H5File f((tmp / "plain.hdf5").string(), H5F_ACC_RDONLY);
+  EXPECT_FALSE(h5::exists(f, "timesteps"));
+  EXPECT_TRUE(read_d4rl(tmp / "plain.hdf5").time_index.empty());
+}
+
+TEST(DataD4rl, BadTimestepsNameTheFileAndRow) {
+  TempDir tmp;
+  const Dataset src = testing::toy_dataset(ActionKind::kDiscrete, 2);  // lengths 2, 5
+  RawD4rl raw = RawD4rl::from(src);
+  raw.timesteps = {0, 4, 0, 1, 5, 9, 10};
+  raw.write(tmp / "ok.hdf5");
+  EXPECT_EQ(read_d4rl(tmp / "ok.hdf5").time_index, (std::vector<int64_t>{0, 4, 0, 1, 5, 9, 10}));
+  // 0, 1, ... in every episode reads as no index.
+  raw.timesteps = {0, 1, 0, 1, 2, 3, 4};
+  raw.write(tmp / "plain.hdf5");
+  EXPECT_TRUE(read_d4rl(tmp / "plain.hdf5").time_index.empty());
+  struct Case {
+    const char* name;
+    std::vector<double> t;
+    bool with_next;
+    std::string needle;
+  };
+  const std::vector<Case> cases = {
+      {"decreasing",
+       {0, 4, 0, 3, 2, 9, 10},
+       true,
+       "timesteps row 4: t = 2 does not follow t = 3 (must increase within an episode)"},
+      {"negative", {0, 4, -2, 3, 4, 9, 10}, true, "timesteps row 2: -2 is not a non-negative"},
+      {"fraction", {0, 4, 0, 1.5, 2, 9, 10}, true, "timesteps row 3: 1.5 is not"},
+      {"short", {0, 4, 0}, true, "timesteps must have shape (7,)"},
+      {"no_next", {0, 4, 0, 1, 5, 9, 10}, false, "timesteps needs next_observations"},
+  };
+  for (const Case& c : cases) {
+    RawD4rl r = raw;
+    r.timesteps = c.t;
+    r.with_next = c.with_next;
+    const auto path = tmp / (std::string(c.name) + ".hdf5");
+    r.write(path);
+    const std::string msg = error_of(path);
+    EXPECT_EQ(msg.rfind(path.string() + ": ", 0), 0u) << c.name << ": " << msg;
+    EXPECT_NE(msg.find(c.needle), std::string::npos) << c.name << ": " << msg;
+  }
 }
 
 }  // namespace

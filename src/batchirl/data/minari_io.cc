@@ -464,6 +464,10 @@ void write_minari(const fs::path& dir_in, const Dataset& ds) {
   const fs::path dir = dir_in.has_filename() ? dir_in : dir_in.parent_path();
   const std::string target = dir.string();
   validate(ds, fmt::format("dataset to write to {}", target));
+  require(ds.time_steps_are_consecutive(),
+          "{}: the dataset's time index skips steps (subsampled episodes); Minari stores whole "
+          "episodes and has no per-step time index (write D4RL or CSV instead)",
+          target);
   for (int e = 0; e < ds.num_episodes(); ++e) {
     for (int64_t i = ds.episode_begin(e); i + 1 < ds.episode_end(e); ++i) {
       if (ds.next_observations.row(i) != ds.observations.row(i + 1)) {

@@ -24,7 +24,8 @@ Dataset read_minari(const std::filesystem::path& path);
 // Writes dir/data/main_data.hdf5 and dir/data/metadata.json. The whole directory is built
 // beside dir and renamed into place; an existing dir is replaced only if it is empty or holds
 // a Minari dataset. Minari keeps one observation sequence per episode, so next_observations
-// must equal the following row's observations inside every episode (Error otherwise). A Box
+// must equal the following row's observations inside every episode, and the time index must be
+// 0, 1, ... in every episode (Error otherwise: Minari holds whole episodes only). A Box
 // action_space carries the dataset's bounds (±Infinity where it has none).
 // dataset_id is dir's name (with "-v0" appended unless it already ends in -v<N>).
 void write_minari(const std::filesystem::path& dir, const Dataset& dataset);

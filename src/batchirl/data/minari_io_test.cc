@@ -89,6 +89,27 @@ TEST(DataMinari, RoundTripIsExactAndMetadataIsComplete) {
   EXPECT_EQ(names, std::vector<std::string>{"set"});
 }
 
+TEST(DataMinari, WriterRefusesATimeIndexWithGaps) {
+  TempDir tmp;
+  // Chained observations (Minari could hold them) but t skips steps: the index would be lost.
+  Dataset ds = testing::toy_dataset(ActionKind::kDiscrete, 2);  // lengths 2, 5
+  ds.time_index = {0, 2, 0, 1, 2, 3, 4};
+  try {
+    write_minari(tmp / "set", ds);
+    ADD_FAILURE() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find((tmp / "set").string() +
+                                         ": the dataset's time index skips steps"),
+              std::string::npos)
+        << e.what();
+  }
+  EXPECT_FALSE(fs::exists(tmp / "set"));
+  // Spelled-out 0, 1, ... is no loss: written.
+  ds.time_index = {0, 1, 0, 1, 2, 3, 4};
+  write_minari(tmp / "set", ds);
+  EXPECT_TRUE(read_minari(tmp / "set").time_index.empty());
+}
+
 // A Box action space keeps its bounds through metadata.json, written as Python's json.dumps
 // would; without bounds the writer's bytes are what they always were (±Infinity).
 TEST(DataMinari, BoxActionBoundsRoundTrip) {

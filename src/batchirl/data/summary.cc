@@ -20,6 +20,9 @@ DatasetSummary summarize(const Dataset& ds) {
     s.terminated += ds.terminated[i];
     s.truncated += ds.truncated[i];
   }
+  s.time_index = !ds.time_steps_are_consecutive();
+  if (s.time_index)
+    s.last_time_step = *std::max_element(ds.time_index.begin(), ds.time_index.end());
   if (s.episodes == 0) return s;
   const std::vector<double> returns = ds.episode_returns();
   const std::vector<int64_t> lengths = ds.episode_lengths();
@@ -56,6 +59,7 @@ std::string to_text(const DatasetSummary& s) {
   }
   line("terminated:    {} episodes", s.terminated);
   line("truncated:     {} episodes", s.truncated);
+  if (s.time_index) line("time steps:    recorded, steps missing (largest t {})", s.last_time_step);
   return out;
 }
 
@@ -77,6 +81,7 @@ nlohmann::ordered_json to_json(const DatasetSummary& s) {
   j["length_max"] = s.length_max;
   j["terminated_episodes"] = s.terminated;
   j["truncated_episodes"] = s.truncated;
+  j["time_index"] = s.time_index;
   return j;
 }
 

@@ -23,6 +23,8 @@ struct DatasetSummary {
   int64_t length_min = 0, length_max = 0;
   double length_mean = 0;
   int64_t terminated = 0, truncated = 0;  // episodes ending so (both may count one episode)
+  bool time_index = false;                // the time index skips steps (Dataset::time_index)
+  int64_t last_time_step = 0;             // the largest t stored (time_index only)
 };
 
 DatasetSummary summarize(const Dataset& dataset);
