@@ -340,6 +340,10 @@ OpeResult wis(const Dataset& data, const Policy& policy, const Policy& behaviour
   const auto t0 = std::chrono::steady_clock::now();
   validate(s);
   check_data(data, rewards, "wis");
+  // Per-decision weights multiply π/b over every step taken; a subsampled episode lacks some.
+  require(data.time_steps_are_consecutive(),
+          "wis: the dataset's time index skips steps (subsampled episodes): importance weights "
+          "need every step of an episode (use fqe)");
   check_policy(policy, data, "wis", "evaluated");
   check_policy(behaviour, data, "wis", "behaviour");
   const RowMatrixF pi = probabilities(policy, data.observations, "wis", "evaluated");

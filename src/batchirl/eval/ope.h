@@ -152,6 +152,7 @@ OpeResult fqe(const Dataset& data, const Policy& policy, const OpeRewards& rewar
 // policy would not take. Error as fqe. If π gives probability 0 to the first action of every
 // episode, nothing is left to weight: the estimate and interval are NaN (null in the JSON),
 // weighted_steps is 0 and `note` says why (not an error: FQE, run beside it, still has an answer).
+// Error for a dataset whose time index skips steps (its weights would miss some decisions).
 OpeResult wis(const Dataset& data, const Policy& policy, const Policy& behaviour,
               const OpeRewards& rewards, const WisSettings& settings = {});
 

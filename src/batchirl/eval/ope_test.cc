@@ -375,6 +375,13 @@ TEST(OpeTest, BadInputsAreOneLineErrorsNamingTheField) {
   RowMatrixD broken = chain_table(0.2, 0.7);
   broken(0, 0) = std::nan("");
   contains(error_of([&] { fqe(d, TablePolicy(broken, 1), rr); }), "evaluated policy table");
+  // Subsampled episodes: per-decision weights would skip the missing decisions.
+  Dataset sub = d;  // episodes of 2 steps; the first one's second step recorded at t = 2
+  sub.time_index = d.time_steps();
+  sub.time_index[1] = 2;
+  contains(error_of([&] { wis(sub, pi, pi, recorded_rewards(sub)); }),
+           "wis: the dataset's time index skips steps");
+  EXPECT_NO_THROW(wis(d, pi, pi, rr));
 }
 
 // π never takes the first action any episode took: nothing to weight, and the result says so

@@ -61,6 +61,14 @@ Eigen::VectorXd rollout_sum(Env& env, const Policy& pi, const FeatureMap& phi, i
   return sum;
 }
 
+// discount · γ^gap, by repeated multiplication as consecutive steps are discounted (so a
+// subsampled episode's terms are bit for bit those of the whole one), std::pow for long gaps.
+double advance_discount(double discount, double gamma, int64_t gap) {
+  if (gap > 4096) return discount * std::pow(gamma, static_cast<double>(gap));
+  for (int64_t k = 0; k < gap; ++k) discount *= gamma;
+  return discount;
+}
+
 }  // namespace
 
 RowMatrixD episode_feature_sums(const Dataset& data, const FeatureMap& phi,
@@ -97,11 +105,15 @@ RowMatrixD episode_feature_sums(const Dataset& data, const FeatureMap& phi,
   RowMatrixD sums = RowMatrixD::Zero(E, phi.dim());
   std::vector<int> tails;  // episodes whose tail is bootstrapped
   std::vector<double> tail_discount;
+  const std::vector<int64_t>& t = data.time_index;  // empty: consecutive steps
   for (int e = 0; e < E; ++e) {
     double discount = 1.0;  // γ^t with t counted from this episode's own start
     for (int64_t i = data.episode_begin(e); i < data.episode_end(e); ++i) {
       sums.row(e) += discount * features.row(i);
-      discount *= settings.gamma;
+      // The next transition's step: the following t, or t + 1 past the last one (the tail's s_T).
+      const int64_t gap =
+          t.empty() ? 1 : (i + 1 < data.episode_end(e) ? t[i + 1] : t[i] + 1) - t[i];
+      discount = advance_discount(discount, settings.gamma, gap);
     }
     const int64_t last = data.episode_end(e) - 1;
     if (bootstrap && !data.terminated[last]) {
@@ -122,8 +134,8 @@ RowMatrixD episode_feature_sums(const Dataset& data, const FeatureMap& phi,
 }
 
 Eigen::VectorXd expert_feature_expectations(const Dataset& data, const FeatureMap& phi,
-                                            const ExpertMuSettings& settings,
-                                            const MuModel* model, const Policy* policy) {
+                                            const ExpertMuSettings& settings, const MuModel* model,
+                                            const Policy* policy) {
   return episode_feature_sums(data, phi, settings, model, policy).colwise().mean().transpose();
 }
 

@@ -8,10 +8,10 @@
 #include <cstdint>
 #include <span>
 
+#include "batchirl/core/settings.h"
 #include "batchirl/core/types.h"
 #include "batchirl/data/dataset.h"
 #include "batchirl/env/env.h"
-#include "batchirl/core/settings.h"
 #include "batchirl/irl/mu_model.h"
 #include "batchirl/rl/feature_map.h"
 #include "batchirl/rl/policy.h"
@@ -40,9 +40,15 @@ struct ExpertMuSettings {
 };
 
 // E × d: row e = Σ_{t=0}^{T_e−1} γ^t φ(s_t,a_t) of episode e, plus the bootstrap tail in
-// kEmpiricalBootstrapped mode. model and policy are required (and only read) in that mode; the
-// model's gamma must equal settings.gamma. Errors: empty or continuous-action data, dims that
-// disagree between data, phi, model and policy, gamma ∉ [0,1).
+// kEmpiricalBootstrapped mode. With a time index (data.time_index: subsampled episodes) the sum
+// runs over the stored transitions j with γ^(t_j − t_0), t the original step and t_0 the
+// episode's first (0 for a subsampled recording): the kept terms of the whole episode's sum,
+// not an estimate of all of it (every K-th step gives ≈ 1/K of it). The tail is then
+// γ^(t_last + 1 − t_0)·μ(s′_last). Discounting from the episode's first stored step keeps μ_E
+// on the same footing as every μ^π, which μ-models read out at each episode's first state. model
+// and policy are required (and only read) in that mode; the model's gamma must equal
+// settings.gamma. Errors: empty or continuous-action data, dims that disagree between data, phi,
+// model and policy, gamma ∉ [0,1).
 RowMatrixD episode_feature_sums(const Dataset& data, const FeatureMap& phi,
                                 const ExpertMuSettings& settings = {},
                                 const MuModel* model = nullptr, const Policy* policy = nullptr);

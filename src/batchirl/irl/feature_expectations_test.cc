@@ -101,6 +101,66 @@ TEST(FeatureExpectationsTest, BootstrappedModeAddsDiscountedTailOnlyForTruncated
                   .isApprox(b.colwise().mean().transpose()));
 }
 
+// Subsampled demonstrations: step j weighs γ^{t_j} with its original t, not γ^j.
+TEST(FeatureExpectationsTest, SubsampledExpertMuDiscountsByTheOriginalTimeSteps) {
+  TabularFeatures phi(5, 2);  // index s·2 + a
+  const double g = 0.5;
+  ExpertMuSettings s{g, ExpertMuMode::kEmpirical};
+  // One episode of 7 steps on states 0 1 2 3 4 0 1, actions alternating 1 0 1 0 ...
+  Dataset whole;
+  whole.num_actions = 2;
+  Episode ep;
+  ep.observations = onehot_rows(5, {0, 1, 2, 3, 4, 0, 1});
+  ep.next_observations = onehot_rows(5, {1, 2, 3, 4, 0, 1, 2});
+  ep.actions = {1, 0, 1, 0, 1, 0, 1};
+  ep.rewards.assign(7, 0.0);
+  ep.truncated = true;
+  whole.append_episode(ep);
+  const Dataset sub = subsample_episodes(whole, 3);  // t = 0, 3, 6
+  ASSERT_EQ(sub.time_index, (std::vector<int64_t>{0, 3, 6}));
+  const RowMatrixD per = episode_feature_sums(sub, phi, s);
+  // By hand: (s0, a1) at t 0, (s3, a0) at t 3, (s1, a1) at t 6.
+  Eigen::VectorXd expected = Eigen::VectorXd::Zero(10);
+  expected[0 * 2 + 1] = 1.0;
+  expected[3 * 2 + 0] = std::pow(g, 3);
+  expected[1 * 2 + 1] = std::pow(g, 6);
+  EXPECT_TRUE(per.row(0).transpose().isApprox(expected, 1e-15)) << per;
+  // Bit for bit the kept terms of the whole episode's sum.
+  RowMatrixD full_f;
+  phi.features(whole.observations, whole.actions, full_f);
+  double d = 1.0;
+  Eigen::VectorXd kept = Eigen::VectorXd::Zero(10);
+  for (int i = 0; i < 7; ++i, d *= g)
+    if (i % 3 == 0) kept += d * full_f.row(i).transpose();
+  EXPECT_EQ(per.row(0).transpose(), kept);
+  // Two episodes, the second with a gap of 2 after a start at t = 4: discounting runs from its
+  // first stored step (γ^0, then γ^2), on the footing of μ^π read out at each episode's start.
+  Dataset two = sub;
+  Episode late = sub.episode(0);
+  late.time_steps = {4, 6, 7};
+  two.append_episode(late);
+  const RowMatrixD per2 = episode_feature_sums(two, phi, s);
+  Eigen::VectorXd e2 = Eigen::VectorXd::Zero(10);
+  e2[1] += 1.0;
+  e2[6] += g * g;
+  e2[3] += g * g * g;
+  EXPECT_TRUE(per2.row(1).transpose().isApprox(e2, 1e-15)) << per2;
+  EXPECT_TRUE(expert_feature_expectations(two, phi, s)
+                  .isApprox((per2.row(0) + per2.row(1)).transpose() / 2, 1e-15));
+  // The bootstrap tail of a truncated subsampled episode is γ^(t_last + 1)·μ(s'_last).
+  ChainPolicy pi(5, 0.2, 0.6);
+  Eigen::VectorXf bias(20);
+  for (int j = 0; j < 20; ++j) bias[j] = 0.05f * static_cast<float>(j);
+  DsfnModel model = testing::constant_model(5, 2, 10, bias, g, 1.0);
+  const RowMatrixD boot =
+      episode_feature_sums(sub, phi, {g, ExpertMuMode::kEmpiricalBootstrapped}, &model, &pi);
+  const double r = pi.right(2);  // s'_last = state 2
+  for (int j = 0; j < 10; ++j)
+    EXPECT_NEAR(boot(0, j) - per(0, j), std::pow(g, 7) * ((1 - r) * bias[j] + r * bias[10 + j]),
+                1e-7)
+        << j;
+}
+
 TEST(FeatureExpectationsTest, ExpertMuRejectsBadInput) {
   Dataset ds = three_episodes();
   TabularFeatures phi(5, 2);

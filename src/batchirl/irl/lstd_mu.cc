@@ -59,7 +59,6 @@ void validate(const LstdMuSettings& s) {
   require(s.chunk_rows >= 1, "lstd-mu settings: chunk_rows must be >= 1, got {}", s.chunk_rows);
 }
 
-
 LstdMuModel::LstdMuModel(std::shared_ptr<const FeatureMap> psi, Eigen::MatrixXd xi, double gamma,
                          LstdMuFitInfo info)
     : psi_(std::move(psi)), xi_(std::move(xi)), gamma_(gamma), info_(info) {
@@ -202,16 +201,24 @@ RowMatrixF expert_next_action_probs(const Dataset& data, const Policy* fallback)
           "expert next actions: needs discrete actions");
   const int64_t n = data.num_transitions();
   RowMatrixF p = RowMatrixF::Zero(n, data.num_actions);
-  std::vector<int64_t> cut;  // last transitions of truncated (not terminated) episodes
+  // Rows whose next action the data does not show: truncated ends and skipped steps.
+  std::vector<int64_t> cut;
+  const std::vector<int64_t>& t = data.time_index;
   for (int e = 0; e < data.num_episodes(); ++e) {
     const int64_t b = data.episode_begin(e), end = data.episode_end(e);
-    for (int64_t i = b; i + 1 < end; ++i) p(i, data.actions[static_cast<std::size_t>(i + 1)]) = 1;
+    for (int64_t i = b; i + 1 < end; ++i) {
+      if (!t.empty() && t[i + 1] != t[i] + 1) {
+        cut.push_back(i);
+      } else {
+        p(i, data.actions[static_cast<std::size_t>(i + 1)]) = 1;
+      }
+    }
     if (!data.terminated[static_cast<std::size_t>(end - 1)]) cut.push_back(end - 1);
   }
   if (cut.empty()) return p;
   require(fallback != nullptr,
-          "expert next actions: {} episodes end by truncation, where the data has no next action; "
-          "a fallback policy is required",
+          "expert next actions: {} transitions end by truncation or skip steps, where the data has "
+          "no next action; a fallback policy is required",
           cut.size());
   require(fallback->obs_dim() == data.obs_dim() && fallback->num_actions() == data.num_actions,
           "expert next actions: fallback policy '{}' does not fit the data", fallback->name());

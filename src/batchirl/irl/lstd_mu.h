@@ -104,8 +104,10 @@ class LstdMu {
 
 // The expert's next actions as probabilities: row i is onehot(a_{i+1}) inside an episode. On the
 // last transition of an episode the data has no next action: terminated → a zero row (no
-// bootstrap); truncated → fallback's π(·|s′) (e.g. a BC estimate of the expert). Error if some
-// episode is truncated and fallback is null, or on dimension mismatches.
+// bootstrap); truncated → fallback's π(·|s′) (e.g. a BC estimate of the expert). Where the time
+// index skips steps (subsampled data) the next stored action is not the one taken at s′, so such
+// rows take fallback's π(·|s′) too. Error if some row needs fallback and it is null, or on
+// dimension mismatches.
 RowMatrixF expert_next_action_probs(const Dataset& data, const Policy* fallback);
 
 // LSTD-μ behind the μ-model interface, with the same data roles as DsfnEstimator: fitted on

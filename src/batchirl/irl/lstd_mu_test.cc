@@ -225,8 +225,8 @@ TEST(LstdMu, ExpertNextActionsRankDeficiencyFallbackAndBootstrappedExpertMu) {
   // μ_E with the LSTD tail equals the exact μ of (s0, right) averaged over the five starts.
   Eigen::VectorXd want = Eigen::VectorXd::Zero(10);
   for (int st = 0; st < 5; ++st) want += exact.row(2 * st + 1).transpose() / 5.0;
-  EXPECT_LT((expert_feature_expectations(data, *phi, {0.9, ExpertMuMode::kEmpiricalBootstrapped}, &m,
-                                         &right) -
+  EXPECT_LT((expert_feature_expectations(data, *phi, {0.9, ExpertMuMode::kEmpiricalBootstrapped},
+                                         &m, &right) -
              want)
                 .cwiseAbs()
                 .maxCoeff(),
@@ -234,6 +234,39 @@ TEST(LstdMu, ExpertNextActionsRankDeficiencyFallbackAndBootstrappedExpertMu) {
   // The plain empirical μ_E stops at the time limit and is short.
   const Eigen::VectorXd plain = expert_feature_expectations(data, *phi, {0.9});
   EXPECT_GT((plain - want).cwiseAbs().maxCoeff(), 0.1);
+}
+
+// Where the time index skips steps, the next stored action was not taken at s′: the fallback's.
+TEST(LstdMu, ExpertNextActionsAcrossSkippedStepsComeFromTheFallback) {
+  Dataset d;
+  d.num_actions = 2;
+  Episode ep;
+  ep.observations = RowMatrixF::Zero(4, 5);
+  ep.next_observations = RowMatrixF::Zero(4, 5);
+  const int s[4] = {0, 1, 2, 3}, s2[4] = {1, 4, 3, 4};
+  for (int i = 0; i < 4; ++i) {
+    ep.observations(i, s[i]) = 1.0f;
+    ep.next_observations(i, s2[i]) = 1.0f;
+  }
+  ep.actions = {0, 1, 1, 0};
+  ep.rewards.assign(4, 0.0);
+  ep.terminated = true;
+  ep.time_steps = {0, 1, 5, 6};
+  d.append_episode(ep);
+  ChainPolicy fallback(5, 0.2, 0.6);
+  // Terminated, so only the gap needs the fallback.
+  EXPECT_THROW(expert_next_action_probs(d, nullptr), Error);
+  const RowMatrixF p = expert_next_action_probs(d, &fallback);
+  EXPECT_EQ(p(0, 1), 1.0f);  // t 0 → 1: the data's a_1
+  EXPECT_EQ(p(0, 0), 0.0f);
+  EXPECT_FLOAT_EQ(p(1, 1), static_cast<float>(fallback.right(4)));  // t 1 → 5: π(·|s'_1 = 4)
+  EXPECT_FLOAT_EQ(p(1, 0), static_cast<float>(1 - fallback.right(4)));
+  EXPECT_EQ(p(2, 0), 1.0f);         // t 5 → 6: the data's a_3
+  EXPECT_EQ(p.row(3).sum(), 0.0f);  // terminal
+  // Without the index the same rows are consecutive: no fallback needed.
+  d.time_index.clear();
+  const RowMatrixF q = expert_next_action_probs(d, nullptr);
+  EXPECT_EQ(q(1, 1), 1.0f);
 }
 
 TEST(LstdMu, EstimatorReadsOutOverTrainAndValidationStarts) {
