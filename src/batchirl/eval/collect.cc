@@ -1,14 +1,19 @@
 #include "batchirl/eval/collect.h"
 
+#include <cmath>
+#include <limits>
 #include <vector>
 
 #include "batchirl/core/error.h"
 
 namespace batchirl {
 
-Dataset collect_episodes(Env& env, const Policy& policy, const RolloutSettings& settings,
-                         PolicyInput input) {
-  require(settings.episodes > 0, "collect: episodes must be positive, got {}", settings.episodes);
+namespace {
+
+// Episodes k = 0, 1, ... from reset(seed + k) with one actor (one stream of action draws) until
+// `wanted` are kept or `attempts` were run.
+FilteredEpisodes collect(Env& env, const Policy& policy, const RolloutSettings& settings,
+                         PolicyInput input, int wanted, int attempts, double min_return) {
   const EnvSpec& spec = env.spec();
   const bool sees_state = input == PolicyInput::kState;
   // The actor's view: the env as the policy sees it (the state's width for kState).
@@ -28,8 +33,10 @@ Dataset collect_episodes(Env& env, const Policy& policy, const RolloutSettings& 
   // Reserve by the time limit so one episode does not reallocate per step.
   const int cap = spec.max_episode_steps > 0 ? spec.max_episode_steps : 1000;
   Episode ep;
-  for (int k = 0; k < settings.episodes; ++k) {
-    env.reset(settings.seed + static_cast<uint64_t>(k));
+  FilteredEpisodes out;
+  for (int k = 0; k < attempts && data.num_episodes() < wanted; ++k) {
+    const uint64_t reset_seed = settings.seed + static_cast<uint64_t>(k);
+    env.reset(reset_seed);
     ep.observations.resize(cap, spec.obs_dim);
     ep.next_observations.resize(cap, spec.obs_dim);
     if (box) ep.continuous_actions.resize(cap, act_dim);
@@ -70,9 +77,36 @@ Dataset collect_episodes(Env& env, const Policy& policy, const RolloutSettings& 
     ep.observations.conservativeResize(t, Eigen::NoChange);
     ep.next_observations.conservativeResize(t, Eigen::NoChange);
     if (box) ep.continuous_actions.conservativeResize(t, Eigen::NoChange);
-    data.append_episode(ep);
+    ++out.attempts;
+    double ret = 0.0;
+    for (double r : ep.rewards) ret += r;
+    if (ret >= min_return) {
+      data.append_episode(ep);
+      out.reset_seeds.push_back(reset_seed);
+    }
   }
-  return data;
+  out.data = std::move(data);
+  return out;
+}
+
+}  // namespace
+
+Dataset collect_episodes(Env& env, const Policy& policy, const RolloutSettings& settings,
+                         PolicyInput input) {
+  require(settings.episodes > 0, "collect: episodes must be positive, got {}", settings.episodes);
+  return collect(env, policy, settings, input, settings.episodes, settings.episodes,
+                 -std::numeric_limits<double>::infinity())
+      .data;
+}
+
+FilteredEpisodes collect_episodes_with_return(Env& env, const Policy& policy,
+                                              const RolloutSettings& settings, double min_return,
+                                              int max_attempts, PolicyInput input) {
+  require(settings.episodes > 0, "collect: episodes must be positive, got {}", settings.episodes);
+  require(!std::isnan(min_return), "collect: min_return is NaN");
+  require(max_attempts >= settings.episodes, "collect: max_attempts {} is below the {} episodes",
+          max_attempts, settings.episodes);
+  return collect(env, policy, settings, input, settings.episodes, max_attempts, min_return);
 }
 
 }  // namespace batchirl

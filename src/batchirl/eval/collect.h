@@ -2,10 +2,13 @@
 // Gymnasium's terminated/truncated flags. Episode k starts from reset(seed = S + k).
 #pragma once
 
+#include <cstdint>
+#include <vector>
+
 #include "batchirl/data/dataset.h"
 #include "batchirl/env/env.h"
-#include "batchirl/rl/rollout.h"
 #include "batchirl/rl/policy.h"
+#include "batchirl/rl/rollout.h"
 
 namespace batchirl {
 
@@ -21,5 +24,21 @@ enum class PolicyInput {
 // action space; a Box env's actions are recorded as executed (clipped to its bounds).
 Dataset collect_episodes(Env& env, const Policy& policy, const RolloutSettings& settings,
                          PolicyInput input = PolicyInput::kObservation);
+
+struct FilteredEpisodes {
+  Dataset data;                       // the kept episodes, in the order they were run
+  std::vector<uint64_t> reset_seeds;  // reset seed of each kept episode
+  int attempts = 0;                   // episodes run
+};
+
+// Keeps only episodes whose undiscounted return is >= min_return ("at the expert's level"): runs
+// episode k from reset(seed + k), k = 0, 1, ..., with one stream of action draws, until
+// settings.episodes are kept or max_attempts were run. Fewer kept than asked is not an error
+// here: the caller reads data.num_episodes(). With min_return = -inf it is collect_episodes.
+// Error if max_attempts < settings.episodes or min_return is NaN.
+FilteredEpisodes collect_episodes_with_return(Env& env, const Policy& policy,
+                                              const RolloutSettings& settings, double min_return,
+                                              int max_attempts,
+                                              PolicyInput input = PolicyInput::kObservation);
 
 }  // namespace batchirl
