@@ -1,5 +1,5 @@
-// batchirl data info FILE [--json] | batchirl data convert IN OUT: thin wrappers over
-// data/io.h, data/mimic_sepsis_io.h and data/summary.h.
+// batchirl data info FILE [--json] | batchirl data convert IN OUT [--subsample K]: thin wrappers
+// over data/io.h, data/mimic_sepsis_io.h and data/summary.h.
 #include <cstdio>
 #include <memory>
 #include <optional>
@@ -111,6 +111,7 @@ void add_data_commands(CLI::App& app) {
   struct ConvertArgs {
     std::string in, out;
     ReadArgs read;
+    int subsample = 1;
   };
   auto convert_args = std::make_shared<ConvertArgs>();
   CLI::App* convert = data->add_subcommand(
@@ -121,8 +122,15 @@ void add_data_commands(CLI::App& app) {
   convert->add_option("IN", convert_args->in, "Input dataset")->required();
   convert->add_option("OUT", convert_args->out, "Output path")->required();
   add_read_options(convert, convert_args->read);
+  convert->add_option("--subsample", convert_args->subsample,
+                      "keep the transitions at positions 0, K, 2K, ... of each episode, each "
+                      "with its own time step (default 1: all)");
   convert->callback([convert_args] {
-    const Loaded in = load(convert_args->in, convert_args->read);
+    require(convert_args->subsample >= 1, "data convert: --subsample must be >= 1, got {}",
+            convert_args->subsample);
+    Loaded in = load(convert_args->in, convert_args->read);
+    if (convert_args->subsample > 1)
+      in.dataset = subsample_episodes(in.dataset, convert_args->subsample);
     save_dataset(convert_args->out, in.dataset);
     std::printf("wrote %s (%s): %d episodes, %lld transitions\n", convert_args->out.c_str(),
                 format_name(detect_format_for_writing(convert_args->out)),

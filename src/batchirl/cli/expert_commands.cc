@@ -1,11 +1,13 @@
 // `batchirl expert train|eval` (online Double DQN experts, thesis §4.5.2) and `batchirl demos`
-// (greedy expert demonstrations of several sizes, Gymnasium seeds seed + k; or Sepsis-Sim-v2's
-// clinician, which samples its actions and sees the hidden diabetes flag).
+// (greedy or softmax(Q/τ) expert demonstrations of several sizes, Gymnasium seeds seed + k,
+// optionally only episodes at the expert's level and every K-th step, the strict-batch protocol;
+// or Sepsis-Sim-v2's clinician, which samples its actions and sees the hidden diabetes flag).
 #include <fmt/format.h>
 
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <limits>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -25,6 +27,7 @@
 #include "batchirl/rl/online_dqn.h"
 #include "batchirl/rl/q_policy.h"
 #include "batchirl/rl/rollout.h"
+#include "batchirl/rl/softmax_q_policy.h"
 
 namespace batchirl::cli {
 
@@ -163,18 +166,59 @@ std::vector<int> parse_sizes(const std::string& text) {
 struct DemosOptions {
   std::string env_id, model, policy, episodes = "1,10,100,1000", out;
   uint64_t seed = 0;
+  double tau = 0.0, min_return = 0.0;
+  int subsample = 1;
+  const CLI::Option* tau_opt = nullptr;         // given?
+  const CLI::Option* min_return_opt = nullptr;  // given?
 };
 
+// The softmax expert's action draws: a stream apart from the reset seeds seed + k (as the
+// clinician's, eval/sepsis.h).
+constexpr uint64_t kSoftmaxActionSeedOffset = 3'000'000'000ULL;
+// --min-return runs at most this many episodes per one requested.
+constexpr int kMinReturnAttemptsPerEpisode = 20;
+
 void run_demos(const DemosOptions& opt) {
-  require(opt.model.empty() != opt.policy.empty(),
-          "demos: give exactly one of --model FILE or --policy clinician");
+  // Every setting is checked before the output directory is touched.
+  const bool softmax = opt.policy == "softmax";
+  if (softmax) {
+    require(!opt.model.empty(),
+            "demos: --policy softmax samples from the Q-network of --model FILE; give --model");
+  } else {
+    require(opt.model.empty() != opt.policy.empty(),
+            "demos: give exactly one of --model FILE or --policy clinician|expert (or --policy "
+            "softmax with --model)");
+  }
+  const bool tau_given = opt.tau_opt != nullptr && opt.tau_opt->count() > 0;
+  require(!tau_given || softmax, "demos: --tau is the temperature of --policy softmax");
+  if (softmax) {
+    require(tau_given, "demos: --policy softmax needs --tau T (a ~ softmax(Q/T))");
+    require(std::isfinite(opt.tau) && opt.tau > 0, "demos: --tau must be finite and > 0, got {}",
+            opt.tau);
+  }
+  const bool filter = opt.min_return_opt != nullptr && opt.min_return_opt->count() > 0;
+  require(!filter || std::isfinite(opt.min_return), "demos: --min-return must be finite, got {}",
+          opt.min_return);
+  require(opt.subsample >= 1, "demos: --subsample must be >= 1, got {}", opt.subsample);
   const std::vector<int> sizes = parse_sizes(opt.episodes);
+  const int largest = *std::max_element(sizes.begin(), sizes.end());
+  require(!filter || largest <= std::numeric_limits<int>::max() / kMinReturnAttemptsPerEpisode,
+          "demos: --episodes {} is too many for --min-return", largest);
   std::unique_ptr<Env> env = make_env(opt.env_id);
   std::shared_ptr<const Policy> policy;
   RolloutSettings rs;
   PolicyInput input = PolicyInput::kObservation;
+  std::string policy_name = "greedy";
   if (!opt.model.empty()) {
-    policy = load_expert(opt.model, env->spec());
+    auto q = load_expert(opt.model, env->spec());
+    if (softmax) {
+      policy = std::make_shared<rl::SoftmaxQPolicy>(q, opt.tau);
+      rs.stochastic = true;
+      rs.action_seed = opt.seed + kSoftmaxActionSeedOffset;
+      policy_name = "softmax";
+    } else {
+      policy = q;
+    }
   } else if (opt.policy == "expert") {
     require(il::is_hypercube_env(opt.env_id),
             "demos: --policy expert is HypercubeNav's hand-crafted expert; {} has none",
@@ -182,9 +226,10 @@ void run_demos(const DemosOptions& opt) {
     // The hand-crafted expert of the navigation task, which acts on the true state.
     policy = il::hypercube_expert_policy(opt.env_id);
     input = PolicyInput::kState;
+    policy_name = "expert";
   } else {
-    require(opt.policy == "clinician", "demos: --policy: unknown policy '{}' (known: clinician)",
-            opt.policy);
+    require(opt.policy == "clinician",
+            "demos: --policy: unknown policy '{}' (known: clinician, expert, softmax)", opt.policy);
     require(opt.env_id == "Sepsis-Sim-v2",
             "demos: --policy clinician is Sepsis-Sim-v2's behaviour policy; {} has none",
             opt.env_id);
@@ -194,24 +239,69 @@ void run_demos(const DemosOptions& opt) {
     input = PolicyInput::kState;
     rs.stochastic = true;
     rs.action_seed = opt.seed + kSepsisClinicianActionSeedOffset;  // eval/sepsis.h
+    policy_name = "clinician";
   }
+  // Episode k always starts from reset(seed + k), so the size-n set is the first n episodes of
+  // the largest one: collect once. With --min-return, the first n episodes that qualify.
+  rs.episodes = largest;
+  rs.seed = opt.seed;
+  FilteredEpisodes collected;
+  if (filter) {
+    const int attempts = kMinReturnAttemptsPerEpisode * largest;
+    collected = collect_episodes_with_return(*env, *policy, rs, opt.min_return, attempts, input);
+    require(collected.data.num_episodes() == largest,
+            "demos: --min-return {}: only {} of {} episodes (reset seeds {}..{}) had a return >= "
+            "{}; {} were requested",
+            opt.min_return, collected.data.num_episodes(), collected.attempts, opt.seed,
+            opt.seed + static_cast<uint64_t>(collected.attempts) - 1, opt.min_return, largest);
+  } else {
+    collected.data = collect_episodes(*env, *policy, rs, input);
+    collected.attempts = largest;
+    for (int k = 0; k < largest; ++k) collected.reset_seeds.push_back(opt.seed + k);
+  }
+  const Dataset& all = collected.data;
   const std::filesystem::path dir(opt.out);
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
   require(!ec && std::filesystem::is_directory(dir), "{}: cannot create output directory: {}",
           opt.out, ec.message());
-  // Episode k always starts from reset(seed + k), so the size-n set is the first n episodes of
-  // the largest one: collect once.
-  rs.episodes = *std::max_element(sizes.begin(), sizes.end());
-  rs.seed = opt.seed;
-  const Dataset all = collect_episodes(*env, *policy, rs, input);
+  nlohmann::json files = nlohmann::json::array();
   for (int n : sizes) {
-    const Dataset d = all.first_n_episodes(n);
+    const Dataset whole = all.first_n_episodes(n);
+    // Returns are of the whole episodes: a subsampled file holds only the kept steps' rewards.
+    const double mean_return = summarize_returns(whole.episode_returns(), {}).mean;
+    const Dataset d = subsample_episodes(whole, opt.subsample);
     const std::filesystem::path path = dir / fmt::format("{}-{}.h5", opt.env_id, n);
     save_dataset(path, d);
-    fmt::print("{}: {} episodes, {} transitions, mean return {:.2f}\n", path.string(), n,
-               d.num_transitions(), summarize_returns(d.episode_returns(), {}).mean);
+    files.push_back({{"file", path.filename().string()},
+                     {"episodes", n},
+                     {"transitions", d.num_transitions()},
+                     {"steps", whole.num_transitions()},
+                     {"mean_return", mean_return}});
+    if (opt.subsample > 1) {
+      fmt::print("{}: {} episodes, {} transitions (every {}-th of {} steps), mean return {:.2f}\n",
+                 path.string(), n, d.num_transitions(), opt.subsample, whole.num_transitions(),
+                 mean_return);
+    } else {
+      fmt::print("{}: {} episodes, {} transitions, mean return {:.2f}\n", path.string(), n,
+                 d.num_transitions(), mean_return);
+    }
   }
+  // What made the files, for whoever reads them later (the datasets hold no settings).
+  nlohmann::json record = {
+      {"env", opt.env_id},
+      {"policy", policy_name},
+      {"model", opt.model.empty() ? nlohmann::json(nullptr) : nlohmann::json(opt.model)},
+      {"tau", softmax ? nlohmann::json(opt.tau) : nlohmann::json(nullptr)},
+      {"seed", opt.seed},
+      {"action_seed", rs.action_seed ? nlohmann::json(*rs.action_seed) : nlohmann::json(nullptr)},
+      {"min_return", filter ? nlohmann::json(opt.min_return) : nlohmann::json(nullptr)},
+      {"episodes_run", collected.attempts},
+      {"reset_seeds", collected.reset_seeds},
+      {"subsample", opt.subsample},
+      {"files", files},
+  };
+  write_text_atomically(dir / "demos.json", record.dump(2) + "\n");
 }
 
 }  // namespace
@@ -248,10 +338,18 @@ void add_demos_command(CLI::App& app) {
   auto d = std::make_shared<DemosOptions>();
   CLI::App* demos = app.add_subcommand("demos", "Record expert or clinician demonstrations");
   demos->add_option("--env", d->env_id, "Gymnasium id")->required();
-  demos->add_option("--model", d->model, "expert model file (greedy); or --policy");
+  demos->add_option("--model", d->model,
+                    "expert Q-network model file (greedy, or sampled with --policy softmax)");
   demos->add_option("--policy", d->policy,
+                    "softmax: sample a ~ softmax(Q/tau) from --model; "
                     "clinician: Sepsis-Sim-v2's behaviour policy (samples; sees diabetes); "
                     "expert: HypercubeNav's hand-crafted expert (sees the state)");
+  d->tau_opt = demos->add_option("--tau", d->tau, "temperature of --policy softmax (> 0)");
+  d->min_return_opt = demos->add_option(
+      "--min-return", d->min_return,
+      "keep only episodes with return >= R, running further start seeds (at most 20x the count)");
+  demos->add_option("--subsample", d->subsample,
+                    "keep steps t = 0, K, 2K, ... of each episode (the original t is recorded)");
   demos->add_option("--episodes", d->episodes, "comma-separated dataset sizes, e.g. 1,10,100");
   demos->add_option("--seed", d->seed, "episode k starts from reset(seed + k)")->check(kSeedCheck);
   demos->add_option("--out", d->out, "output directory (one <env>-<n>.h5 per size)")->required();

@@ -3,6 +3,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 #include <nlohmann/json.hpp>
@@ -17,6 +18,27 @@
 
 namespace batchirl {
 namespace {
+
+// sub holds the steps t = 0, k, 2k, ... of each episode of whole, each with its own fields.
+void testing_expect_subsampled(const Dataset& whole, const Dataset& sub, int k) {
+  ASSERT_EQ(sub.num_episodes(), whole.num_episodes());
+  for (int e = 0; e < whole.num_episodes(); ++e) {
+    const int64_t len = whole.episode_length(e);
+    ASSERT_EQ(sub.episode_length(e), (len + k - 1) / k) << e;
+    for (int64_t j = 0; j < sub.episode_length(e); ++j) {
+      const int64_t i = whole.episode_begin(e) + j * k, r = sub.episode_begin(e) + j;
+      EXPECT_EQ(sub.time_index[r], j * k);
+      EXPECT_EQ(sub.observations.row(r), whole.observations.row(i));
+      EXPECT_EQ(sub.next_observations.row(r), whole.next_observations.row(i));
+      EXPECT_EQ(sub.actions[r], whole.actions[i]);
+      EXPECT_EQ(sub.rewards[r], whole.rewards[i]);
+    }
+    const int64_t last = sub.episode_end(e) - 1, wlast = whole.episode_end(e) - 1;
+    const bool kept_last = (len - 1) % k == 0;
+    EXPECT_EQ(sub.terminated[last], kept_last ? whole.terminated[wlast] : 0) << e;
+    EXPECT_EQ(sub.truncated[last], kept_last ? whole.truncated[wlast] : 1) << e;
+  }
+}
 
 class ExpertCliTest : public ::testing::Test {
  protected:
@@ -75,6 +97,125 @@ TEST_F(ExpertCliTest, DemosWritesOneDatasetPerSize) {
   auto env = make_env("CartPole-v0");
   env->reset(10);
   for (int i = 0; i < 4; ++i) EXPECT_EQ(one.observations(0, i), env->observation()[i]);
+}
+
+TEST_F(ExpertCliTest, SoftmaxDemosAreReproducibleAndNotGreedy) {
+  const std::string base = "demos --env CartPole-v0 --model " + cart_model_ + " --episodes 2,5 ";
+  ASSERT_EQ(run(base + "--seed 3 --out " + (dir_ / "g").string()), 0) << output_;
+  ASSERT_EQ(run(base + "--seed 3 --policy softmax --tau 0.5 --out " + (dir_ / "a").string()), 0)
+      << output_;
+  ASSERT_EQ(run(base + "--seed 3 --policy softmax --tau 0.5 --out " + (dir_ / "b").string()), 0)
+      << output_;
+  // Same seed: the same file, byte for byte.
+  EXPECT_EQ(read_text_file(dir_ / "a" / "CartPole-v0-5.h5"),
+            read_text_file(dir_ / "b" / "CartPole-v0-5.h5"));
+  const Dataset greedy = load_dataset(dir_ / "g" / "CartPole-v0-5.h5");
+  const Dataset soft = load_dataset(dir_ / "a" / "CartPole-v0-5.h5");
+  // Same start states (reset(3 + k)), other actions.
+  for (int e = 0; e < 5; ++e)
+    EXPECT_EQ(soft.observations.row(soft.episode_begin(e)),
+              greedy.observations.row(greedy.episode_begin(e)));
+  EXPECT_NE(soft.actions, greedy.actions);
+  // The untrained network's Q-values differ little: at τ = 0.5 both actions are drawn.
+  int ones = 0;
+  for (int32_t a : soft.actions) ones += a;
+  EXPECT_GT(ones, 0);
+  EXPECT_LT(ones, static_cast<int>(soft.actions.size()));
+  // Another seed: other draws.
+  ASSERT_EQ(run(base + "--seed 4 --policy softmax --tau 0.5 --out " + (dir_ / "c").string()), 0);
+  EXPECT_NE(read_text_file(dir_ / "a" / "CartPole-v0-5.h5"),
+            read_text_file(dir_ / "c" / "CartPole-v0-5.h5"));
+  // demos.json records what was used.
+  const auto rec = nlohmann::json::parse(read_text_file(dir_ / "a" / "demos.json"));
+  EXPECT_EQ(rec["policy"], "softmax");
+  EXPECT_DOUBLE_EQ(rec["tau"].get<double>(), 0.5);
+  EXPECT_EQ(rec["seed"], 3);
+  EXPECT_EQ(rec["reset_seeds"], nlohmann::json::array({3, 4, 5, 6, 7}));
+  EXPECT_EQ(rec["subsample"], 1);
+  EXPECT_TRUE(rec["min_return"].is_null());
+  EXPECT_EQ(rec["files"][1]["transitions"], soft.num_transitions());
+  // A tiny τ is the greedy expert again.
+  ASSERT_EQ(run(base + "--seed 3 --policy softmax --tau 1e-9 --out " + (dir_ / "t").string()), 0);
+  EXPECT_EQ(load_dataset(dir_ / "t" / "CartPole-v0-5.h5").actions, greedy.actions);
+}
+
+TEST_F(ExpertCliTest, MinReturnKeepsOnlyEpisodesAtTheLevel) {
+  const std::string base = "demos --env CartPole-v0 --model " + cart_model_ +
+                           " --policy softmax --tau 1 --episodes 3 --seed 20 ";
+  ASSERT_EQ(run(base + "--out " + (dir_ / "all").string()), 0) << output_;
+  ASSERT_EQ(run(base + "--min-return 25 --out " + (dir_ / "f").string()), 0) << output_;
+  const Dataset f = load_dataset(dir_ / "f" / "CartPole-v0-3.h5");
+  ASSERT_EQ(f.num_episodes(), 3);
+  for (double r : f.episode_returns()) EXPECT_GE(r, 25.0);
+  const auto rec = nlohmann::json::parse(read_text_file(dir_ / "f" / "demos.json"));
+  EXPECT_DOUBLE_EQ(rec["min_return"].get<double>(), 25.0);
+  EXPECT_GT(rec["episodes_run"].get<int>(), 3);  // some episodes fell short (~22 on average)
+  // The kept episodes start where their recorded reset seeds say.
+  auto env = make_env("CartPole-v0");
+  for (int k = 0; k < 3; ++k) {
+    env->reset(rec["reset_seeds"][k].get<uint64_t>());
+    for (int i = 0; i < 4; ++i)
+      EXPECT_EQ(f.observations(f.episode_begin(k), i), env->observation()[i]);
+  }
+  // Impossible (CartPole-v0 stops at 200): after 20 x 3 episodes, an error saying how many.
+  EXPECT_EQ(run(base + "--min-return 500 --out " + (dir_ / "x").string()), 2);
+  EXPECT_NE(output_.find("demos: --min-return 500: only 0 of 60 episodes (reset seeds 20..79) had "
+                         "a return >= 500; 3 were requested"),
+            std::string::npos)
+      << output_;
+  EXPECT_FALSE(std::filesystem::exists(dir_ / "x"));
+}
+
+TEST_F(ExpertCliTest, SubsampledDemosKeepEveryKthStepWithItsTime) {
+  const std::string base = "demos --env CartPole-v0 --model " + cart_model_ +
+                           " --policy softmax --tau 1 --episodes 4 --seed 8 ";
+  ASSERT_EQ(run(base + "--out " + (dir_ / "w").string()), 0) << output_;
+  ASSERT_EQ(run(base + "--subsample 4 --out " + (dir_ / "s").string()), 0) << output_;
+  const Dataset whole = load_dataset(dir_ / "w" / "CartPole-v0-4.h5");
+  const Dataset sub = load_dataset(dir_ / "s" / "CartPole-v0-4.h5");
+  testing_expect_subsampled(whole, sub, 4);
+  EXPECT_NE(output_.find("every 4-th of " + std::to_string(whole.num_transitions()) + " steps"),
+            std::string::npos)
+      << output_;
+  // data convert --subsample gives the same file from the whole recording, and CSV keeps t.
+  ASSERT_EQ(run("data convert " + (dir_ / "w" / "CartPole-v0-4.h5").string() + " " +
+                (dir_ / "c.h5").string() + " --subsample 4"),
+            0)
+      << output_;
+  EXPECT_EQ(read_text_file(dir_ / "c.h5"), read_text_file(dir_ / "s" / "CartPole-v0-4.h5"));
+  ASSERT_EQ(run("data convert " + (dir_ / "c.h5").string() + " " + (dir_ / "c.csv").string()), 0);
+  EXPECT_EQ(load_dataset(dir_ / "c.csv").time_index, sub.time_index);
+  EXPECT_EQ(run("data convert " + (dir_ / "c.h5").string() + " " + (dir_ / "m").string()), 2);
+  EXPECT_NE(output_.find("Minari stores whole episodes"), std::string::npos) << output_;
+  EXPECT_EQ(run("data convert " + (dir_ / "c.h5").string() + " " + (dir_ / "d.h5").string() +
+                " --subsample 0"),
+            2);
+  EXPECT_NE(output_.find("--subsample must be >= 1, got 0"), std::string::npos) << output_;
+}
+
+TEST_F(ExpertCliTest, BadDemosOptionsAreOneLineErrors) {
+  const std::string base = "demos --env CartPole-v0 --episodes 2 --out " + (dir_ / "o").string();
+  struct Case {
+    std::string args, needle;
+  };
+  const std::vector<Case> cases = {
+      {" --model " + cart_model_ + " --policy softmax", "--policy softmax needs --tau"},
+      {" --model " + cart_model_ + " --policy softmax --tau 0",
+       "--tau must be finite and > 0, got 0"},
+      {" --model " + cart_model_ + " --policy softmax --tau -2", "--tau must be finite and > 0"},
+      {" --model " + cart_model_ + " --policy softmax --tau inf", "--tau must be finite and > 0"},
+      {" --model " + cart_model_ + " --policy softmax --tau nan", "--tau must be finite and > 0"},
+      {" --model " + cart_model_ + " --tau 1", "--tau is the temperature of --policy softmax"},
+      {" --policy softmax --tau 1", "--policy softmax samples from the Q-network of --model"},
+      {" --model " + cart_model_ + " --subsample 0", "--subsample must be >= 1, got 0"},
+      {" --model " + cart_model_ + " --min-return nan", "--min-return must be finite"},
+  };
+  for (const Case& c : cases) {
+    EXPECT_EQ(run(base + c.args), 2) << c.args << ": " << output_;
+    EXPECT_NE(output_.find(c.needle), std::string::npos) << c.args << ": " << output_;
+    EXPECT_EQ(std::count(output_.begin(), output_.end(), '\n'), 1) << output_;
+  }
+  EXPECT_FALSE(std::filesystem::exists(dir_ / "o"));  // nothing written
 }
 
 TEST_F(ExpertCliTest, BadInputExitsTwo) {

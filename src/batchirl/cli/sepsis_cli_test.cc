@@ -91,7 +91,8 @@ TEST_F(SepsisCliTest, DemosNeedsExactlyOneOfModelAndPolicy) {
   EXPECT_EQ(run("demos --env Sepsis-Sim-v2 --policy clinician --model m.h5 --episodes 1" + out), 2);
   EXPECT_NE(output_.find("exactly one of"), std::string::npos) << output_;
   EXPECT_EQ(run("demos --env Sepsis-Sim-v2 --policy doctor --episodes 1" + out), 2);
-  EXPECT_NE(output_.find("unknown policy 'doctor' (known: clinician)"), std::string::npos)
+  EXPECT_NE(output_.find("unknown policy 'doctor' (known: clinician, expert, softmax)"),
+            std::string::npos)
       << output_;
   EXPECT_EQ(run("demos --env CartPole-v0 --policy clinician --episodes 1" + out), 2);
   EXPECT_NE(output_.find("Sepsis-Sim-v2's behaviour policy; CartPole-v0 has none"),
