@@ -58,6 +58,25 @@ endif()
 file(GLOB_RECURSE BATCHIRL_SOURCES CONFIGURE_DEPENDS src/batchirl/*.cc)
 list(FILTER BATCHIRL_SOURCES EXCLUDE REGEX "_test\\.cc$")
 list(FILTER BATCHIRL_SOURCES EXCLUDE REGEX "src/batchirl/cli/main\\.cc$")
+# MuJoCo (Debian's libmujoco-dev) for the MuJoCo environments (env/reacher.h). Without it they are
+# not built and not registered, and their tests skip.
+find_path(MUJOCO_INCLUDE_DIR mujoco/mujoco.h)
+find_library(MUJOCO_LIBRARY mujoco)
+if(MUJOCO_INCLUDE_DIR AND MUJOCO_LIBRARY)
+  set(BATCHIRL_MUJOCO_FOUND ON)
+else()
+  set(BATCHIRL_MUJOCO_FOUND OFF)
+endif()
+option(BATCHIRL_WITH_MUJOCO "Build the MuJoCo environments (on when libmujoco-dev is found)"
+       ${BATCHIRL_MUJOCO_FOUND})
+if(BATCHIRL_WITH_MUJOCO AND NOT BATCHIRL_MUJOCO_FOUND)
+  message(FATAL_ERROR "BATCHIRL_WITH_MUJOCO is on but mujoco/mujoco.h or libmujoco was not found "
+                      "(apt-get install libmujoco-dev)")
+endif()
+if(NOT BATCHIRL_WITH_MUJOCO)
+  list(FILTER BATCHIRL_SOURCES EXCLUDE REGEX "src/batchirl/env/reacher\\.cc$")
+endif()
+message(STATUS "MuJoCo environments: ${BATCHIRL_WITH_MUJOCO}")
 add_library(batchirl STATIC ${BATCHIRL_SOURCES})
 # Position-independent so that the Python module (python/) can link the same archive; without
 # semantic interposition GCC inlines across the library as it does for a PIE build.
@@ -80,6 +99,18 @@ target_compile_definitions(batchirl PUBLIC ${HDF5_DEFINITIONS})
 target_link_libraries(batchirl PUBLIC Eigen3::Eigen ${HDF5_CXX_LIBRARIES} ${HDF5_LIBRARIES}
                       nlohmann_json::nlohmann_json spdlog::spdlog fmt::fmt tomlplusplus::tomlplusplus
                       CLI11::CLI11 Threads::Threads)
+# BATCHIRL_WITH_MUJOCO=1 only where it is read (the registry and the MuJoCo envs' tests), so that
+# turning MuJoCo on or off recompiles those files alone.
+if(BATCHIRL_WITH_MUJOCO)
+  target_link_libraries(batchirl PUBLIC ${MUJOCO_LIBRARY})
+  if(NOT MUJOCO_INCLUDE_DIR IN_LIST CMAKE_CXX_IMPLICIT_INCLUDE_DIRECTORIES)
+    set_source_files_properties(src/batchirl/env/reacher.cc PROPERTIES
+      INCLUDE_DIRECTORIES ${MUJOCO_INCLUDE_DIR})
+  endif()
+  set_source_files_properties(src/batchirl/env/registry.cc src/batchirl/env/registry_test.cc
+    src/batchirl/env/reacher_test.cc src/batchirl/il/gmmil_reacher_test.cc
+    PROPERTIES COMPILE_DEFINITIONS BATCHIRL_WITH_MUJOCO=1)
+endif()
 
 # Environment code must be bit-exact with Gymnasium: besides no contraction (above), no SLP
 # vectorisation (GCC 12 drops the float rounding of adjacent (double)(float)x stores under it).

@@ -13,15 +13,27 @@
 #include "batchirl/core/rng.h"
 #include "batchirl/env/env.h"
 
+#ifndef BATCHIRL_WITH_MUJOCO
+#define BATCHIRL_WITH_MUJOCO 0  // CMake defines it to 1 here when the MuJoCo envs are built
+#endif
+
 namespace batchirl {
 namespace {
 
 TEST(EnvRegistryTest, IdsAndSpecs) {
-  EXPECT_EQ(env_ids(), (std::vector<std::string>{
-                           "CartPole-v0", "CartPole-v1", "MountainCar-v0", "Acrobot-v1",
-                           "Sepsis-Sim-v2", "HypercubeNav-d5-v0", "HypercubeNav-d50-v0",
-                           "HypercubeNav-d500-v0", "HypercubeNav-d50-Noise0.01-v0",
-                           "HypercubeNav-d50-Noise1-v0", "HypercubeNav-d5-Nuisance-v0"}));
+  std::vector<std::string> ids = {"CartPole-v0",
+                                  "CartPole-v1",
+                                  "MountainCar-v0",
+                                  "Acrobot-v1",
+                                  "Sepsis-Sim-v2",
+                                  "HypercubeNav-d5-v0",
+                                  "HypercubeNav-d50-v0",
+                                  "HypercubeNav-d500-v0",
+                                  "HypercubeNav-d50-Noise0.01-v0",
+                                  "HypercubeNav-d50-Noise1-v0",
+                                  "HypercubeNav-d5-Nuisance-v0"};
+  if (BATCHIRL_WITH_MUJOCO) ids.push_back("Reacher-v5");
+  EXPECT_EQ(env_ids(), ids);
   struct Want {
     const char* id;
     int obs, state, actions, steps;
@@ -54,13 +66,36 @@ TEST(EnvRegistryTest, IdsAndSpecs) {
   EXPECT_EQ(env_spec("Acrobot-v1").obs_high[5], static_cast<float>(9 * 3.141592653589793));
 }
 
+// The registered ids with Discrete actions (all but the MuJoCo Box envs).
+std::vector<std::string> discrete_env_ids() {
+  std::vector<std::string> ids;
+  for (const std::string& id : env_ids())
+    if (env_spec(id).action_space.is_discrete()) ids.push_back(id);
+  return ids;
+}
+
+TEST(EnvRegistryTest, OnlyMujocoEnvsAreBox) {
+  for (const std::string& id : env_ids())
+    EXPECT_EQ(env_spec(id).action_space.is_box(), id == "Reacher-v5") << id;
+#if BATCHIRL_WITH_MUJOCO
+  const EnvSpec s = env_spec("Reacher-v5");
+  EXPECT_EQ(s.action_space, ActionSpace::box(2, -1, 1));
+  EXPECT_EQ(s.num_actions, 0);
+  EXPECT_EQ(s.obs_dim, 10);
+  EXPECT_EQ(s.state_dim, 8);
+  EXPECT_EQ(s.max_episode_steps, 50);
+  EXPECT_EQ(s.reward_threshold, -3.75);
+#else
+  EXPECT_THROW(env_spec("Reacher-v5"), Error);
+#endif
+}
+
 // num_actions is the Discrete count of action_space (0 for a Box); the two cannot drift apart.
 TEST(EnvRegistryTest, NumActionsAndActionSpaceAgree) {
   for (const std::string& id : env_ids()) {
     const EnvSpec s = env_spec(id);
-    EXPECT_TRUE(s.action_space.is_discrete()) << id;
     EXPECT_EQ(s.action_space.n(), s.num_actions) << id;
-    EXPECT_GT(s.num_actions, 0) << id;
+    if (s.action_space.is_discrete()) EXPECT_GT(s.num_actions, 0) << id;
   }
   EnvSpec spec;
   spec.id = "Toy-v0";
@@ -85,7 +120,7 @@ TEST(EnvRegistryTest, NumActionsAndActionSpaceAgree) {
 }
 
 TEST(EnvRegistryTest, DiscreteEnvsRejectBoxAndOutOfRangeActions) {
-  for (const std::string& id : env_ids()) {
+  for (const std::string& id : discrete_env_ids()) {
     auto env = make_env(id);
     env->reset(0);
     const float force[] = {0.5f};
@@ -125,7 +160,8 @@ TEST(EnvRegistryTest, UnknownIdListsKnownIds) {
                  "unknown environment id 'Pendulum-v1' (known: CartPole-v0, CartPole-v1, "
                  "MountainCar-v0, Acrobot-v1, Sepsis-Sim-v2, HypercubeNav-d5-v0, "
                  "HypercubeNav-d50-v0, HypercubeNav-d500-v0, HypercubeNav-d50-Noise0.01-v0, "
-                 "HypercubeNav-d50-Noise1-v0, HypercubeNav-d5-Nuisance-v0)");
+                 "HypercubeNav-d50-Noise1-v0, HypercubeNav-d5-Nuisance-v0" +
+                     std::string(BATCHIRL_WITH_MUJOCO ? ", Reacher-v5)" : ")"));
   }
   EXPECT_THROW(env_spec("cartpole-v1"), Error);
 }
