@@ -39,8 +39,11 @@ void run_list() {
              "threshold");
   for (const auto& id : env_ids()) {
     const EnvSpec s = env_spec(id);
-    fmt::print("{:<16} {:>7} {:>7} {:>9} {:>9}\n", s.id, s.obs_dim, s.num_actions,
-               s.max_episode_steps, s.reward_threshold);
+    // Discrete: the number of actions; a Box: the space, e.g. Box(-1, 1, (2,)).
+    const std::string actions =
+        s.action_space.is_box() ? s.action_space.describe() : std::to_string(s.num_actions);
+    fmt::print("{:<16} {:>7} {:>7} {:>9} {:>9}\n", s.id, s.obs_dim, actions, s.max_episode_steps,
+               s.reward_threshold);
   }
 }
 

@@ -4,6 +4,7 @@
 
 #include "batchirl/core/error.h"
 #include "batchirl/rl/action_match.h"
+#include "batchirl/rl/random_box_policy.h"
 
 namespace batchirl {
 namespace {
@@ -25,9 +26,7 @@ std::optional<double> EvalResult::top(int k) const {
   return std::nullopt;
 }
 
-bool is_uniform_random(const Policy& policy) {
-  return dynamic_cast<const RandomPolicy*>(&policy) != nullptr;
-}
+bool is_uniform_random(const Policy& policy) { return is_random_policy(policy); }
 
 RolloutSettings eval_rollout_settings(const Policy& policy, const EvalSettings& settings) {
   RolloutSettings r;
@@ -65,8 +64,9 @@ EvalResult evaluate(Env& env, const Policy& policy, const Policy* expert, const 
 
   EvalResult result;
   result.policy = rollout_returns(env, policy, eval_rollout_settings(policy, settings));
-  const RandomPolicy random(spec.obs_dim, spec.num_actions);
-  result.random = rollout_returns(env, random, eval_rollout_settings(random, settings));
+  // Uniform over the actions (a Box: U(low, high) per value, as action_space.sample()).
+  const std::shared_ptr<Policy> random = make_random_policy(spec.obs_dim, spec.action_space);
+  result.random = rollout_returns(env, *random, eval_rollout_settings(*random, settings));
   if (expert) {
     RolloutSettings rs = eval_rollout_settings(*expert, settings);
     rs.act_on_state = settings.expert_acts_on_state;
