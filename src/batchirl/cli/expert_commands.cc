@@ -1,6 +1,7 @@
-// `batchirl expert train|eval` (online Double DQN experts, thesis §4.5.2) and `batchirl demos`
-// (greedy expert demonstrations of several sizes, Gymnasium seeds seed + k; or Sepsis-Sim-v2's
-// clinician, which samples its actions and sees the hidden diabetes flag).
+// `batchirl expert train|eval` (online Double DQN experts, thesis §4.5.2; TRPO experts for Box
+// actions, e.g. Reacher-v5) and `batchirl demos` (greedy expert demonstrations of several sizes,
+// Gymnasium seeds seed + k; or Sepsis-Sim-v2's clinician, which samples its actions and sees the
+// hidden diabetes flag).
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -14,6 +15,7 @@
 #include "batchirl/cli/commands.h"
 #include "batchirl/core/atomic_file.h"
 #include "batchirl/core/error.h"
+#include "batchirl/core/progress.h"
 #include "batchirl/core/settings.h"
 #include "batchirl/core/toml_json.h"
 #include "batchirl/data/io.h"
@@ -21,26 +23,38 @@
 #include "batchirl/eval/collect.h"
 #include "batchirl/eval/sepsis.h"
 #include "batchirl/il/hypercube.h"
+#include "batchirl/methods/method.h"
 #include "batchirl/rl/expert_preset.h"
 #include "batchirl/rl/online_dqn.h"
 #include "batchirl/rl/q_policy.h"
 #include "batchirl/rl/rollout.h"
+#include "batchirl/rl/trpo_expert.h"
+#include "batchirl/rl/trpo_policy.h"
 
 namespace batchirl::cli {
 
 namespace {
 
-// The model must fit the environment; Error naming the model file otherwise.
-std::shared_ptr<rl::QPolicy> load_expert(const std::string& path, const EnvSpec& spec) {
-  auto policy = rl::QPolicy::load(path);
-  require(policy->obs_dim() == spec.obs_dim && policy->num_actions() == spec.num_actions,
-          "{}: model has {} inputs and {} actions but {} has {} and {}", path, policy->obs_dim(),
-          policy->num_actions(), spec.id, spec.obs_dim, spec.num_actions);
+// Any policy file batchirl writes (a Double DQN expert's Q-network, a TRPO policy, ...); it must
+// fit the environment, else Error naming the model file.
+std::shared_ptr<const Policy> load_expert(const std::string& path, const EnvSpec& spec) {
+  require(std::filesystem::exists(path), "{}: no such model file", path);
+  auto policy = load_policy_file(path);
+  if (policy->action_space().is_discrete() && spec.action_space.is_discrete()) {
+    require(policy->obs_dim() == spec.obs_dim && policy->num_actions() == spec.num_actions,
+            "{}: model has {} inputs and {} actions but {} has {} and {}", path, policy->obs_dim(),
+            policy->num_actions(), spec.id, spec.obs_dim, spec.num_actions);
+  } else {
+    require(policy->obs_dim() == spec.obs_dim &&
+                policy->action_space().same_kind_and_size(spec.action_space),
+            "{}: model has {} inputs and actions {} but {} has {} and {}", path, policy->obs_dim(),
+            policy->action_space().describe(), spec.id, spec.obs_dim, spec.action_space.describe());
+  }
   return policy;
 }
 
 struct TrainOptions {
-  std::string env_id, out, config;
+  std::string env_id, out, config, algo = "auto";
   uint64_t seed = 0;
   int64_t max_steps = 0;  // 0 = preset
   bool resume = false;
@@ -48,7 +62,95 @@ struct TrainOptions {
   uint64_t eval_seed = 0;
 };
 
+std::filesystem::path make_out_dir(const std::string& out) {
+  const std::filesystem::path dir(out);
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  require(!ec && std::filesystem::is_directory(dir), "{}: cannot create output directory: {}", out,
+          ec.message());
+  return dir;
+}
+
+// TRPO on the env's own reward (rl/trpo.h), the preset of rl/trpo_expert.h; the final policy is
+// the expert, evaluated greedily (its mean action) on reset(eval_seed + k), k < 100.
+void run_train_trpo(const TrainOptions& opt) {
+  std::unique_ptr<Env> env = make_env(opt.env_id);
+  require(!opt.resume,
+          "expert train: --resume is for Double DQN experts (a TRPO expert has no checkpoint; "
+          "run it again)");
+  rl::TrpoSettings s = rl::trpo_expert_preset(opt.env_id);
+  if (!opt.config.empty()) s = settings_from_json(load_toml_as_json(opt.config), opt.config, s);
+  s.seed = opt.seed;
+  if (opt.max_steps > 0)
+    s.iterations = static_cast<int>((opt.max_steps + s.batch_steps - 1) / s.batch_steps);
+  rl::validate(s);
+  const std::filesystem::path dir = make_out_dir(opt.out);
+  write_text_atomically(dir / "config.toml", json_to_toml(settings_to_json(s)));
+
+  rl::TrpoTrainer trainer(env->spec(), s);
+  Progress progress("trpo expert", static_cast<uint64_t>(s.iterations), opt.quiet);
+  nlohmann::json history = nlohmann::json::array();
+  const auto stats = trainer.train(*env, {}, [&](const rl::TrpoIterationStats& st) {
+    history.push_back({{"iteration", st.iteration},
+                       {"total_steps", st.total_steps},
+                       {"mean_return", st.mean_return},
+                       {"entropy", st.entropy},
+                       {"kl", st.kl}});
+    progress.update(static_cast<uint64_t>(st.iteration + 1),
+                    fmt::format("return {:.2f}, entropy {:.3f}", st.mean_return, st.entropy));
+  });
+  progress.finish();
+  const double seconds = progress.elapsed_seconds();
+  const std::shared_ptr<Policy> policy = trainer.policy();
+
+  RolloutSettings rs;
+  rs.episodes = 100;
+  rs.seed = opt.eval_seed;
+  const ReturnStats final_eval = rollout_returns(*env, *policy, rs);
+  const double threshold = env->spec().reward_threshold;
+  nlohmann::json summary = {
+      {"env", opt.env_id},
+      {"algo", "trpo"},
+      {"seed", s.seed},
+      {"iterations", trainer.iterations_done()},
+      {"steps", trainer.total_steps()},
+      {"wall_seconds", seconds},
+      {"threshold", threshold},
+      {"last_iteration_return", stats.empty() ? 0.0 : stats.back().mean_return},
+      {"eval",
+       {{"episodes", rs.episodes},
+        {"seed", rs.seed},
+        {"greedy", true},
+        {"mean_return", final_eval.mean},
+        {"std_return", final_eval.std}}},
+      {"passed", final_eval.mean >= threshold},
+      {"settings", settings_to_json(s)},
+      {"training", history},
+  };
+  rl::save_trpo_policy(dir / "model.h5", trainer.model(), trainer.normalizer(),
+                       nlohmann::json{{"method", "trpo-expert"},
+                                      {"env", opt.env_id},
+                                      {"seed", s.seed},
+                                      {"iterations", trainer.iterations_done()},
+                                      {"steps", trainer.total_steps()}}
+                           .dump());
+  write_text_atomically(dir / "summary.json", summary.dump(2) + "\n");
+  fmt::print(
+      "{}: TRPO, {} iterations, {} steps, {:.1f} s; eval over {} episodes: {:.2f} ± {:.2f} "
+      "(threshold {}{})\n",
+      opt.env_id, trainer.iterations_done(), trainer.total_steps(), seconds, rs.episodes,
+      final_eval.mean, final_eval.std, threshold,
+      final_eval.mean >= threshold ? ", passed" : ", NOT reached");
+}
+
 void run_train(const TrainOptions& opt) {
+  const EnvSpec spec = env_spec(opt.env_id);  // Error listing the known ids
+  const std::string algo =
+      opt.algo != "auto" ? opt.algo : (spec.action_space.is_box() ? "trpo" : "dqn");
+  if (algo == "trpo") return run_train_trpo(opt);
+  require(spec.action_space.is_discrete(),
+          "expert train: {} has Box actions {}; Double DQN needs Discrete ones (--algo trpo)",
+          spec.id, spec.action_space.describe());
   std::unique_ptr<Env> env = make_env(opt.env_id);
   rl::OnlineDqnSettings s = rl::expert_preset(opt.env_id);
   if (!opt.config.empty()) s = rl::load_online_dqn_settings_toml(opt.config, s);
@@ -56,11 +158,8 @@ void run_train(const TrainOptions& opt) {
   if (opt.max_steps > 0) s.max_steps = opt.max_steps;
   if (std::isnan(s.target_return)) s.target_return = env->spec().reward_threshold;
   s.quiet = opt.quiet;
-  const std::filesystem::path dir(opt.out);
+  const std::filesystem::path dir = make_out_dir(opt.out);
   std::error_code ec;
-  std::filesystem::create_directories(dir, ec);
-  require(!ec && std::filesystem::is_directory(dir), "{}: cannot create output directory: {}",
-          opt.out, ec.message());
   s.checkpoint_path = dir / "checkpoint.h5";
   rl::validate(s);
   write_text_atomically(dir / "config.toml", json_to_toml(settings_to_json(s)));
@@ -217,18 +316,28 @@ void run_demos(const DemosOptions& opt) {
 }  // namespace
 
 void add_expert_commands(CLI::App& app) {
-  CLI::App* expert = app.add_subcommand("expert", "Train and evaluate Double DQN experts");
+  CLI::App* expert =
+      app.add_subcommand("expert", "Train and evaluate experts (Double DQN; TRPO for Box actions)");
   expert->require_subcommand(1);
 
   auto t = std::make_shared<TrainOptions>();
-  CLI::App* train = expert->add_subcommand("train", "Train an expert by online Double DQN");
+  CLI::App* train = expert->add_subcommand(
+      "train", "Train an expert by online Double DQN (TRPO for Box actions)");
   train->add_option("--env", t->env_id, "Gymnasium id, e.g. CartPole-v0")->required();
   train->add_option("--out", t->out, "output directory (model.h5, summary.json, config.toml)")
       ->required();
   train->add_option("--seed", t->seed, "seed of the network, replay and exploration")
       ->check(kSeedCheck);
-  train->add_option("--max-steps", t->max_steps, "environment steps (default: the env's preset)");
-  train->add_option("--config", t->config, "TOML file of DQN settings over the env's preset");
+  train->add_option("--max-steps", t->max_steps,
+                    "environment steps (default: the env's preset; TRPO: rounded up to whole "
+                    "batches)");
+  train->add_option("--config", t->config,
+                    "TOML file of DQN (or TRPO: rl/trpo.h keys) settings over the env's preset");
+  train
+      ->add_option("--algo", t->algo,
+                   "dqn (online Double DQN), trpo (TRPO, Gaussian for Box actions) or auto: "
+                   "trpo for Box actions, else dqn")
+      ->check(CLI::IsMember({"auto", "dqn", "trpo"}));
   train->add_option("--eval-seed", t->eval_seed, "final 100-episode evaluation: reset(seed + k)");
   train->add_flag("--resume", t->resume, "continue from OUT/checkpoint.h5");
   train->add_flag("--quiet", t->quiet, "no progress line");

@@ -3,10 +3,12 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <vector>
 
 #include "batchirl/cli/cli_test_util.h"
 #include "batchirl/core/atomic_file.h"
@@ -134,6 +136,53 @@ TEST_F(ExpertCliTest, TrainWritesModelSummaryAndConfig) {
       << output_;
   const auto j = nlohmann::json::parse(output_);
   EXPECT_DOUBLE_EQ(j["mean_return"].get<double>(), summary["eval"]["mean_return"].get<double>());
+}
+
+// Box-action envs get a TRPO expert (rl/trpo_expert.h): a tiny run on Reacher-v5 writes a model
+// that `expert eval`, `eval --model` and `demos --model` read, and the demonstrations are Box data.
+TEST_F(ExpertCliTest, TrpoExpertForABoxEnv) {
+  const std::vector<std::string> ids = env_ids();
+  if (std::find(ids.begin(), ids.end(), "Reacher-v5") == ids.end())
+    GTEST_SKIP() << "built without MuJoCo (BATCHIRL_WITH_MUJOCO off): no Reacher-v5";
+  write_text_atomically(dir_ / "tiny.toml", "hidden = [8]\nvf_hidden = [8]\nbatch_steps = 200\n");
+  const std::string out = (dir_ / "reacher").string();
+  ASSERT_EQ(run("expert train --env Reacher-v5 --quiet --seed 2 --max-steps 400 --config " +
+                (dir_ / "tiny.toml").string() + " --out " + out),
+            0)
+      << output_;
+  EXPECT_NE(output_.find("Reacher-v5: TRPO, 2 iterations, 400 steps"), std::string::npos)
+      << output_;
+  const auto summary = nlohmann::json::parse(read_text_file(out + "/summary.json"));
+  EXPECT_EQ(summary["algo"], "trpo");
+  EXPECT_EQ(summary["steps"], 400);
+  EXPECT_EQ(summary["training"].size(), 2u);
+  EXPECT_EQ(summary["settings"]["hidden"], nlohmann::json::array({8}));
+  EXPECT_EQ(summary["settings"]["gamma"], 0.99);  // the Reacher preset under the file's keys
+  ASSERT_EQ(run("expert eval --env Reacher-v5 --model " + out +
+                "/model.h5 --episodes 100 --seed 0 --json"),
+            0)
+      << output_;
+  EXPECT_DOUBLE_EQ(nlohmann::json::parse(output_)["mean_return"].get<double>(),
+                   summary["eval"]["mean_return"].get<double>());
+  ASSERT_EQ(run("eval --env Reacher-v5 --episodes 5 --model " + out + "/model.h5"), 0) << output_;
+  ASSERT_EQ(run("demos --env Reacher-v5 --model " + out + "/model.h5 --episodes 1,3 --seed 5 " +
+                "--out " + (dir_ / "rd").string()),
+            0)
+      << output_;
+  const Dataset d = load_dataset(dir_ / "rd/Reacher-v5-3.h5");
+  EXPECT_TRUE(d.action_space().is_box());
+  EXPECT_EQ(d.num_transitions(), 150);
+  EXPECT_LE(d.continuous_actions.cwiseAbs().maxCoeff(), 1.0f);  // clipped to the env's Box
+  // A TRPO expert does not fit a Discrete env, DQN cannot train a Box one; --resume is DQN's.
+  EXPECT_EQ(run("expert eval --env CartPole-v0 --model " + out + "/model.h5"), 2);
+  EXPECT_NE(output_.find("model has 10 inputs and actions Box(-inf, inf, (2,)) but CartPole-v0 "
+                         "has 4 and Discrete(2)"),
+            std::string::npos)
+      << output_;
+  EXPECT_EQ(run("expert train --env Reacher-v5 --algo dqn --out " + (dir_ / "x").string()), 2);
+  EXPECT_NE(output_.find("Double DQN needs Discrete ones"), std::string::npos) << output_;
+  EXPECT_EQ(run("expert train --env Reacher-v5 --resume --out " + (dir_ / "x").string()), 2);
+  EXPECT_EQ(run("expert train --env Reacher-v5 --algo sac --out " + (dir_ / "x").string()), 2);
 }
 
 }  // namespace
