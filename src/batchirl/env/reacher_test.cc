@@ -146,7 +146,9 @@ TEST(ReacherTest, RewardIsDistanceAfterStepPlusControlCost) {
 }
 
 // The motors move the arm (gear 200 against armature 1 and damping 1), joint0 turns freely,
-// joint1 stops near its limit of 3 rad, and the target does not move.
+// joint1 stops near its limit of 3 rad (a soft MuJoCo constraint, default solref/solimp: at full
+// torque it gives way by about 0.2 rad; unlimited, the joint would turn through hundreds of
+// radians in these 4 s), and the target does not move.
 TEST(ReacherTest, DynamicsAndJointLimit) {
   Reacher env = make_reacher();
   const double start[8] = {0, 0, 0.1, 0.1, 0, 0, 0, 0};
@@ -160,8 +162,10 @@ TEST(ReacherTest, DynamicsAndJointLimit) {
     max_theta2 = std::max(max_theta2, env.state()[1]);
   }
   EXPECT_GT(env.state()[0], 6.3);  // more than a full turn: joint0 is unlimited
-  EXPECT_GT(max_theta2, 2.8);
-  EXPECT_LT(max_theta2, 3.1);  // soft limit: a little penetration at most
+  EXPECT_GT(max_theta2, 2.9);
+  EXPECT_LT(max_theta2, 3.5);
+  EXPECT_GT(env.state()[1], 2.9);  // held against the limit
+  EXPECT_LT(env.state()[1], 3.4);
   EXPECT_EQ(env.state()[2], 0.1);
   EXPECT_EQ(env.state()[3], 0.1);
   EXPECT_EQ(env.state()[6], 0.0);

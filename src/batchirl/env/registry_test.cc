@@ -156,12 +156,12 @@ TEST(EnvRegistryTest, UnknownIdListsKnownIds) {
     make_env("Pendulum-v1");
     FAIL();
   } catch (const Error& e) {
-    EXPECT_STREQ(e.what(),
-                 "unknown environment id 'Pendulum-v1' (known: CartPole-v0, CartPole-v1, "
-                 "MountainCar-v0, Acrobot-v1, Sepsis-Sim-v2, HypercubeNav-d5-v0, "
-                 "HypercubeNav-d50-v0, HypercubeNav-d500-v0, HypercubeNav-d50-Noise0.01-v0, "
-                 "HypercubeNav-d50-Noise1-v0, HypercubeNav-d5-Nuisance-v0" +
-                     std::string(BATCHIRL_WITH_MUJOCO ? ", Reacher-v5)" : ")"));
+    EXPECT_EQ(std::string(e.what()),
+              "unknown environment id 'Pendulum-v1' (known: CartPole-v0, CartPole-v1, "
+              "MountainCar-v0, Acrobot-v1, Sepsis-Sim-v2, HypercubeNav-d5-v0, "
+              "HypercubeNav-d50-v0, HypercubeNav-d500-v0, HypercubeNav-d50-Noise0.01-v0, "
+              "HypercubeNav-d50-Noise1-v0, HypercubeNav-d5-Nuisance-v0" +
+                  std::string(BATCHIRL_WITH_MUJOCO ? ", Reacher-v5)" : ")"));
   }
   EXPECT_THROW(env_spec("cartpole-v1"), Error);
 }
