@@ -95,7 +95,9 @@ TEST(EnvRegistryTest, NumActionsAndActionSpaceAgree) {
   for (const std::string& id : env_ids()) {
     const EnvSpec s = env_spec(id);
     EXPECT_EQ(s.action_space.n(), s.num_actions) << id;
-    if (s.action_space.is_discrete()) EXPECT_GT(s.num_actions, 0) << id;
+    if (s.action_space.is_discrete()) {
+      EXPECT_GT(s.num_actions, 0) << id;
+    }
   }
   EnvSpec spec;
   spec.id = "Toy-v0";
