@@ -54,6 +54,12 @@ void run_demo(const DemoOptions& opt) {
   const auto t0 = std::chrono::steady_clock::now();
   auto env = make_env(opt.env_id);
   const EnvSpec& spec = env->spec();
+  // The batch methods, top-k matching and the DQN transfer are discrete-only: say so before any
+  // episode is recorded.
+  require(spec.action_space.is_discrete(),
+          "demo: {} has Box actions {}; the batch methods need Discrete ones (for Box envs use "
+          "batchirl gmmil)",
+          spec.id, spec.action_space.describe());
   const fs::path expert_path =
       opt.expert.empty() ? fs::path("models/experts") / spec.id / "model.h5" : fs::path(opt.expert);
   require(fs::exists(expert_path),

@@ -3,12 +3,15 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <vector>
 
 #include "batchirl/cli/cli_test_util.h"
 #include "batchirl/core/atomic_file.h"
+#include "batchirl/env/env.h"
 
 namespace batchirl {
 namespace {
@@ -48,6 +51,14 @@ TEST(DemoCliTest, RunsSmallConfigurationAndRejectsMissingExpert) {
   EXPECT_EQ(
       test_util::run_cli("demo --expert missing.h5 --out " + (dir / "demo2").string(), dir).code,
       2);
+  // A Box env is refused before anything is recorded (where it is built).
+  const std::vector<std::string> ids = env_ids();
+  if (std::find(ids.begin(), ids.end(), "Reacher-v5") != ids.end()) {
+    r = test_util::run_cli("demo --env Reacher-v5 --out " + (dir / "demo3").string(), dir);
+    EXPECT_EQ(r.code, 2);
+    EXPECT_NE(r.output.find("the batch methods need Discrete ones"), std::string::npos) << r.output;
+    EXPECT_FALSE(fs::exists(dir / "demo3"));
+  }
   fs::remove_all(dir);
 }
 
