@@ -16,7 +16,9 @@
 #include "batchirl/data/test_util.h"
 #include "batchirl/env/test_envs.h"
 #include "batchirl/eval/collect.h"
+#include "batchirl/eval/evaluate.h"
 #include "batchirl/rl/gaussian_policy.h"
+#include "batchirl/rl/random_box_policy.h"
 #include "batchirl/rl/rollout.h"
 
 namespace batchirl {
@@ -163,6 +165,53 @@ TEST(BoxCollectTest, BatchIrlRejectsTheBoxDataset) {
   EXPECT_NE(run.output.find("discrete"), std::string::npos) << run.output;
   EXPECT_EQ(std::count(run.output.begin(), run.output.end(), '\n'), 1) << run.output;
   EXPECT_FALSE(std::filesystem::exists(tmp / "run" / "result.json"));
+}
+
+// The uniform random policy of a Box: draws inside the bounds with the right moments, greedy is the
+// centre, log-density −Σ log(high − low) inside and −inf outside; evaluate() uses it as the random
+// baseline of a Box env and reports no top-k for Box held-out episodes.
+TEST(BoxRandomPolicyTest, UniformDrawsAndEvaluateBaseline) {
+  const RandomBoxPolicy random(2, ActionSpace::box({-1.0f, 0.0f}, {1.0f, 4.0f}));
+  RowMatrixF obs = RowMatrixF::Zero(20000, 2);
+  ActionBatch acts;
+  Pcg64 rng(3);
+  random.act(obs, &rng, acts);
+  ASSERT_EQ(acts.values.rows(), 20000);
+  EXPECT_GE(acts.values.col(0).minCoeff(), -1.0f);
+  EXPECT_LE(acts.values.col(0).maxCoeff(), 1.0f);
+  EXPECT_GE(acts.values.col(1).minCoeff(), 0.0f);
+  EXPECT_LE(acts.values.col(1).maxCoeff(), 4.0f);
+  EXPECT_NEAR(acts.values.col(0).cast<double>().mean(), 0.0, 0.02);
+  EXPECT_NEAR(acts.values.col(1).cast<double>().mean(), 2.0, 0.04);
+  random.act(obs.topRows(1), nullptr, acts);
+  EXPECT_EQ(acts.values(0, 0), 0.0f);
+  EXPECT_EQ(acts.values(0, 1), 2.0f);
+  ActionBatch two;
+  two.kind = ActionKind::kContinuous;
+  two.values.resize(2, 2);
+  two.values << 0.5f, 1.0f, 2.0f, 1.0f;  // the second is outside
+  std::vector<double> lp;
+  random.log_prob(obs.topRows(2), two, lp);
+  EXPECT_DOUBLE_EQ(lp[0], -std::log(8.0));
+  EXPECT_EQ(lp[1], -std::numeric_limits<double>::infinity());
+  EXPECT_THROW(RandomBoxPolicy(2, ActionSpace::discrete(3)), Error);
+  EXPECT_THROW(RandomBoxPolicy(2, ActionSpace::box(1, -std::numeric_limits<float>::infinity(), 1)),
+               Error);
+  EXPECT_TRUE(is_random_policy(*make_random_policy(2, ActionSpace::box(1, -1, 1))));
+  EXPECT_TRUE(is_random_policy(*make_random_policy(2, ActionSpace::discrete(3))));
+
+  PointMassEnv env;
+  RolloutSettings s;
+  s.episodes = 4;
+  const Dataset heldout = collect_episodes(env, controller(), s);
+  EvalSettings e;
+  e.episodes = 20;
+  const rl::GaussianPolicy pi = controller();
+  const EvalResult r = evaluate(env, pi, &pi, &heldout, e);
+  EXPECT_LT(r.random.mean, r.expert->mean);  // the controller beats uniform forces
+  ASSERT_TRUE(r.normalized_return.has_value());
+  EXPECT_DOUBLE_EQ(*r.normalized_return, 1.0);
+  for (const TopKMatch& t : r.top_k) EXPECT_FALSE(t.match.has_value()) << t.k;
 }
 
 }  // namespace

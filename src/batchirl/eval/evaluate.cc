@@ -93,7 +93,9 @@ EvalResult evaluate(Env& env, const Policy& policy, const Policy* expert, const 
   result.heldout_set = settings.heldout_set;
   for (int k : settings.top_k) {
     TopKMatch t{k, std::nullopt};
-    if (heldout) t.match = top_k_match(policy, *heldout, k);
+    // Box actions have no ranking to match: null, as a k ≥ |A| is.
+    if (heldout && heldout->action_kind == ActionKind::kDiscrete)
+      t.match = top_k_match(policy, *heldout, k);
     result.top_k.push_back(t);
   }
   return result;
