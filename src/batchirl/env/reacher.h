@@ -13,8 +13,9 @@
 //  - Reset (reset_model): qpos = U(−0.1, 0.1)⁴ (the target's two values are then overwritten),
 //    goal = U(−0.2, 0.2)² redrawn until ‖goal‖ < 0.2, qvel = U(−0.005, 0.005)⁴ with the target's
 //    two set to 0; the draws in that order from Pcg64(SeedSequence(seed)), which is numpy's
-//    PCG64 stream, so the start state equals Gymnasium's reset(seed=seed) (init_qpos of the arm
-//    is 0, the target's is overwritten).
+//    PCG64 stream, so the start state is the one Gymnasium's reset(seed=seed) draws (init_qpos of
+//    the arm is 0, the target's is overwritten; not checked against a Python run, which this
+//    machine cannot make: no gymnasium or mujoco Python package).
 //  - Observation (v5, 10 values; v4 had 11, with an always-zero z difference): cos θ1, cos θ2,
 //    sin θ1, sin θ2, target x, target y, θ̇1, θ̇2, (fingertip − target) x, y; float32 here
 //    (Gymnasium's are float64).
