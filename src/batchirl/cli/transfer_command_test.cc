@@ -135,5 +135,16 @@ TEST_F(TransferCliTest, BadInputIsOneLineAndExitTwo) {
   expect_one_line_error("not Acrobot-v1");
 }
 
+// A `batchirl gmmil` run directory (its config.toml has GMMIL's keys, which an irl config rejects):
+// refused for what it is, not for its first unknown key.
+TEST_F(TransferCliTest, GmmilRunIsRefusedAsLearningNoFixedReward) {
+  const fs::path gmmil = dir_ / "gmmil";
+  fs::create_directories(gmmil);
+  write_text_atomically(gmmil / "config.toml", "iterations = 3\ncheckpoint_every = 10\n");
+  write_text_atomically(gmmil / "result.json", R"({"method": "gmmil", "env": "CartPole-v0"})");
+  EXPECT_EQ(run("transfer --env CartPole-v0 --run " + gmmil.string() + " --steps 10"), 2);
+  expect_one_line_error("method gmmil learns no fixed reward");
+}
+
 }  // namespace
 }  // namespace batchirl

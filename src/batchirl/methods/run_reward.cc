@@ -42,6 +42,21 @@ RunReward load_run_reward(const fs::path& run_dir, const std::string& env_id) {
   require(fs::is_directory(run_dir), "run {}: no such directory", run);
   const fs::path config_path = run_dir / "config.toml";
   require(fs::exists(config_path), "run {}: no config.toml (not a batchirl irl run)", run);
+  // A `batchirl gmmil` run has its own config.toml, which IrlConfig would reject key by key; its
+  // MMD reward is recomputed from the policy's own samples every iteration, so there is no fixed
+  // r(s,a) to hand on: say that instead.
+  if (const fs::path result_path = run_dir / "result.json"; fs::exists(result_path)) {
+    json result;
+    try {
+      result = json::parse(read_text_file(result_path));
+    } catch (const json::exception&) {
+      // load_irl_config and read_json below name what is wrong.
+    }
+    require(!(result.is_object() && result.value("method", json()) == "gmmil"),
+            "run {}: method gmmil learns no fixed reward (its MMD reward is recomputed from the "
+            "policy's own samples every iteration)",
+            run);
+  }
   const IrlConfig config = load_irl_config(config_path);
   RunReward out;
   out.method = config.method;
