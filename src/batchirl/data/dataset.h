@@ -60,7 +60,8 @@ struct Dataset {
   // recording). It is set where steps are missing: subsampled demonstrations (every K-th step,
   // subsample_episodes) or a file whose t column skips steps. Each transition keeps its own
   // (s, a, r, s', flags), so s' is the state at t + 1, not the next stored transition's s.
-  // Discounting uses it: μ_E weighs transition j by γ^(t_j - t_first) (irl/feature_expectations.h).
+  // Discounting uses it: μ_E weighs transition j by γ^(t_j - t_first), times Σ_{k<gap} γ^k for
+  // the skipped steps it stands for (irl/feature_expectations.h).
   std::vector<int64_t> time_index;
   // Continuous: the Box bounds where the source gave them (act_dim values each), else empty for
   // unbounded. Not enforced on the actions: Gymnasium does not enforce them on step either.

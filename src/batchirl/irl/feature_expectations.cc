@@ -107,16 +107,25 @@ RowMatrixD episode_feature_sums(const Dataset& data, const FeatureMap& phi,
   std::vector<double> tail_discount;
   const std::vector<int64_t>& t = data.time_index;  // empty: consecutive steps
   for (int e = 0; e < E; ++e) {
+    const int64_t begin = data.episode_begin(e), last = data.episode_end(e) - 1;
+    const bool tail = bootstrap && !data.terminated[last];
+    // A subsampled episode's kept step stands for the steps skipped after it (φ held constant
+    // over its gap), so μ_E estimates the whole episode's sum, as DSFN's μ^π does from the same
+    // one-step transitions; the kept terms alone would be ≈ 1/K of it. The last kept step always
+    // ends its episode (Dataset invariants: a fragment's end is marked truncated) and covers 1
+    // step: a trailing fragment of fewer than K unrecorded steps is not extrapolated.
     double discount = 1.0;  // γ^t with t counted from this episode's own start
-    for (int64_t i = data.episode_begin(e); i < data.episode_end(e); ++i) {
-      sums.row(e) += discount * features.row(i);
+    for (int64_t i = begin; i <= last; ++i) {
       // The next transition's step: the following t, or t + 1 past the last one (the tail's s_T).
-      const int64_t gap =
-          t.empty() ? 1 : (i + 1 < data.episode_end(e) ? t[i + 1] : t[i] + 1) - t[i];
+      const int64_t gap = t.empty() ? 1 : (i < last ? t[i + 1] - t[i] : 1);
+      // Σ_{k<gap} γ^k, 1 for consecutive steps.
+      const double weight =
+          gap == 1 ? 1.0
+                   : (1.0 - advance_discount(1.0, settings.gamma, gap)) / (1.0 - settings.gamma);
+      sums.row(e) += (discount * weight) * features.row(i);
       discount = advance_discount(discount, settings.gamma, gap);
     }
-    const int64_t last = data.episode_end(e) - 1;
-    if (bootstrap && !data.terminated[last]) {
+    if (tail) {
       tails.push_back(e);
       tail_discount.push_back(discount);  // γ^T
     }

@@ -41,9 +41,12 @@ struct ExpertMuSettings {
 
 // E × d: row e = Σ_{t=0}^{T_e−1} γ^t φ(s_t,a_t) of episode e, plus the bootstrap tail in
 // kEmpiricalBootstrapped mode. With a time index (data.time_index: subsampled episodes) the sum
-// runs over the stored transitions j with γ^(t_j − t_0), t the original step and t_0 the
-// episode's first (0 for a subsampled recording): the kept terms of the whole episode's sum,
-// not an estimate of all of it (every K-th step gives ≈ 1/K of it). The tail is then
+// runs over the stored transitions j with γ^(t_j − t_0)·Σ_{k<g_j} γ^k, t the original step, t_0
+// the episode's first (0 for a subsampled recording) and g_j the gap to the next stored step:
+// each kept step stands for the skipped steps after it, so the row estimates the whole
+// episode's sum (the kept terms alone are ≈ 1/K of it, against a μ^π that DSFN learns in full
+// from the one-step transitions). The last stored step covers 1 step (it ends its episode; a
+// trailing fragment of fewer than K unrecorded steps is not extrapolated). The tail is
 // γ^(t_last + 1 − t_0)·μ(s′_last). Discounting from the episode's first stored step keeps μ_E
 // on the same footing as every μ^π, which μ-models read out at each episode's first state. model
 // and policy are required (and only read) in that mode; the model's gamma must equal
