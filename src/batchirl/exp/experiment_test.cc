@@ -21,6 +21,7 @@
 #include "batchirl/exp/irl_pipeline.h"
 #include "batchirl/exp/process_pool.h"
 #include "batchirl/exp/report.h"
+#include "batchirl/exp/test_util.h"
 
 namespace batchirl {
 namespace {
@@ -29,12 +30,7 @@ using nlohmann::json;
 
 const fs::path kRepo = fs::path(BATCHIRL_TEST_DATA).parent_path().parent_path();
 
-fs::path fresh_dir(const std::string& name) {
-  fs::path d = fs::temp_directory_path() / fmt::format("batchirl_{}_{}", name, ::getpid());
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
+using exp_test::fresh_dir;
 
 json base_grid() {
   return {{"envs", {"CartPole-v0", "Acrobot-v1"}},
@@ -43,15 +39,7 @@ json base_grid() {
           {"seeds", {3, 4}}};
 }
 
-// The message of the Error that parsing j throws ("" if none).
-std::string parse_error(const json& j) {
-  try {
-    experiment_from_json(j, "grid.toml");
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
-}
+using exp_test::parse_error;
 
 TEST(ExperimentGrid, ExpandsEnvSizeMethodSeedInOrder) {
   json j = base_grid();

@@ -17,6 +17,7 @@
 #include "batchirl/exp/cluster.h"
 #include "batchirl/exp/experiment.h"
 #include "batchirl/exp/report.h"
+#include "batchirl/exp/test_util.h"
 #include "batchirl/il/hypercube.h"
 #include "batchirl/rl/rollout.h"
 
@@ -25,12 +26,7 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-fs::path fresh_dir(const std::string& name) {
-  fs::path d = fs::temp_directory_path() / fmt::format("batchirl_{}_{}", name, ::getpid());
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
+using exp_test::fresh_dir;
 
 json nav_grid() {
   return {{"envs", {"HypercubeNav-d5-v0"}},
@@ -48,14 +44,7 @@ json nav_grid() {
           {"irl", {{"tril", {{"max_iterations", 300}}}}}};
 }
 
-std::string parse_error(const json& j) {
-  try {
-    experiment_from_json(j, "nav.toml");
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
-}
+std::string parse_error(const json& j) { return exp_test::parse_error(j, "nav.toml"); }
 
 TEST(NavigationGrid, ParsesGmmilAndTheHandCraftedExpert) {
   const ExperimentConfig c = experiment_from_json(nav_grid(), "nav.toml");

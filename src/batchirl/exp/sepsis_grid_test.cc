@@ -21,6 +21,7 @@
 #include "batchirl/exp/cluster.h"
 #include "batchirl/exp/experiment.h"
 #include "batchirl/exp/report.h"
+#include "batchirl/exp/test_util.h"
 #include "batchirl/exp/reward_figure.h"
 #include "batchirl/methods/run_reward.h"
 
@@ -31,12 +32,7 @@ using nlohmann::json;
 
 const fs::path kRepo = fs::path(BATCHIRL_TEST_DATA).parent_path().parent_path();
 
-fs::path fresh_dir(const std::string& name) {
-  fs::path d = fs::temp_directory_path() / fmt::format("batchirl_{}_{}", name, ::getpid());
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
+using exp_test::fresh_dir;
 
 // Every stage short: the numbers say nothing about the methods.
 json tiny_irl(double test_fraction) {
