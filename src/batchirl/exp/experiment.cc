@@ -683,19 +683,14 @@ json cell_ope(const ExperimentConfig& config, const fs::path& run_dir, const Cel
 // or the time limit, so its length is its time to goal (the limit where never reached, as
 // il/hypercube.h counts it), and the expert's are on the same start states.
 json time_to_goal_json(const EvalResult& r) {
-  auto mean_length = [](const ReturnStats& st) {
-    double sum = 0;
-    for (int l : st.lengths) sum += l;
-    return sum / static_cast<double>(st.lengths.size());
-  };
-  int reached = 0;
-  for (int l : r.policy.lengths) reached += l < HypercubeNav::kMaxEpisodeSteps ? 1 : 0;
-  const double policy_steps = mean_length(r.policy), expert_steps = mean_length(*r.expert);
-  return {{"mean_steps", policy_steps},
+  const int limit = HypercubeNav::kMaxEpisodeSteps;
+  const il::TimeToGoal policy = il::summarize_time_to_goal(r.policy.lengths, limit);
+  const double expert_steps = il::summarize_time_to_goal(r.expert->lengths, limit).mean_steps;
+  return {{"mean_steps", policy.mean_steps},
           {"expert_mean_steps", expert_steps},
-          {"random_mean_steps", mean_length(r.random)},
-          {"normalized", normalized_time_to_goal(policy_steps, expert_steps)},
-          {"reached_fraction", reached / static_cast<double>(r.policy.lengths.size())}};
+          {"random_mean_steps", il::summarize_time_to_goal(r.random.lengths, limit).mean_steps},
+          {"normalized", normalized_time_to_goal(policy.mean_steps, expert_steps)},
+          {"reached_fraction", policy.reached_fraction}};
 }
 
 // The true return of every policy π_i of an apprenticeship loop (result.json "history"), rolled

@@ -17,17 +17,6 @@ std::unique_ptr<Env> make_hypercube(const std::string& env_id) {
   return make_env(env_id);
 }
 
-TimeToGoal summarize(std::vector<int> steps, int limit) {
-  TimeToGoal t;
-  t.steps = std::move(steps);
-  int reached = 0;
-  for (int s : t.steps) reached += s < limit ? 1 : 0;
-  t.mean_steps =
-      std::accumulate(t.steps.begin(), t.steps.end(), 0.0) / static_cast<double>(t.steps.size());
-  t.reached_fraction = static_cast<double>(reached) / static_cast<double>(t.steps.size());
-  return t;
-}
-
 // One episode; act gives the action for the env as it stands. Returns the steps to the goal (the
 // time limit if never reached).
 template <typename Act>
@@ -107,6 +96,18 @@ Dataset hypercube_expert_demos(const std::string& env_id, int episodes, uint64_t
   return d;
 }
 
+TimeToGoal summarize_time_to_goal(std::vector<int> steps, int limit) {
+  require(!steps.empty(), "time to goal: no episodes");
+  TimeToGoal t;
+  t.steps = std::move(steps);
+  int reached = 0;
+  for (int s : t.steps) reached += s < limit ? 1 : 0;
+  t.mean_steps =
+      std::accumulate(t.steps.begin(), t.steps.end(), 0.0) / static_cast<double>(t.steps.size());
+  t.reached_fraction = static_cast<double>(reached) / static_cast<double>(t.steps.size());
+  return t;
+}
+
 TimeToGoal hypercube_expert_time_to_goal(const std::string& env_id, int episodes, uint64_t seed) {
   require(episodes >= 1, "time to goal: episodes must be >= 1, got {}", episodes);
   auto env = make_hypercube(env_id);
@@ -115,7 +116,7 @@ TimeToGoal hypercube_expert_time_to_goal(const std::string& env_id, int episodes
   for (int e = 0; e < episodes; ++e)
     steps.push_back(run_episode(
         *env, seed + e, [&](const Env&) { return hypercube_expert_action(nav); }, nullptr));
-  return summarize(std::move(steps), env->spec().max_episode_steps);
+  return summarize_time_to_goal(std::move(steps), env->spec().max_episode_steps);
 }
 
 TimeToGoal policy_time_to_goal(const std::string& env_id, const Policy& policy, int episodes,
@@ -137,7 +138,7 @@ TimeToGoal policy_time_to_goal(const std::string& env_id, const Policy& policy, 
     return a.indices[0];
   };
   for (int e = 0; e < episodes; ++e) steps.push_back(run_episode(*env, seed + e, act, nullptr));
-  return summarize(std::move(steps), env->spec().max_episode_steps);
+  return summarize_time_to_goal(std::move(steps), env->spec().max_episode_steps);
 }
 
 }  // namespace batchirl::il

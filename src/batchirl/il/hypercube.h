@@ -31,6 +31,9 @@ struct TimeToGoal {
   double mean_steps = 0;
   double reached_fraction = 0;
 };
+// Mean steps and reached fraction of per-episode step counts (an episode reached the goal when it
+// took fewer than `limit`, the time limit, steps). Error for no episodes.
+TimeToGoal summarize_time_to_goal(std::vector<int> steps, int limit);
 // The expert's, and a policy's (sampling from π if stochastic, else greedy), over `episodes`
 // episodes started with reset(seed + e).
 TimeToGoal hypercube_expert_time_to_goal(const std::string& env_id, int episodes, uint64_t seed);
