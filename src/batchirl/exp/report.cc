@@ -730,7 +730,7 @@ std::string figure_script(const std::vector<ReportRow>& rows, const fs::path& pn
     for (std::size_t m = 0; m < methods.size(); ++m) {
       body += fmt::format(
           ", \\\n  $d_{}_{} using ($1*{}):2:3 with yerrorlines lw 2 pt {} ps 1.1 lc rgb '{}' "
-          "title {}",
+          "title {} noenhanced",  // verbatim: '@' (method@variant) and '_' are markup when enhanced
           e, m, x_shift(m), kPoints[m % 8], kColors[m % 8], gnuplot_quote(methods[m]));
     }
     body += "\n";

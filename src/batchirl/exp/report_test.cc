@@ -86,7 +86,7 @@ TEST_F(ReportDir, GroupsInGridOrderAndSkipsTemporaryCells) {
   EXPECT_NE(gp.find("set output 'f.png'"), std::string::npos);
   EXPECT_NE(gp.find("set output 'f.svg'"), std::string::npos);
   EXPECT_NE(gp.find("yerrorlines"), std::string::npos);
-  EXPECT_NE(gp.find("title 'zeta'"), std::string::npos);
+  EXPECT_NE(gp.find("title 'zeta' noenhanced"), std::string::npos);
   EXPECT_NE(gp.find("$d_0_0 << EOD\n10 0.6 0.09999999999999998\nEOD"), std::string::npos) << gp;
 }
 
@@ -212,7 +212,8 @@ TEST_F(ReportDir, LoopAndTransferColumns) {
       << md;
   // The figure draws one line per (method, variant).
   const std::string gp = figure_script(rows, "f.png", "f.svg", "T");
-  EXPECT_NE(gp.find("title 'irl@v'"), std::string::npos) << gp;
+  // Verbatim: in gnuplot's enhanced text '@' would overprint "v" on "irl".
+  EXPECT_NE(gp.find("title 'irl@v' noenhanced"), std::string::npos) << gp;
 
   write_report(dir_);
   EXPECT_EQ(read_text_file(dir_ / "summary.csv"), summary_csv(rows));
