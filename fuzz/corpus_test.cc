@@ -65,8 +65,28 @@ TEST(FuzzCorpus, ValidSeedsRead) {
   EXPECT_NO_THROW(read_d4rl(repo / "tests/data/datasets/d4rl_cartpole_v1_sample.hdf5"));
   EXPECT_NO_THROW(read_csv(repo / "fuzz/corpus/csv/two_episodes.csv"));
   EXPECT_NO_THROW(load_policy_file(repo / "models/experts/CartPole-v0/model.h5"));
+  // The small seeds that fit libFuzzer's -max_len (the expert and the Minari sample do not).
+  EXPECT_NO_THROW(load_policy_file(repo / "fuzz/corpus/model/bc_hidden8.h5"));
+  EXPECT_NO_THROW(read_minari(repo / "fuzz/corpus/minari/two_episodes.hdf5"));
   EXPECT_NO_THROW(load_irl_config(repo / "experiments/irl-defaults.toml"));
   EXPECT_NO_THROW(load_experiment(repo / "experiments/smoke.toml"));
+}
+
+// A fuzzing finding (session 9): a D4RL file whose damaged object header made HDF5's openDataSet
+// throw H5::FileIException past every handler (std::terminate in the fuzzer, "internal error" in
+// the CLI, exit 3). It is now the one-line error naming the file and the dataset (exit 2).
+TEST(FuzzCorpus, CorruptObjectHeaderIsAOneLineError) {
+  const fs::path f = fs::path(BATCHIRL_FUZZ_REPO) / "fuzz/corpus/d4rl" /
+                     "crash-ca03f55e5a0ccd202b9711d3ec7b939a1c8fddf1";
+  try {
+    read_d4rl(f);
+    ADD_FAILURE() << "read";
+  } catch (const Error& e) {
+    const std::string what = e.what();
+    EXPECT_EQ(what.rfind(f.string() + ": ", 0), 0u) << what;
+    EXPECT_NE(what.find("cannot open dataset 'next_observations'"), std::string::npos) << what;
+    EXPECT_EQ(what.find('\n'), std::string::npos) << what;
+  }
 }
 
 }  // namespace

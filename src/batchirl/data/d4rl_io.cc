@@ -54,7 +54,9 @@ RowMatrixF to_matrix(const h5::Array<float>& a, int64_t rows, int64_t cols) {
 
 }  // namespace
 
-Dataset read_d4rl(const std::filesystem::path& path) {
+namespace {
+
+Dataset read_d4rl_file(const std::filesystem::path& path) {
   const std::string src = path.string();
   H5::H5File file = h5::open_for_reading(path);
 
@@ -232,6 +234,13 @@ Dataset read_d4rl(const std::filesystem::path& path) {
   }
   validate(ds, src);
   return ds;
+}
+
+}  // namespace
+
+Dataset read_d4rl(const std::filesystem::path& path) {
+  // The backstop for a corrupt HDF5 structure that no helper named (h5::guard).
+  return h5::guard(path.string(), [&] { return read_d4rl_file(path); });
 }
 
 void write_d4rl(const std::filesystem::path& path, const Dataset& ds) {

@@ -39,7 +39,11 @@ const H5::PredType& native_type<int64_t>() {
 H5::DataSet open_dataset(const H5::Group& loc, const std::string& name, std::string_view source) {
   require(exists(loc, name), "{}: missing dataset '{}'", source, name);
   require(is_dataset(loc, name), "{}: '{}' is not a dataset", source, name);
-  return loc.openDataSet(name);
+  try {
+    return loc.openDataSet(name);
+  } catch (const H5::Exception& e) {
+    fail("{}: cannot open dataset '{}' (corrupt object header?): {}", source, name, detail(e));
+  }
 }
 
 std::vector<hsize_t> dims_of(const H5::DataSet& ds) {
@@ -99,6 +103,10 @@ H5::EnumType bool_enum() {
 }  // namespace
 
 void quiet() { H5::Exception::dontPrint(); }
+
+void fail_corrupt(std::string_view source, const H5::Exception& e) {
+  fail("{}: corrupt HDF5 file: {}", source, detail(e));
+}
 
 H5::FileCreatPropList file_create_props() {
   H5::FileCreatPropList fcpl;

@@ -16,6 +16,20 @@ namespace batchirl::h5 {
 // Silences HDF5's own error-stack printing (errors reach the user as batchirl::Error instead).
 void quiet();
 
+// Runs read() and turns any HDF5 exception that a helper below did not already name into
+// Error("<source>: corrupt HDF5 file: <detail>"): the backstop of each reader's entry point, so
+// that no corrupt structure (found by fuzzing: a damaged object header met in openDataSet)
+// escapes as a foreign exception.
+[[noreturn]] void fail_corrupt(std::string_view source, const H5::Exception& e);
+template <typename F>
+auto guard(std::string_view source, F&& read) {
+  try {
+    return read();
+  } catch (const H5::Exception& e) {
+    fail_corrupt(source, e);
+  }
+}
+
 // Opens an existing HDF5 file read-only; Error if missing, unreadable or not HDF5.
 H5::H5File open_for_reading(const std::filesystem::path& path);
 

@@ -246,7 +246,9 @@ RawEpisode read_episode(const H5::H5File& file, const std::string& name, int64_t
 
 }  // namespace
 
-Dataset read_minari(const fs::path& path) {
+namespace {
+
+Dataset read_minari_file(const fs::path& path) {
   const fs::path dir = minari_data_dir(path);
   const fs::path main = fs::is_regular_file(path) ? path : dir / "main_data.hdf5";
   const MinariMeta meta = read_meta(dir / "metadata.json");
@@ -351,6 +353,13 @@ Dataset read_minari(const fs::path& path) {
   }
   validate(ds, src);
   return ds;
+}
+
+}  // namespace
+
+Dataset read_minari(const fs::path& path) {
+  // The backstop for a corrupt HDF5 structure that no helper named (h5::guard).
+  return h5::guard(path.string(), [&] { return read_minari_file(path); });
 }
 
 namespace {
