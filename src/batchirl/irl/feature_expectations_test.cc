@@ -101,7 +101,8 @@ TEST(FeatureExpectationsTest, BootstrappedModeAddsDiscountedTailOnlyForTruncated
                   .isApprox(b.colwise().mean().transpose()));
 }
 
-// Subsampled demonstrations: step j weighs γ^{t_j} with its original t, not γ^j.
+// Subsampled demonstrations: step j weighs γ^{t_j}·Σ_{k<gap} γ^k with its original t: it stands
+// for the skipped steps after it, so μ_E keeps the scale of the whole episode's sum.
 TEST(FeatureExpectationsTest, SubsampledExpertMuDiscountsByTheOriginalTimeSteps) {
   TabularFeatures phi(5, 2);  // index s·2 + a
   const double g = 0.5;
@@ -119,20 +120,26 @@ TEST(FeatureExpectationsTest, SubsampledExpertMuDiscountsByTheOriginalTimeSteps)
   const Dataset sub = subsample_episodes(whole, 3);  // t = 0, 3, 6
   ASSERT_EQ(sub.time_index, (std::vector<int64_t>{0, 3, 6}));
   const RowMatrixD per = episode_feature_sums(sub, phi, s);
-  // By hand: (s0, a1) at t 0, (s3, a0) at t 3, (s1, a1) at t 6.
+  // By hand: (s0, a1) at t 0 and (s3, a0) at t 3 cover 3 steps each; (s1, a1) at t 6 is the
+  // truncated last step and covers 1.
+  const double g3 = 1 + g + g * g;
   Eigen::VectorXd expected = Eigen::VectorXd::Zero(10);
-  expected[0 * 2 + 1] = 1.0;
-  expected[3 * 2 + 0] = std::pow(g, 3);
+  expected[0 * 2 + 1] = g3;
+  expected[3 * 2 + 0] = std::pow(g, 3) * g3;
   expected[1 * 2 + 1] = std::pow(g, 6);
   EXPECT_TRUE(per.row(0).transpose().isApprox(expected, 1e-15)) << per;
-  // Bit for bit the kept terms of the whole episode's sum.
-  RowMatrixD full_f;
-  phi.features(whole.observations, whole.actions, full_f);
-  double d = 1.0;
-  Eigen::VectorXd kept = Eigen::VectorXd::Zero(10);
-  for (int i = 0; i < 7; ++i, d *= g)
-    if (i % 3 == 0) kept += d * full_f.row(i).transpose();
-  EXPECT_EQ(per.row(0).transpose(), kept);
+  // Where (s, a) holds over each gap, the subsampled row is the whole episode's sum.
+  Dataset blocks;
+  blocks.num_actions = 2;
+  Episode b;
+  b.observations = onehot_rows(5, {2, 2, 2, 4, 4, 4, 1});
+  b.next_observations = onehot_rows(5, {2, 2, 4, 4, 4, 1, 0});
+  b.actions = {1, 1, 1, 0, 0, 0, 1};
+  b.rewards.assign(7, 0.0);
+  b.truncated = true;
+  blocks.append_episode(b);
+  EXPECT_TRUE(episode_feature_sums(subsample_episodes(blocks, 3), phi, s)
+                  .isApprox(episode_feature_sums(blocks, phi, s), 1e-14));
   // Two episodes, the second with a gap of 2 after a start at t = 4: discounting runs from its
   // first stored step (γ^0, then γ^2), on the footing of μ^π read out at each episode's start.
   Dataset two = sub;
@@ -141,7 +148,7 @@ TEST(FeatureExpectationsTest, SubsampledExpertMuDiscountsByTheOriginalTimeSteps)
   two.append_episode(late);
   const RowMatrixD per2 = episode_feature_sums(two, phi, s);
   Eigen::VectorXd e2 = Eigen::VectorXd::Zero(10);
-  e2[1] += 1.0;
+  e2[1] += 1.0 + g;
   e2[6] += g * g;
   e2[3] += g * g * g;
   EXPECT_TRUE(per2.row(1).transpose().isApprox(e2, 1e-15)) << per2;
