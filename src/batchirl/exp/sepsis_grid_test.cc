@@ -21,8 +21,8 @@
 #include "batchirl/exp/cluster.h"
 #include "batchirl/exp/experiment.h"
 #include "batchirl/exp/report.h"
-#include "batchirl/exp/test_util.h"
 #include "batchirl/exp/reward_figure.h"
+#include "batchirl/exp/test_util.h"
 #include "batchirl/methods/run_reward.h"
 
 namespace batchirl {

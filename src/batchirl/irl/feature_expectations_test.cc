@@ -107,16 +107,23 @@ TEST(FeatureExpectationsTest, SubsampledExpertMuDiscountsByTheOriginalTimeSteps)
   TabularFeatures phi(5, 2);  // index s·2 + a
   const double g = 0.5;
   ExpertMuSettings s{g, ExpertMuMode::kEmpirical};
-  // One episode of 7 steps on states 0 1 2 3 4 0 1, actions alternating 1 0 1 0 ...
-  Dataset whole;
-  whole.num_actions = 2;
-  Episode ep;
-  ep.observations = onehot_rows(5, {0, 1, 2, 3, 4, 0, 1});
-  ep.next_observations = onehot_rows(5, {1, 2, 3, 4, 0, 1, 2});
-  ep.actions = {1, 0, 1, 0, 1, 0, 1};
-  ep.rewards.assign(7, 0.0);
-  ep.truncated = true;
-  whole.append_episode(ep);
+  // One truncated episode on five one-hot states with 2 actions and zero rewards.
+  auto one_episode = [](std::initializer_list<int> states, std::initializer_list<int> next,
+                        std::vector<int32_t> a) {
+    Dataset d;
+    d.num_actions = 2;
+    Episode ep;
+    ep.observations = onehot_rows(5, states);
+    ep.next_observations = onehot_rows(5, next);
+    ep.rewards.assign(a.size(), 0.0);
+    ep.actions = std::move(a);
+    ep.truncated = true;
+    d.append_episode(ep);
+    return d;
+  };
+  // 7 steps on states 0 1 2 3 4 0 1, actions alternating 1 0 1 0 ...
+  const Dataset whole =
+      one_episode({0, 1, 2, 3, 4, 0, 1}, {1, 2, 3, 4, 0, 1, 2}, {1, 0, 1, 0, 1, 0, 1});
   const Dataset sub = subsample_episodes(whole, 3);  // t = 0, 3, 6
   ASSERT_EQ(sub.time_index, (std::vector<int64_t>{0, 3, 6}));
   const RowMatrixD per = episode_feature_sums(sub, phi, s);
@@ -129,15 +136,8 @@ TEST(FeatureExpectationsTest, SubsampledExpertMuDiscountsByTheOriginalTimeSteps)
   expected[1 * 2 + 1] = std::pow(g, 6);
   EXPECT_TRUE(per.row(0).transpose().isApprox(expected, 1e-15)) << per;
   // Where (s, a) holds over each gap, the subsampled row is the whole episode's sum.
-  Dataset blocks;
-  blocks.num_actions = 2;
-  Episode b;
-  b.observations = onehot_rows(5, {2, 2, 2, 4, 4, 4, 1});
-  b.next_observations = onehot_rows(5, {2, 2, 4, 4, 4, 1, 0});
-  b.actions = {1, 1, 1, 0, 0, 0, 1};
-  b.rewards.assign(7, 0.0);
-  b.truncated = true;
-  blocks.append_episode(b);
+  const Dataset blocks =
+      one_episode({2, 2, 2, 4, 4, 4, 1}, {2, 2, 4, 4, 4, 1, 0}, {1, 1, 1, 0, 0, 0, 1});
   EXPECT_TRUE(episode_feature_sums(subsample_episodes(blocks, 3), phi, s)
                   .isApprox(episode_feature_sums(blocks, phi, s), 1e-14));
   // Two episodes, the second with a gap of 2 after a start at t = 4: discounting runs from its
