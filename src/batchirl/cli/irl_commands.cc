@@ -66,7 +66,7 @@ void run_irl_command(const IrlOptions& opt) {
       shown(s.test_top1), shown(s.test_top3), s.seconds, opt.out);
 }
 
-struct EvalOptions {
+struct RunEvalOptions {
   std::string env_id, run, model, expert, demos;
   int episodes = 100;
   uint64_t seed = 0;
@@ -95,7 +95,7 @@ bool is_gmmil_run(const std::string& run) {
   });
 }
 
-std::optional<HeldOut> held_out_demos(const EvalOptions& opt) {
+std::optional<HeldOut> held_out_demos(const RunEvalOptions& opt) {
   if (!opt.demos.empty()) return HeldOut{load_dataset(opt.demos), "test", "held-out " + opt.demos};
   if (opt.run.empty() || is_gmmil_run(opt.run)) return std::nullopt;
   const std::string where = (fs::path(opt.run) / "result.json").string();
@@ -113,7 +113,7 @@ std::optional<HeldOut> held_out_demos(const EvalOptions& opt) {
 
 // --gamma, else the discount the run was trained with (one per run: IrlConfig's dqn.gamma equals
 // dsfn's and lstd's), else none: a single policy file records no discount.
-std::optional<double> eval_gamma(const EvalOptions& opt) {
+std::optional<double> eval_gamma(const RunEvalOptions& opt) {
   if (opt.gamma || opt.run.empty()) return opt.gamma;
   const fs::path config = fs::path(opt.run) / "config.toml";
   if (!fs::exists(config)) return std::nullopt;
@@ -121,7 +121,7 @@ std::optional<double> eval_gamma(const EvalOptions& opt) {
   return load_irl_config(config).dqn.gamma;
 }
 
-void run_eval_command(const EvalOptions& opt) {
+void run_eval_command(const RunEvalOptions& opt) {
   require(opt.run.empty() != opt.model.empty(),
           "eval: give exactly one of --run DIR or --model FILE");
   auto env = make_env(opt.env_id);
@@ -212,7 +212,7 @@ void add_irl_commands(CLI::App& app) {
                 "IRL iterations");
   cmd->callback([irl] { run_irl_command(*irl); });
 
-  auto ev = std::make_shared<EvalOptions>();
+  auto ev = std::make_shared<RunEvalOptions>();
   CLI::App* eval = app.add_subcommand("eval", "Evaluate a run or a policy in the simulator");
   eval->add_option("--env", ev->env_id, "Gymnasium id")->required();
   eval->add_option("--run", ev->run, "run directory of batchirl irl");

@@ -34,10 +34,10 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 using test_util::run_cli;
 
-const fs::path kRepo = test_util::repo_root();
+const fs::path kRelRepo = test_util::repo_root();
 const fs::path kHostile = fs::path(BATCHIRL_TEST_DATA) / "hostile";
 
-fs::path fresh(const std::string& name) {
+fs::path fresh_rel(const std::string& name) {
   fs::path d = fs::temp_directory_path() / fmt::format("batchirl_rel_{}_{}", name, ::getpid());
   fs::remove_all(d);
   fs::create_directories(d);
@@ -46,7 +46,7 @@ fs::path fresh(const std::string& name) {
 
 // The message of the Error f throws ("" if none; other exceptions fail the test).
 template <typename F>
-std::string error_of(F&& f) {
+std::string error_from(F&& f) {
   try {
     f();
   } catch (const Error& e) {
@@ -84,15 +84,15 @@ Dataset demos() { return test_util::lean_demos(2); }
 // --- Crash ---------------------------------------------------------------------------------------
 
 TEST(Hostile, BehaviourModelCyclesAreErrorsNotStackOverflows) {
-  const fs::path dir = fresh("cycle");
+  const fs::path dir = fresh_rel("cycle");
   save_with_metadata(dir / "self.h5",
                      {{"kind", "dqn"}, {"behavior", "self.h5"}, {"bcq_threshold", 0.3}});
   save_with_metadata(dir / "a.h5", {{"kind", "dqn"}, {"behavior", "b.h5"}, {"bcq_threshold", 0.3}});
   save_with_metadata(dir / "b.h5",
                      {{"kind", "dqn"}, {"behavior", "./a.h5"}, {"bcq_threshold", 0.3}});
-  EXPECT_NE(error_of([&] { load_policy_file(dir / "self.h5"); }).find("already in its own chain"),
+  EXPECT_NE(error_from([&] { load_policy_file(dir / "self.h5"); }).find("already in its own chain"),
             std::string::npos);
-  EXPECT_NE(error_of([&] { load_policy_file(dir / "a.h5"); }).find("already in its own chain"),
+  EXPECT_NE(error_from([&] { load_policy_file(dir / "a.h5"); }).find("already in its own chain"),
             std::string::npos);
   const auto r = run_cli(
       fmt::format("eval --env CartPole-v0 --model '{}' --episodes 1", (dir / "self.h5").string()),
@@ -104,7 +104,7 @@ TEST(Hostile, BehaviourModelCyclesAreErrorsNotStackOverflows) {
 // --- Damage --------------------------------------------------------------------------------------
 
 TEST(Hostile, LateCheckedSettingsLeaveAFinishedRunUntouched) {
-  const fs::path dir = fresh("damage");
+  const fs::path dir = fresh_rel("damage");
   save_dataset(dir / "d.h5", demos());
   const fs::path run = dir / "run";
   const auto first = run_cli(fmt::format("irl --data '{}' --method random --out '{}' --quiet",
@@ -139,7 +139,7 @@ TEST(Hostile, LateCheckedSettingsLeaveAFinishedRunUntouched) {
   c.dsfn.hidden = {0};
   c.quiet = true;
   const fs::path fresh_run = dir / "never";
-  EXPECT_NE(error_of([&] { run_irl(demos(), "lean", c, fresh_run); }).find("dsfn.hidden"),
+  EXPECT_NE(error_from([&] { run_irl(demos(), "lean", c, fresh_run); }).find("dsfn.hidden"),
             std::string::npos);
   EXPECT_FALSE(fs::exists(fresh_run));
   fs::remove_all(dir);
@@ -157,7 +157,7 @@ const bool kFailsLateRegistered = register_method({.name = "fails-late-test",
 
 TEST(Hostile, AFailedRunOverAFinishedOneLeavesItWhole) {
   ASSERT_TRUE(kFailsLateRegistered);
-  const fs::path dir = fresh("replace");
+  const fs::path dir = fresh_rel("replace");
   const fs::path run = dir / "run";
   IrlConfig c;
   c.method = "random";
@@ -169,7 +169,7 @@ TEST(Hostile, AFailedRunOverAFinishedOneLeavesItWhole) {
     if (e.is_regular_file()) before[e.path().string()] = bytes_of(e.path());
   IrlConfig late = c;
   late.method = "fails-late-test";
-  EXPECT_NE(error_of([&] { run_irl(data, "lean", late, run); }).find("failed after writing"),
+  EXPECT_NE(error_from([&] { run_irl(data, "lean", late, run); }).find("failed after writing"),
             std::string::npos);
   std::map<std::string, std::string> after;
   for (const auto& e : fs::recursive_directory_iterator(run))
@@ -189,14 +189,14 @@ TEST(Hostile, AFailedRunOverAFinishedOneLeavesItWhole) {
 // --- Locks ---------------------------------------------------------------------------------------
 
 TEST(Hostile, ASecondProcessOnOneOutDirectoryIsRefused) {
-  const fs::path dir = fresh("lock");
+  const fs::path dir = fresh_rel("lock");
   save_dataset(dir / "d.h5", demos());
   const fs::path run = dir / "run";
   {
     const DirLock held(run, "irl --out");
     EXPECT_EQ(read_text_file(run / DirLock::kFileName), fmt::format("{}\n", ::getpid()));
     // Another holder, even in this process, is refused (flock is per open file).
-    EXPECT_NE(error_of([&] {
+    EXPECT_NE(error_from([&] {
                 DirLock again(run, "irl --out");
               }).find("locked by another batchirl process"),
               std::string::npos);
@@ -214,7 +214,7 @@ TEST(Hostile, ASecondProcessOnOneOutDirectoryIsRefused) {
     const int status = std::system(
         fmt::format(
             "cd '{}' && '{}' experiment experiments/smoke.toml --out '{}' --quiet > '{}' 2>&1",
-            kRepo.string(), BATCHIRL_CLI, run.string(), (dir / "grid.txt").string())
+            kRelRepo.string(), BATCHIRL_CLI, run.string(), (dir / "grid.txt").string())
             .c_str());
     const std::string g = read_text_file(dir / "grid.txt");
     EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 2) << g;
@@ -237,14 +237,14 @@ TEST(Hostile, ASecondProcessOnOneOutDirectoryIsRefused) {
 // --- Exit 3 where the input is at fault; hangs; resource limits ----------------------------------
 
 TEST(Hostile, HugeDeclaredDatasetSizesAreErrorsBeforeAllocating) {
-  const fs::path dir = fresh("huge");
+  const fs::path dir = fresh_rel("huge");
   // observations declared (1e9, 4) float32 but never written: 16 GB of fill values.
   {
     H5::H5File f((dir / "huge.h5").string(), H5F_ACC_TRUNC);
     hsize_t dims[2] = {1000000000, 4};
     f.createDataSet("observations", H5::PredType::IEEE_F32LE, H5::DataSpace(2, dims));
   }
-  const std::string e = error_of([&] { load_dataset(dir / "huge.h5"); });
+  const std::string e = error_from([&] { load_dataset(dir / "huge.h5"); });
   EXPECT_NE(e.find("observations"), std::string::npos) << e;
   EXPECT_NE(e.find("over the cap"), std::string::npos) << e;
   // Within the caps but stored in no bytes: (1e6, 64).
@@ -253,7 +253,7 @@ TEST(Hostile, HugeDeclaredDatasetSizesAreErrorsBeforeAllocating) {
     hsize_t dims[2] = {1000000, 64};
     f.createDataSet("observations", H5::PredType::IEEE_F32LE, H5::DataSpace(2, dims));
   }
-  EXPECT_NE(error_of([&] { load_dataset(dir / "hollow.h5"); }).find("the file stores only"),
+  EXPECT_NE(error_from([&] { load_dataset(dir / "hollow.h5"); }).find("the file stores only"),
             std::string::npos);
   const auto r = run_cli(fmt::format("data info '{}'", (dir / "huge.h5").string()), dir);
   EXPECT_EQ(r.code, 2) << r.output;
@@ -262,7 +262,7 @@ TEST(Hostile, HugeDeclaredDatasetSizesAreErrorsBeforeAllocating) {
 }
 
 TEST(Hostile, DeclaredActionCountsAreCapped) {
-  const fs::path dir = fresh("actions");
+  const fs::path dir = fresh_rel("actions");
   const Dataset d = demos();
   for (const int64_t n : {int64_t{2000000000}, int64_t{-5}}) {
     write_d4rl(dir / "d.h5", d);
@@ -274,7 +274,7 @@ TEST(Hostile, DeclaredActionCountsAreCapped) {
           meta.createDataSet("num_actions", H5::PredType::STD_I64LE, H5::DataSpace(H5S_SCALAR));
       s.write(&n, H5::PredType::NATIVE_INT64);
     }
-    const std::string e = error_of([&] { load_dataset(dir / "d.h5"); });
+    const std::string e = error_from([&] { load_dataset(dir / "d.h5"); });
     EXPECT_NE(e.find("metadata/num_actions"), std::string::npos) << e;
     // A CSV header's num_actions alike.
     std::string csv = to_csv(d);
@@ -282,7 +282,7 @@ TEST(Hostile, DeclaredActionCountsAreCapped) {
     ASSERT_NE(at, std::string::npos);
     csv.replace(at, csv.find('\n', at) - at, fmt::format("num_actions={}", n));
     write_text_atomically(dir / "d.csv", csv);
-    EXPECT_NE(error_of([&] { load_dataset(dir / "d.csv"); }).find("num_actions"),
+    EXPECT_NE(error_from([&] { load_dataset(dir / "d.csv"); }).find("num_actions"),
               std::string::npos);
   }
   // No metadata, one label 1e6: not 1 000 001 actions.
@@ -299,7 +299,7 @@ TEST(Hostile, DeclaredActionCountsAreCapped) {
   bad.erase(bad.find("# num_actions="),
             bad.find('\n', bad.find("# num_actions=")) + 1 - bad.find("# num_actions="));
   write_text_atomically(dir / "label.csv", bad);
-  const std::string e = error_of([&] { load_dataset(dir / "label.csv"); });
+  const std::string e = error_from([&] { load_dataset(dir / "label.csv"); });
   EXPECT_NE(e.find(fmt::format("over the cap of {} actions", limits::kMaxActions)),
             std::string::npos)
       << e;
@@ -307,7 +307,7 @@ TEST(Hostile, DeclaredActionCountsAreCapped) {
 }
 
 TEST(Hostile, HugeArchitecturesAreErrorsBeforeAllocating) {
-  const fs::path dir = fresh("arch");
+  const fs::path dir = fresh_rel("arch");
   nn::save_model(dir / "m.h5", small_network());
   json arch = nn::to_json(small_network().architecture());
   // 70000 x 70000: ~20 GB of weights; and a huge output layer.
@@ -317,13 +317,13 @@ TEST(Hostile, HugeArchitecturesAreErrorsBeforeAllocating) {
   layers.insert(layers.begin() + 1, first);  // 70000 -> 70000 -> 2
   set_root_string_attr(dir / "m.h5", "architecture", arch.dump());
   const auto t0 = std::chrono::steady_clock::now();
-  std::string e = error_of([&] { nn::load_model<float>(dir / "m.h5"); });
+  std::string e = error_from([&] { nn::load_model<float>(dir / "m.h5"); });
   EXPECT_NE(e.find("parameters"), std::string::npos) << e;
   EXPECT_LT(std::chrono::steady_clock::now() - t0, std::chrono::seconds(2));
   arch = nn::to_json(small_network().architecture());
   arch["parts"][0]["layers"][1]["out"] = 2000000000;
   set_root_string_attr(dir / "m.h5", "architecture", arch.dump());
-  e = error_of([&] { nn::load_model<float>(dir / "m.h5"); });
+  e = error_from([&] { nn::load_model<float>(dir / "m.h5"); });
   EXPECT_NE(e.find(fmt::format("over the cap of {}", limits::kMaxLayerWidth)), std::string::npos)
       << e;
   const auto r = run_cli(
@@ -334,17 +334,17 @@ TEST(Hostile, HugeArchitecturesAreErrorsBeforeAllocating) {
 }
 
 TEST(Hostile, ModelScalarTypeMustBeFloat32OrFloat64) {
-  const fs::path dir = fresh("scalar");
+  const fs::path dir = fresh_rel("scalar");
   // scalar = "float128" is not a model batchirl wrote.
   nn::save_model(dir / "s.h5", small_network());
   set_root_string_attr(dir / "s.h5", "scalar", "float128");
-  EXPECT_NE(error_of([&] { nn::load_model<float>(dir / "s.h5"); }).find("scalar"),
+  EXPECT_NE(error_from([&] { nn::load_model<float>(dir / "s.h5"); }).find("scalar"),
             std::string::npos);
   fs::remove_all(dir);
 }
 
 TEST(Hostile, TypeWrongResultJsonNamesTheFile) {
-  const fs::path dir = fresh("result");
+  const fs::path dir = fresh_rel("result");
   const fs::path run = dir / "run";
   IrlConfig c;
   c.method = "random";
@@ -359,7 +359,7 @@ TEST(Hostile, TypeWrongResultJsonNamesTheFile) {
     json bad = good;
     bad["final_policy"]["kind"] = 5;
     write_text_atomically(run / "result.json", bad.dump());
-    const std::string e = error_of([&] { load_run_policy(run); });
+    const std::string e = error_from([&] { load_run_policy(run); });
     EXPECT_NE(e.find(where + ": final_policy.kind"), std::string::npos) << e;
   }
   for (const auto& [pointer, value] :
@@ -382,7 +382,7 @@ TEST(Hostile, TypeWrongResultJsonNamesTheFile) {
 // --- Accepted silently ---------------------------------------------------------------------------
 
 TEST(Hostile, OutOfRangeSeedsAndSettingsAreRefused) {
-  const fs::path dir = fresh("seeds");
+  const fs::path dir = fresh_rel("seeds");
   for (const char* seed : {"-1", "18446744073709551616", "1.5", "x"}) {
     const auto r = run_cli(fmt::format("irl --data nowhere.h5 --method random --out '{}' --seed {}",
                                        (dir / "out").string(), seed),
@@ -396,13 +396,13 @@ TEST(Hostile, OutOfRangeSeedsAndSettingsAreRefused) {
   EXPECT_EQ(ok.code, 0);
   auto toml_error = [&](const std::string& text) {
     write_text_atomically(dir / "c.toml", text);
-    return error_of([&] { load_irl_config(dir / "c.toml"); });
+    return error_from([&] { load_irl_config(dir / "c.toml"); });
   };
   EXPECT_NE(toml_error("seed = -1\n").find("seed: must be >= 0"), std::string::npos);
   EXPECT_NE(toml_error("[dsfn]\nbatch_size = 64.5\n").find("dsfn.batch_size"), std::string::npos);
   EXPECT_NE(toml_error("[tril]\nhidden = [200000]\n").find("tril.hidden"), std::string::npos);
   write_text_atomically(dir / "dqn.toml", "buffer_capacity = 4000000000000\n");
-  EXPECT_NE(error_of([&] {
+  EXPECT_NE(error_from([&] {
               rl::load_online_dqn_settings_toml(dir / "dqn.toml", {});
             }).find("buffer_capacity: 4000000000000 is over the cap"),
             std::string::npos);
@@ -410,7 +410,7 @@ TEST(Hostile, OutOfRangeSeedsAndSettingsAreRefused) {
 }
 
 TEST(Hostile, MinariCountsMustBeIntegersWithinTheirCaps) {
-  const fs::path dir = fresh("minari");
+  const fs::path dir = fresh_rel("minari");
   write_minari(dir / "m", demos());
   const fs::path meta_path = minari_data_dir(dir / "m") / "metadata.json";
   const json meta = json::parse(read_text_file(meta_path));
@@ -418,19 +418,19 @@ TEST(Hostile, MinariCountsMustBeIntegersWithinTheirCaps) {
     json bad = meta;
     bad["total_steps"] = steps;
     write_text_atomically(meta_path, bad.dump());
-    const std::string e = error_of([&] { load_dataset(dir / "m"); });
+    const std::string e = error_from([&] { load_dataset(dir / "m"); });
     EXPECT_NE(e.find("total_steps"), std::string::npos) << steps << ": " << e;
   }
   fs::remove_all(dir);
 }
 
 TEST(Hostile, CsvObservationColumnsMustNotHaveGaps) {
-  const fs::path dir = fresh("gap");
+  const fs::path dir = fresh_rel("gap");
   std::string csv = to_csv(demos());
   // obs_0, obs_1, obs_2, obs_3 → obs_0, obs_5, obs_2, obs_3: obs_1 missing.
   csv.replace(csv.find(",obs_1,"), 7, ",obs_5,");
   write_text_atomically(dir / "gap.csv", csv);
-  const std::string e = error_of([&] { load_dataset(dir / "gap.csv"); });
+  const std::string e = error_from([&] { load_dataset(dir / "gap.csv"); });
   EXPECT_NE(e.find("but no obs_1 (numbered columns must run 0, 1, 2"), std::string::npos) << e;
   fs::remove_all(dir);
 }
@@ -438,7 +438,7 @@ TEST(Hostile, CsvObservationColumnsMustNotHaveGaps) {
 // --- Wrong class of error ------------------------------------------------------------------------
 
 TEST(Hostile, ReferenceCsvWithNanIsMalformedNotAMismatch) {
-  const fs::path dir = fresh("verify");
+  const fs::path dir = fresh_rel("verify");
   const auto r = run_cli(
       fmt::format("env verify --env CartPole-v1 '{}'", (kHostile / "verify_nan.csv").string()),
       dir);
@@ -450,7 +450,7 @@ TEST(Hostile, ReferenceCsvWithNanIsMalformedNotAMismatch) {
 }
 
 TEST(Hostile, CommandLineErrorsAreOneLine) {
-  const fs::path dir = fresh("cli");
+  const fs::path dir = fresh_rel("cli");
   for (const std::string args : {"irl", "eval --env CartPole-v0 --model m.h5 --episodes 0",
                                  "eval --env CartPole-v0 --model m.h5 --gamma 2", "frobnicate"}) {
     const auto r = run_cli(args, dir);
@@ -474,14 +474,14 @@ void flip_inside(const fs::path& path, const std::string& needle) {
 }
 
 TEST(Hostile, FlippedBytesInModelsAndDatasetsAreDetected) {
-  const fs::path dir = fresh("flip");
+  const fs::path dir = fresh_rel("flip");
   const nn::Network<float> net = small_network(64);
   nn::save_model(dir / "m.h5", net);
   ASSERT_NO_THROW(nn::load_model<float>(dir / "m.h5"));
   auto w = net.weight(0, 0);
   flip_inside(dir / "m.h5", std::string(reinterpret_cast<const char*>(w.data()),
                                         static_cast<std::size_t>(w.size()) * sizeof(float)));
-  const std::string e = error_of([&] { nn::load_model<float>(dir / "m.h5"); });
+  const std::string e = error_from([&] { nn::load_model<float>(dir / "m.h5"); });
   EXPECT_NE(e.find("parts/q/layers/0/W"), std::string::npos) << e;
 
   // A Minari file (uncompressed, so the observations' bytes are in the file as they are).
@@ -491,7 +491,7 @@ TEST(Hostile, FlippedBytesInModelsAndDatasetsAreDetected) {
   flip_inside(
       minari_data_dir(dir / "m") / "main_data.hdf5",
       std::string(reinterpret_cast<const char*>(d.observations.data()), 40 * sizeof(float)));
-  const std::string de = error_of([&] { load_dataset(dir / "m"); });
+  const std::string de = error_from([&] { load_dataset(dir / "m"); });
   EXPECT_NE(de.find("observations"), std::string::npos) << de;
   fs::remove_all(dir);
 }
@@ -499,7 +499,7 @@ TEST(Hostile, FlippedBytesInModelsAndDatasetsAreDetected) {
 // --- Reproducible bytes --------------------------------------------------------------------------
 
 TEST(Hostile, RewrittenFilesAreByteIdentical) {
-  const fs::path dir = fresh("bytes");
+  const fs::path dir = fresh_rel("bytes");
   const nn::Network<float> net = small_network();
   const Dataset d = demos();
   nn::save_model(dir / "a.h5", net);

@@ -92,7 +92,7 @@ struct RawD4rl {
   }
 };
 
-std::string error_of(const std::filesystem::path& path) {
+std::string d4rl_error_of(const std::filesystem::path& path) {
   try {
     read_d4rl(path);
   } catch (const Error& e) {
@@ -306,7 +306,7 @@ TEST(DataD4rl, BadFilesNameTheFileAndField) {
     c.mutate(raw);
     const auto path = tmp / (std::string(c.name) + ".hdf5");
     raw.write(path);
-    const std::string msg = error_of(path);
+    const std::string msg = d4rl_error_of(path);
     EXPECT_NE(msg.find(path.string()), std::string::npos) << c.name << ": " << msg;
     EXPECT_NE(msg.find(c.needle), std::string::npos) << c.name << ": " << msg;
   }
@@ -315,29 +315,33 @@ TEST(DataD4rl, BadFilesNameTheFileAndField) {
 TEST(DataD4rl, BrokenFilesAreErrorsNotCrashes) {
   TempDir tmp;
   testing::write_file(tmp / "empty.hdf5", "");
-  EXPECT_EQ(error_of(tmp / "empty.hdf5"), (tmp / "empty.hdf5").string() + ": not an HDF5 file");
+  EXPECT_EQ(d4rl_error_of(tmp / "empty.hdf5"),
+            (tmp / "empty.hdf5").string() + ": not an HDF5 file");
   testing::write_file(tmp / "garbage.hdf5", std::string(4096, '\x5a') + "\x89HDF garbage");
-  EXPECT_EQ(error_of(tmp / "garbage.hdf5"), (tmp / "garbage.hdf5").string() + ": not an HDF5 file");
-  EXPECT_EQ(error_of(tmp / "missing.hdf5"), (tmp / "missing.hdf5").string() + ": no such file");
+  EXPECT_EQ(d4rl_error_of(tmp / "garbage.hdf5"),
+            (tmp / "garbage.hdf5").string() + ": not an HDF5 file");
+  EXPECT_EQ(d4rl_error_of(tmp / "missing.hdf5"),
+            (tmp / "missing.hdf5").string() + ": no such file");
   { H5::H5File f((tmp / "nodata.hdf5").string(), H5F_ACC_TRUNC); }
-  EXPECT_NE(error_of(tmp / "nodata.hdf5").find("missing dataset 'observations'"),
+  EXPECT_NE(d4rl_error_of(tmp / "nodata.hdf5").find("missing dataset 'observations'"),
             std::string::npos);
   {
     H5::H5File f((tmp / "strobs.hdf5").string(), H5F_ACC_TRUNC);
     h5::write_string(f, "observations", "not numbers");
   }
-  EXPECT_NE(error_of(tmp / "strobs.hdf5").find("'observations' is not numeric"), std::string::npos);
+  EXPECT_NE(d4rl_error_of(tmp / "strobs.hdf5").find("'observations' is not numeric"),
+            std::string::npos);
   {
     H5::H5File f((tmp / "zero.hdf5").string(), H5F_ACC_TRUNC);
     const float none = 0;
     h5::write_floats(f, "observations", &none, {0, 4}, {});
   }
-  EXPECT_NE(error_of(tmp / "zero.hdf5").find("observations is empty"), std::string::npos);
+  EXPECT_NE(d4rl_error_of(tmp / "zero.hdf5").find("observations is empty"), std::string::npos);
   // A truncated copy of a real file.
   const std::string full = testing::read_file(std::string(BATCHIRL_TEST_DATA) +
                                               "/datasets/d4rl_cartpole_v1_sample.hdf5");
   testing::write_file(tmp / "cut.hdf5", full.substr(0, full.size() / 2));
-  EXPECT_NE(error_of(tmp / "cut.hdf5").find((tmp / "cut.hdf5").string()), std::string::npos);
+  EXPECT_NE(d4rl_error_of(tmp / "cut.hdf5").find((tmp / "cut.hdf5").string()), std::string::npos);
 }
 
 TEST(DataD4rl, WriterRefusesInvalidDatasetsAndLeavesNoFile) {
@@ -405,7 +409,7 @@ TEST(DataD4rl, BadTimestepsNameTheFileAndRow) {
     r.with_next = c.with_next;
     const auto path = tmp / (std::string(c.name) + ".hdf5");
     r.write(path);
-    const std::string msg = error_of(path);
+    const std::string msg = d4rl_error_of(path);
     EXPECT_EQ(msg.rfind(path.string() + ": ", 0), 0u) << c.name << ": " << msg;
     EXPECT_NE(msg.find(c.needle), std::string::npos) << c.name << ": " << msg;
   }

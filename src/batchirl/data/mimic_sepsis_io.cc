@@ -112,7 +112,7 @@ struct Column {
 };
 
 // Where a field sits, for one-line errors in csv_io's form.
-struct Cursor {
+struct CohortCursor {
   const std::string& file;
   int64_t line;
   const std::vector<std::string>& names;
@@ -121,12 +121,12 @@ struct Cursor {
   }
 };
 
-[[noreturn]] void bad_number(std::string_view s, std::size_t col, const Cursor& at) {
+[[noreturn]] void bad_number(std::string_view s, std::size_t col, const CohortCursor& at) {
   if (s.empty()) at.bad(col, s, "empty field (pandas writes NaN as an empty field):");
   at.bad(col, s, "cannot parse as a number:");
 }
 
-double parse_double(std::string_view s, std::size_t col, const Cursor& at) {
+double parse_cohort_double(std::string_view s, std::size_t col, const CohortCursor& at) {
   double v = 0;
   const char* first = s.data() + (!s.empty() && s.front() == '+' ? 1 : 0);
   const auto [ptr, ec] = std::from_chars(first, s.data() + s.size(), v);
@@ -136,13 +136,13 @@ double parse_double(std::string_view s, std::size_t col, const Cursor& at) {
 }
 
 // Parsed straight to float32 (correctly rounded, no double rounding through float64).
-float parse_float(std::string_view s, std::size_t col, const Cursor& at) {
+float parse_cohort_float(std::string_view s, std::size_t col, const CohortCursor& at) {
   float v = 0;
   const char* first = s.data() + (!s.empty() && s.front() == '+' ? 1 : 0);
   const auto [ptr, ec] = std::from_chars(first, s.data() + s.size(), v);
   if (ec == std::errc::result_out_of_range && ptr == s.data() + s.size()) {
     // Underflow rounds to zero or a subnormal like any float32 conversion; overflow is an error.
-    const double d = parse_double(s, col, at);
+    const double d = parse_cohort_double(s, col, at);
     if (std::fabs(d) < 1.0) return static_cast<float>(d);
     at.bad(col, s, "value is outside the float32 range:");
   }
@@ -152,11 +152,11 @@ float parse_float(std::string_view s, std::size_t col, const Cursor& at) {
 }
 
 // An integer written as "12" or, by a float column in pandas, as "12.0".
-int64_t parse_integer(std::string_view s, std::size_t col, const Cursor& at) {
+int64_t parse_integer(std::string_view s, std::size_t col, const CohortCursor& at) {
   int64_t v = 0;
   const auto [ptr, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
   if (!s.empty() && ec == std::errc() && ptr == s.data() + s.size()) return v;
-  const double d = parse_double(s, col, at);
+  const double d = parse_cohort_double(s, col, at);
   if (d != std::floor(d) || std::fabs(d) > 9.0e15) at.bad(col, s, "expected an integer, got");
   return static_cast<int64_t>(d);
 }
@@ -348,7 +348,7 @@ MimicSepsisCohort read_mimic_sepsis(const fs::path& path, const MimicSepsisSetti
   while (reader.next(line)) {
     const int64_t line_no = reader.line_no();
     if (trim_csv_field(line).empty()) continue;
-    const Cursor at{src, line_no, names};
+    const CohortCursor at{src, line_no, names};
     int64_t traj = 0, step = 0, action = 0;
     double reward = 0, icustay = 0;
     std::size_t pos = 0, col = 0;
@@ -369,12 +369,12 @@ MimicSepsisCohort read_mimic_sepsis(const fs::path& path, const MimicSepsisSetti
             c_step = col;
             break;
           case Role::kMeta: {
-            const double v = parse_double(f, col, at);
+            const double v = parse_cohort_double(f, col, at);
             if (c.index == 2) icustay = v;
             break;
           }
           case Role::kFeature:
-            feature[c.index] = parse_float(f, col, at);
+            feature[c.index] = parse_cohort_float(f, col, at);
             break;
           case Role::kAction:
             action = parse_integer(f, col, at);
@@ -384,7 +384,7 @@ MimicSepsisCohort read_mimic_sepsis(const fs::path& path, const MimicSepsisSetti
             }
             break;
           case Role::kReward:
-            reward = parse_double(f, col, at);
+            reward = parse_cohort_double(f, col, at);
             if (reward != 0 && reward != 1 && reward != -1) {
               at.bad(col, f, "r:reward must be -1, 0 or 1, got");
             }

@@ -29,7 +29,7 @@ const std::string kDir = std::string(BATCHIRL_TEST_DATA) + "/mimic_sepsis";
 const std::string kNormalised = kDir + "/sepsis_final_data_withTimes.csv";
 const std::string kRaw = kDir + "/sepsis_final_data_RAW_withTimes.csv";
 
-std::string q(const fs::path& p) {
+std::string quoted_path(const fs::path& p) {
   std::string out = "'";
   out.append(p.string());
   out.push_back('\'');
@@ -446,7 +446,7 @@ TEST(DataMimicSepsis, LoadDatasetDetectsTheHeader) {
 }
 
 TEST(DataMimicSepsisCli, InfoAndConvert) {
-  const auto info = run_command(cli() + " data info " + q(kNormalised));
+  const auto info = run_command(cli() + " data info " + quoted_path(kNormalised));
   ASSERT_EQ(info.exit_code, 0) << info.output;
   EXPECT_NE(info.output.find("(mimic-sepsis)"), std::string::npos) << info.output;
   EXPECT_NE(info.output.find("episodes:      40\n"), std::string::npos) << info.output;
@@ -454,7 +454,7 @@ TEST(DataMimicSepsisCli, InfoAndConvert) {
   EXPECT_NE(info.output.find("cohort:        normalised file; 16 died (r = -1), 24 survived"),
             std::string::npos)
       << info.output;
-  const auto json = run_command(cli() + " data info --json --task full25 " + q(kRaw));
+  const auto json = run_command(cli() + " data info --json --task full25 " + quoted_path(kRaw));
   ASSERT_EQ(json.exit_code, 0) << json.output;
   const nlohmann::json j = nlohmann::json::parse(json.output);
   EXPECT_EQ(j["format"], "mimic-sepsis");
@@ -465,19 +465,20 @@ TEST(DataMimicSepsisCli, InfoAndConvert) {
 
   TempDir tmp;
   for (const char* out : {"c.hdf5", "c.csv", "c-v0"}) {
-    const auto r =
-        run_command(cli() + " data convert --task full25 " + q(kNormalised) + " " + q(tmp / out));
+    const auto r = run_command(cli() + " data convert --task full25 " + quoted_path(kNormalised) +
+                               " " + quoted_path(tmp / out));
     ASSERT_EQ(r.exit_code, 0) << r.output;
     testing::expect_same_dataset(
         load_dataset(tmp / out),
         read_mimic_sepsis(kNormalised, {.task = MimicSepsisTask::kFull25}).dataset);
   }
   // --task on a file that is not a cohort, an unknown task: one-line errors, exit 2.
-  const auto not_cohort = run_command(cli() + " data info --task vaso5 " + q(tmp / "c.csv"));
+  const auto not_cohort =
+      run_command(cli() + " data info --task vaso5 " + quoted_path(tmp / "c.csv"));
   EXPECT_EQ(not_cohort.exit_code, 2) << not_cohort.output;
   EXPECT_NE(not_cohort.output.find("apply to mimic-sepsis cohorts, this is csv"), std::string::npos)
       << not_cohort.output;
-  const auto bad_task = run_command(cli() + " data info --task vaso4 " + q(kNormalised));
+  const auto bad_task = run_command(cli() + " data info --task vaso4 " + quoted_path(kNormalised));
   EXPECT_EQ(bad_task.exit_code, 2) << bad_task.output;
   EXPECT_NE(bad_task.output.find("--task: unknown value 'vaso4' (expected vaso5 or full25)"),
             std::string::npos)
@@ -488,7 +489,8 @@ TEST(DataMimicSepsisCli, InfoAndConvert) {
   testing::write_file(tmp / "bad.csv", t.text());
   testing::write_file(tmp / "keep.hdf5", "previous contents");
   for (const char* out : {"new.hdf5", "keep.hdf5", "new-v0"}) {
-    const auto r = run_command(cli() + " data convert " + q(tmp / "bad.csv") + " " + q(tmp / out));
+    const auto r = run_command(cli() + " data convert " + quoted_path(tmp / "bad.csv") + " " +
+                               quoted_path(tmp / out));
     EXPECT_EQ(r.exit_code, 2) << r.output;
     EXPECT_EQ(r.output, "batchirl: error: " + (tmp / "bad.csv").string() +
                             ": line 5 column 13 (o:HR): empty field (pandas writes NaN as an "
@@ -501,7 +503,7 @@ TEST(DataMimicSepsisCli, InfoAndConvert) {
   Table w = Table::read(kNormalised).first(2);
   w.rows.back()[w.col("r:reward")] = "0.0";
   testing::write_file(tmp / "warn.csv", w.text());
-  const auto warned = run_command(cli() + " data info " + q(tmp / "warn.csv"));
+  const auto warned = run_command(cli() + " data info " + quoted_path(tmp / "warn.csv"));
   EXPECT_EQ(warned.exit_code, 0) << warned.output;
   EXPECT_NE(warned.output.find("batchirl: warning: " + (tmp / "warn.csv").string() +
                                ": 1 trajectory end with r:reward 0"),
@@ -515,8 +517,9 @@ TEST(DataMimicSepsisCli, IrlReadsTheCohortAndHoldsOutPatients) {
   TempDir tmp;
   testing::write_file(tmp / "short.toml",
                       "test_fraction = 0.2\n[tril]\nmax_iterations = 200\neval_every = 100\n");
-  const auto r = run_command(cli() + " irl --data " + q(kNormalised) + " --method bc --config " +
-                             q(tmp / "short.toml") + " --out " + q(tmp / "run"));
+  const auto r =
+      run_command(cli() + " irl --data " + quoted_path(kNormalised) + " --method bc --config " +
+                  quoted_path(tmp / "short.toml") + " --out " + quoted_path(tmp / "run"));
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const nlohmann::json result =
       nlohmann::json::parse(testing::read_file(tmp / "run" / "result.json"));

@@ -22,7 +22,7 @@ using nlohmann::json;
 using test_util::small_config;
 Dataset demos(int n) { return test_util::lean_demos(n); }
 
-fs::path fresh_dir(const std::string& name) {
+fs::path absent_dir(const std::string& name) {
   fs::path d = fs::temp_directory_path() / ("batchirl_irl_" + name);
   fs::remove_all(d);
   return d;
@@ -30,7 +30,7 @@ fs::path fresh_dir(const std::string& name) {
 
 TEST(IrlPipelineTest, BadConfigurationsGetClearErrors) {
   EXPECT_THROW(find_method("gail"), Error);
-  fs::path dir = fresh_dir("bad");
+  fs::path dir = absent_dir("bad");
   fs::create_directories(dir);
   auto config_error = [&](const std::string& text) -> std::string {
     write_text_atomically(dir / "c.toml", text);
@@ -62,7 +62,7 @@ TEST(IrlPipelineTest, BadConfigurationsGetClearErrors) {
   fs::remove_all(dir);
 }
 TEST(IrlPipelineTest, CliRunsAndRejectsBadInput) {
-  fs::path dir = fresh_dir("cli");
+  fs::path dir = absent_dir("cli");
   fs::create_directories(dir);
   save_dataset(dir / "d.h5", demos(2));
   write_text_atomically(dir / "c.toml", "quiet = true\n[tril]\nmax_iterations = 500\n");
@@ -86,7 +86,7 @@ TEST(IrlPipelineTest, CliRunsAndRejectsBadInput) {
   fs::remove_all(dir);
 }
 TEST(IrlPipelineTest, BadBaselineConfigurationsGetClearErrors) {
-  fs::path dir = fresh_dir("bad_baseline");
+  fs::path dir = absent_dir("bad_baseline");
   fs::create_directories(dir);
   auto config_error = [&](const std::string& text) -> std::string {
     write_text_atomically(dir / "c.toml", text);
@@ -110,7 +110,7 @@ TEST(IrlPipelineTest, BadBaselineConfigurationsGetClearErrors) {
   fs::remove_all(dir);
 }
 TEST(IrlPipelineTest, CliEvaluatesBaselineRunDirectories) {
-  fs::path dir = fresh_dir("cli_baselines");
+  fs::path dir = absent_dir("cli_baselines");
   fs::create_directories(dir);
   save_dataset(dir / "d.h5", demos(2));
   write_text_atomically(
@@ -173,7 +173,7 @@ const bool spy_registered =
 
 TEST(IrlPipelineTest, TheMethodNeverSeesTheTestEpisodes) {
   ASSERT_TRUE(spy_registered);
-  const fs::path dir = fresh_dir("test_split");
+  const fs::path dir = absent_dir("test_split");
   const Dataset data = demos(10);
   IrlConfig c = small_config();
   c.method = "split-spy-test";
@@ -213,7 +213,7 @@ TEST(IrlPipelineTest, TheMethodNeverSeesTheTestEpisodes) {
   EXPECT_EQ(seen.transitions, data.num_transitions());
   // Too few episodes for a test set: an error before the run directory is written.
   c.test_fraction = 0.3;
-  const fs::path small = fresh_dir("test_split_small");
+  const fs::path small = absent_dir("test_split_small");
   try {
     run_irl(demos(2), "d2", c, small);
     ADD_FAILURE() << "no error";
@@ -227,7 +227,7 @@ TEST(IrlPipelineTest, TheMethodNeverSeesTheTestEpisodes) {
 }
 
 TEST(IrlPipelineTest, CliEvalLabelsTheHeldOutSetAndUsesTheRunsGamma) {
-  const fs::path dir = fresh_dir("cli_labels");
+  const fs::path dir = absent_dir("cli_labels");
   fs::create_directories(dir);
   save_dataset(dir / "d.h5", demos(4));
   const std::string cli = BATCHIRL_CLI, data = (dir / "d.h5").string();

@@ -44,7 +44,7 @@ json nav_grid() {
           {"irl", {{"tril", {{"max_iterations", 300}}}}}};
 }
 
-std::string parse_error(const json& j) { return exp_test::parse_error(j, "nav.toml"); }
+std::string nav_parse_error(const json& j) { return exp_test::parse_error(j, "nav.toml"); }
 
 TEST(NavigationGrid, ParsesGmmilAndTheHandCraftedExpert) {
   const ExperimentConfig c = experiment_from_json(nav_grid(), "nav.toml");
@@ -80,30 +80,31 @@ TEST(NavigationGrid, ParsesGmmilAndTheHandCraftedExpert) {
 TEST(NavigationGrid, BadGmmilTablesAndExpertsNameTheField) {
   json j = nav_grid();
   j["gmmil"]["seed"] = 4;
-  EXPECT_NE(parse_error(j).find("gmmil.seed: set per cell"), std::string::npos) << parse_error(j);
+  EXPECT_NE(nav_parse_error(j).find("gmmil.seed: set per cell"), std::string::npos)
+      << nav_parse_error(j);
   j = nav_grid();
   j["gmmil"]["iterations"] = 0;
-  EXPECT_NE(parse_error(j).find("iterations"), std::string::npos) << parse_error(j);
+  EXPECT_NE(nav_parse_error(j).find("iterations"), std::string::npos) << nav_parse_error(j);
   j = nav_grid();
   j["gmmil"]["no_such_key"] = 1;
-  EXPECT_NE(parse_error(j).find("no_such_key"), std::string::npos) << parse_error(j);
+  EXPECT_NE(nav_parse_error(j).find("no_such_key"), std::string::npos) << nav_parse_error(j);
   j = nav_grid();
   j["methods"] = {"bc"};
-  EXPECT_NE(parse_error(j).find("no cell runs gmmil"), std::string::npos) << parse_error(j);
+  EXPECT_NE(nav_parse_error(j).find("no cell runs gmmil"), std::string::npos) << nav_parse_error(j);
   j = nav_grid();
   j["variants"] = {{"short", {{"tril", {{"max_iterations", 10}}}}}};
-  EXPECT_NE(parse_error(j).find("without [variants]"), std::string::npos) << parse_error(j);
+  EXPECT_NE(nav_parse_error(j).find("without [variants]"), std::string::npos) << nav_parse_error(j);
   j = nav_grid();
   j["envs"] = {"CartPole-v0"};
   j["experts"] = {{"CartPole-v0", "hand-crafted"}};
-  EXPECT_NE(parse_error(j).find("the hand-crafted expert is the HypercubeNav envs'"),
+  EXPECT_NE(nav_parse_error(j).find("the hand-crafted expert is the HypercubeNav envs'"),
             std::string::npos)
-      << parse_error(j);
+      << nav_parse_error(j);
   j = nav_grid();
   j["envs"] = {"Sepsis-Sim-v2"};
   j["irl"]["test_fraction"] = 0.2;
-  EXPECT_NE(parse_error(j).find("gmmil learns in a simulator"), std::string::npos)
-      << parse_error(j);
+  EXPECT_NE(nav_parse_error(j).find("gmmil learns in a simulator"), std::string::npos)
+      << nav_parse_error(j);
   ExperimentConfig c = experiment_from_json(nav_grid(), "nav.toml");
   const fs::path dir = fresh_dir("nav_data");
   save_dataset(dir / "d.h5", il::hypercube_expert_demos("HypercubeNav-d5-v0", 4, 0));

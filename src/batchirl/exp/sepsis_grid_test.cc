@@ -30,7 +30,7 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-const fs::path kRepo = fs::path(BATCHIRL_TEST_DATA).parent_path().parent_path();
+const fs::path kSepsisRepo = fs::path(BATCHIRL_TEST_DATA).parent_path().parent_path();
 
 using exp_test::fresh_dir;
 
@@ -223,7 +223,7 @@ TEST(SepsisGridConfig, ClinicianCohortsNeedTestPatients) {
   EXPECT_TRUE(uses_clinician(c, "Sepsis-Sim-v2"));
   check_experts_exist(c);  // no model file needed
 
-  const ExperimentConfig table = load_experiment(kRepo / "experiments/table-4-5-2.toml");
+  const ExperimentConfig table = load_experiment(kSepsisRepo / "experiments/table-4-5-2.toml");
   EXPECT_EQ(expand_grid(table).size(), 6u * 3u);
   EXPECT_EQ(table.methods,
             (std::vector<std::string>{"tril+dsfn", "lstd-mu", "scirl", "random", "tril", "bc"}));
@@ -233,7 +233,7 @@ TEST(SepsisGridConfig, ClinicianCohortsNeedTestPatients) {
   EXPECT_GT(irl.test_fraction, 0.0);
 
   // The figure's runs: the table's trial-0 tril+dsfn cell, with the default φ and by action.
-  const ExperimentConfig fig = load_experiment(kRepo / "experiments/figure-4-5-2.toml");
+  const ExperimentConfig fig = load_experiment(kSepsisRepo / "experiments/figure-4-5-2.toml");
   const std::vector<Cell> cells = expand_grid(fig);
   ASSERT_EQ(cells.size(), 2u);
   EXPECT_EQ(cells[0].relative_dir(),
@@ -247,7 +247,7 @@ TEST(SepsisGridConfig, ClinicianCohortsNeedTestPatients) {
 
 TEST(SepsisGridData, MimicCohortWithData) {
   const fs::path dir = fresh_dir("sepsis_grid_data");
-  const fs::path file = kRepo / "tests/data/mimic_sepsis/sepsis_final_data_withTimes.csv";
+  const fs::path file = kSepsisRepo / "tests/data/mimic_sepsis/sepsis_final_data_withTimes.csv";
   json grid = {{"envs", {"Sepsis-Sim-v2"}},
                {"sizes", {1000}},
                {"methods", {"tril", "random", "tril+dsfn"}},
@@ -338,11 +338,11 @@ TEST(SepsisGridData, ExperimentCliTakesData) {
                         "seeds = [0]\nout = \"" +
                             (dir / "runs/t").string() +
                             "\"\n[irl]\ntest_fraction = 0.2\n[irl.dqn]\nmax_iterations = 100\n");
-  const std::string cmd =
-      fmt::format("'{}' experiment '{}' --data '{}' --quiet > '{}' 2>&1", BATCHIRL_CLI,
-                  (dir / "grid.toml").string(),
-                  (kRepo / "tests/data/mimic_sepsis/sepsis_final_data_withTimes.csv").string(),
-                  (dir / "log.txt").string());
+  const std::string cmd = fmt::format(
+      "'{}' experiment '{}' --data '{}' --quiet > '{}' 2>&1", BATCHIRL_CLI,
+      (dir / "grid.toml").string(),
+      (kSepsisRepo / "tests/data/mimic_sepsis/sepsis_final_data_withTimes.csv").string(),
+      (dir / "log.txt").string());
   const int status = std::system(cmd.c_str());
   const std::string log = read_text_file(dir / "log.txt");
   ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << log;

@@ -143,8 +143,8 @@ template class IqObjective<double>;
 
 namespace {
 
-RowMatrixF normalised(const nn::Normalizer& norm, const RowMatrixF& obs, int obs_dim,
-                      const char* who) {
+RowMatrixF normalised_obs(const nn::Normalizer& norm, const RowMatrixF& obs, int obs_dim,
+                          const char* who) {
   require(obs.cols() == obs_dim, "{}: observations have {} columns, need {}", who, obs.cols(),
           obs_dim);
   RowMatrixF x = obs;
@@ -211,13 +211,14 @@ IqLearnModel train_iq_learn(const Split& split, const IqLearnSettings& s, uint64
   const Normalizer fitted = Normalizer::fit(train);
   m.normalizer = nn::make_normalizer(fitted.mean, fitted.std, s.normalizer_clip);
 
-  const RowMatrixF x = normalised(m.normalizer, train.observations, m.obs_dim, "iq-learn");
-  const RowMatrixF xn = normalised(m.normalizer, train.next_observations, m.obs_dim, "iq-learn");
-  const RowMatrixF x0 = normalised(m.normalizer, episode_starts(train), m.obs_dim, "iq-learn");
+  const RowMatrixF x = normalised_obs(m.normalizer, train.observations, m.obs_dim, "iq-learn");
+  const RowMatrixF xn =
+      normalised_obs(m.normalizer, train.next_observations, m.obs_dim, "iq-learn");
+  const RowMatrixF x0 = normalised_obs(m.normalizer, episode_starts(train), m.obs_dim, "iq-learn");
   const std::vector<float> nd = not_done_of(train);
-  const RowMatrixF vx = normalised(m.normalizer, val.observations, m.obs_dim, "iq-learn");
-  const RowMatrixF vxn = normalised(m.normalizer, val.next_observations, m.obs_dim, "iq-learn");
-  const RowMatrixF vx0 = normalised(m.normalizer, episode_starts(val), m.obs_dim, "iq-learn");
+  const RowMatrixF vx = normalised_obs(m.normalizer, val.observations, m.obs_dim, "iq-learn");
+  const RowMatrixF vxn = normalised_obs(m.normalizer, val.next_observations, m.obs_dim, "iq-learn");
+  const RowMatrixF vx0 = normalised_obs(m.normalizer, episode_starts(val), m.obs_dim, "iq-learn");
   const std::vector<float> vnd = not_done_of(val);
   const std::vector<int> vact(val.actions.begin(), val.actions.end());
 
@@ -294,7 +295,7 @@ IqLearnModel train_iq_learn(const Split& split, const IqLearnSettings& s, uint64
 }
 
 RowMatrixF IqLearnModel::q_values(const RowMatrixF& obs) const {
-  return network.predict(0, normalised(normalizer, obs, obs_dim, "iq-learn model"));
+  return network.predict(0, normalised_obs(normalizer, obs, obs_dim, "iq-learn model"));
 }
 
 Eigen::VectorXd IqLearnModel::values(const RowMatrixF& obs) const {

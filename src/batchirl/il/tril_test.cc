@@ -28,7 +28,7 @@ namespace {
 using MatD = nn::RowMatrix<double>;
 using fixtures::synthetic;
 
-TrilSettings small_settings() {
+TrilSettings small_tril_settings() {
   TrilSettings s;
   s.hidden = {32, 32};
   s.feature_dim = 16;
@@ -95,7 +95,7 @@ TEST(TrilTest, ObjectiveGradientMatchesFiniteDifferencesBc) {
 
 TEST(TrilTest, LearnsASignTaskToHighValidationAccuracy) {
   const Dataset data = synthetic(20, 50, 3, 2, 1);
-  const TrilModel model = train_tril(data, small_settings());
+  const TrilModel model = train_tril(data, small_tril_settings());
   const auto& h = model.history;
   ASSERT_FALSE(h.val_accuracy.empty());
   EXPECT_EQ(h.iterations.front(), 0);
@@ -117,7 +117,7 @@ TEST(TrilTest, LearnsASignTaskToHighValidationAccuracy) {
 
 TEST(TrilTest, LambdaZeroHasNoTransitionHeadAndIsBehaviourCloning) {
   const Dataset data = synthetic(6, 30, 3, 3, 2);
-  TrilSettings s = small_settings();
+  TrilSettings s = small_tril_settings();
   s.max_iterations = 200;
   s.eval_every = 100;
   const TrilModel bc = train_bc(data, s);
@@ -157,7 +157,7 @@ TEST(TrilTest, LambdaZeroHasNoTransitionHeadAndIsBehaviourCloning) {
 TEST(TrilTest, TransitionLossFallsOnLinearDynamics) {
   const Dataset data = synthetic(10, 50, 3, 2, 3);
   for (auto loss : {TransitionLoss::kMse, TransitionLoss::kGaussianNll}) {
-    TrilSettings s = small_settings();
+    TrilSettings s = small_tril_settings();
     s.transition_loss = loss;
     const TrilModel model = train_tril(data, s);
     const auto& h = model.history;
@@ -185,7 +185,7 @@ TEST(TrilTest, TransitionLossFallsOnLinearDynamics) {
 
 TEST(TrilFeaturesTest, BoundsAndDimensionsOfEachMode) {
   const Dataset data = synthetic(6, 30, 3, 3, 4);
-  TrilSettings s = small_settings();
+  TrilSettings s = small_tril_settings();
   s.max_iterations = 300;
   s.eval_every = 100;
   const TrilModel model = train_tril(data, s);
@@ -277,7 +277,7 @@ TEST(TrilEarlyStoppingTest, ScriptedLossSequence) {
 
 TEST(TrilEarlyStoppingTest, TrainingStopsAndKeepsTheBestWeights) {
   const Dataset data = synthetic(6, 30, 3, 2, 5);
-  TrilSettings s = small_settings();
+  TrilSettings s = small_tril_settings();
   s.eval_every = 50;
   s.max_iterations = 5000;
   s.min_improvement = 1e9;  // nothing after the first evaluation counts as an improvement
@@ -312,7 +312,7 @@ TEST(TrilEarlyStoppingTest, TrainingStopsAndKeepsTheBestWeights) {
 
 TEST(TrilTest, OneEpisodeTrainsOnAnOverlappingSplit) {
   const Dataset data = synthetic(1, 60, 3, 2, 6);
-  TrilSettings s = small_settings();
+  TrilSettings s = small_tril_settings();
   s.max_iterations = 300;
   const TrilModel model = train_tril(data, s);
   EXPECT_TRUE(model.history.overlapping_split);
@@ -324,7 +324,7 @@ TEST(TrilTest, OneEpisodeTrainsOnAnOverlappingSplit) {
 
 TEST(TrilTest, ReproducibleWithASeed) {
   const Dataset data = synthetic(6, 30, 3, 2, 7);
-  TrilSettings s = small_settings();
+  TrilSettings s = small_tril_settings();
   s.max_iterations = 300;
   s.eval_every = 100;
   const TrilModel a = train_tril(data, s), b = train_tril(data, s);
@@ -340,7 +340,7 @@ TEST(TrilTest, ReproducibleWithASeed) {
 // as TRIL's own split of the same seed), and another split gives another model.
 TEST(TrilTest, TrainsOnTheSplitItIsGiven) {
   const Dataset data = synthetic(6, 30, 3, 2, 7);
-  TrilSettings s = small_settings();
+  TrilSettings s = small_tril_settings();
   s.max_iterations = 200;
   s.eval_every = 100;
   const Split own = split_episodes(data, {s.train_fraction, s.seed});
@@ -356,7 +356,7 @@ TEST(TrilTest, TrainsOnTheSplitItIsGiven) {
 
 TEST(TrilTest, SaveLoadGivesIdenticalOutputs) {
   const Dataset data = synthetic(6, 30, 3, 3, 8);
-  TrilSettings s = small_settings();
+  TrilSettings s = small_tril_settings();
   s.max_iterations = 300;
   s.eval_every = 100;
   s.transition_loss = TransitionLoss::kGaussianNll;
@@ -410,7 +410,7 @@ void expect_error_naming(const std::function<void()>& f, const std::string& fiel
 TEST(TrilTest, BadSettingsAndDataRaiseErrorsNamingTheField) {
   const Dataset data = synthetic(3, 10, 3, 2, 9);
   auto with = [&](auto change) {
-    TrilSettings s = small_settings();
+    TrilSettings s = small_tril_settings();
     change(s);
     return [s, &data] { train_tril(data, s); };
   };
@@ -439,7 +439,7 @@ TEST(TrilTest, BadSettingsAndDataRaiseErrorsNamingTheField) {
   EXPECT_THROW(train_tril(bad_action), Error);
 
   const TrilModel model = [&] {
-    TrilSettings s = small_settings();
+    TrilSettings s = small_tril_settings();
     s.max_iterations = 0;
     return train_tril(data, s);
   }();

@@ -16,7 +16,7 @@ using testing::CartPoleHandPolicy;
 using testing::ChainPolicy;
 using testing::TabularFeatures;
 
-RowMatrixF onehot_rows(int n, std::initializer_list<int> states) {
+RowMatrixF onehot_states(int n, std::initializer_list<int> states) {
   RowMatrixF m = RowMatrixF::Zero(static_cast<Eigen::Index>(states.size()), n);
   Eigen::Index i = 0;
   for (int s : states) m(i++, s) = 1.0f;
@@ -30,20 +30,20 @@ Dataset three_episodes() {
   ds.observations.resize(0, 5);
   ds.next_observations.resize(0, 5);
   Episode e0;
-  e0.observations = onehot_rows(5, {0, 1, 2});
-  e0.next_observations = onehot_rows(5, {1, 2, 1});
+  e0.observations = onehot_states(5, {0, 1, 2});
+  e0.next_observations = onehot_states(5, {1, 2, 1});
   e0.actions = {1, 1, 0};
   e0.rewards = {0, 0, 0};
   e0.truncated = true;
   Episode e1;
-  e1.observations = onehot_rows(5, {2, 3});
-  e1.next_observations = onehot_rows(5, {3, 4});
+  e1.observations = onehot_states(5, {2, 3});
+  e1.next_observations = onehot_states(5, {3, 4});
   e1.actions = {1, 1};
   e1.rewards = {0, 0};
   e1.terminated = true;
   Episode e2;
-  e2.observations = onehot_rows(5, {4, 3});
-  e2.next_observations = onehot_rows(5, {3, 2});
+  e2.observations = onehot_states(5, {4, 3});
+  e2.next_observations = onehot_states(5, {3, 2});
   e2.actions = {0, 0};
   e2.rewards = {0, 0};
   e2.truncated = true;
@@ -113,8 +113,8 @@ TEST(FeatureExpectationsTest, SubsampledExpertMuDiscountsByTheOriginalTimeSteps)
     Dataset d;
     d.num_actions = 2;
     Episode ep;
-    ep.observations = onehot_rows(5, states);
-    ep.next_observations = onehot_rows(5, next);
+    ep.observations = onehot_states(5, states);
+    ep.next_observations = onehot_states(5, next);
     ep.rewards.assign(a.size(), 0.0);
     ep.actions = std::move(a);
     ep.truncated = true;

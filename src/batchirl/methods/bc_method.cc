@@ -4,12 +4,10 @@
 
 namespace batchirl {
 
-MethodResult run_bc(const MethodContext& ctx) {
-  return pi0_result(pi0_stage(ctx, /*bc=*/true));
-}
+MethodResult run_bc(const MethodContext& ctx) { return pi0_result(pi0_stage(ctx, /*bc=*/true)); }
 
 namespace {
-const bool registered = register_method({
+const bool bc_registered = register_method({
     .name = kBcMethod,
     .summary = "behaviour cloning (the TRIL network with λ = 0)",
     // config.toml records the λ that ran.

@@ -69,7 +69,7 @@ MethodResult run_iq_learn(const MethodContext& ctx) {
 }
 
 namespace {
-const bool registered = register_method({
+const bool iq_learn_registered = register_method({
     .name = kIqLearnMethod,
     .summary = "offline IQ-Learn: soft-Q network by the inverse soft-Q objective (χ²)",
     .settings = method_settings<il::IqLearnSettings>("iq_learn"),

@@ -52,7 +52,7 @@ MethodResult run_lstd_mu(const MethodContext& ctx) {
 }
 
 namespace {
-const bool registered = register_method({
+const bool lstd_mu_registered = register_method({
     .name = kLstdMuMethod,
     .summary = "LSTD-μ in the batch apprenticeship loop, hand-made basis, BC π0 (baseline)",
     .check = check_baseline,

@@ -27,7 +27,7 @@ std::shared_ptr<const Policy> load_random_record(const nlohmann::json& record,
   return std::make_shared<RandomPolicy>(obs_dim, num_actions);
 }
 
-const bool registered = register_method({
+const bool random_registered = register_method({
     .name = kRandomMethod,
     .summary = "uniform random policy, nothing trained",
     .run = run_random,

@@ -2,9 +2,9 @@
 
 #include "batchirl/core/atomic_file.h"
 #include "batchirl/core/error.h"
-#include "batchirl/rl/action_match.h"
 #include "batchirl/irl/scirl.h"
 #include "batchirl/methods/baseline_features.h"
+#include "batchirl/rl/action_match.h"
 
 namespace batchirl {
 using nlohmann::json;
@@ -89,7 +89,7 @@ namespace {
 // TRIL's model loaded) and v read back.
 std::shared_ptr<const Policy> load_linear_score(const json& j, const std::filesystem::path& path) {
   const std::string where = path.string();
-  auto phi = load_baseline_features(j.contains("features") ? j["features"] : json(), 
+  auto phi = load_baseline_features(j.contains("features") ? j["features"] : json(),
                                     path.parent_path(), where);
   std::vector<double> v;
   try {
@@ -102,7 +102,7 @@ std::shared_ptr<const Policy> load_linear_score(const json& j, const std::filesy
       j.value("name", "scirl"));
 }
 
-const bool registered = register_method({
+const bool scirl_registered = register_method({
     .name = kScirlMethod,
     .summary = "SCIRL: LSTD-μ of the expert + structured classifier, decision rule (baseline)",
     .check = check_baseline,

@@ -91,7 +91,7 @@ MethodResult run_tril_dsfn(const MethodContext& ctx) {
 }
 
 namespace {
-const bool registered = register_method({
+const bool tril_dsfn_registered = register_method({
     .name = kTrilDsfnMethod,
     .summary = "TRIL (π0, φ) → DSFN μ^π → max-margin w → offline Double DQN, repeated (thesis)",
     .run = run_tril_dsfn,

@@ -41,7 +41,7 @@ namespace {
 using MatD = RowMatrix<double>;
 using testing::expect_gradient;
 
-MatD random_matrix(Pcg64& rng, int rows, int cols, double scale = 1.0) {
+MatD random_weights(Pcg64& rng, int rows, int cols, double scale = 1.0) {
   MatD m(rows, cols);
   for (int r = 0; r < rows; ++r)
     for (int c = 0; c < cols; ++c) m(r, c) = scale * rng.normal();
@@ -60,9 +60,9 @@ Architecture two_layer(Activation a1, Activation a2) {
 void check_part_gradients(Activation a1, Activation a2, const char* name) {
   Network<double> net(two_layer(a1, a2), 7);
   Pcg64 rng(11);
-  net.params() += random_matrix(rng, static_cast<int>(net.num_params()), 1, 0.1);  // nonzero b
-  MatD x = random_matrix(rng, 6, 3);
-  const MatD r = random_matrix(rng, 6, 4);
+  net.params() += random_weights(rng, static_cast<int>(net.num_params()), 1, 0.1);  // nonzero b
+  MatD x = random_weights(rng, 6, 3);
+  const MatD r = random_weights(rng, 6, 4);
   auto loss = [&] { return net.forward(0, x).cwiseProduct(r).sum(); };
   loss();
   net.zero_grad();
@@ -89,7 +89,7 @@ TEST(NnNetworkTest, GradientsIdentityThenRelu) {
 TEST(NnNetworkTest, BackwardAccumulatesUntilZeroGrad) {
   Network<double> net(two_layer(Activation::kTanh, Activation::kIdentity), 3);
   Pcg64 rng(5);
-  MatD x = random_matrix(rng, 4, 3), r = random_matrix(rng, 4, 4);
+  MatD x = random_weights(rng, 4, 3), r = random_weights(rng, 4, 4);
   net.forward(0, x);
   net.backward(0, r);
   const Vector<double> once = net.grads();
@@ -117,9 +117,9 @@ TEST(NnNetworkTest, ComposedTrunkAndHeadsGradients) {
   Pcg64 rng(4);
   net.vector("log_std") << 0.3, -0.2;
   const int batch = 5;
-  MatD x = random_matrix(rng, batch, 3);
+  MatD x = random_weights(rng, batch, 3);
   const std::vector<int> actions = {0, 2, 1, 1, 0};
-  MatD onehot, next = random_matrix(rng, batch, 2, 0.5);
+  MatD onehot, next = random_weights(rng, batch, 2, 0.5);
   one_hot<double>(actions, 3, onehot);
   const double lambda = 1.4;
   const int trunk = net.part("trunk"), act = net.part("action"), trans = net.part("transition");
@@ -151,7 +151,7 @@ TEST(NnNetworkTest, ForwardFromInputFollowsSources) {
   arch.parts.push_back(mlp_part("head", {3}, 2, Activation::kRelu, 1.0, "trunk"));
   Network<double> net(arch, 1);
   Pcg64 rng(2);
-  MatD x = random_matrix(rng, 3, 2);
+  MatD x = random_weights(rng, 3, 2);
   const MatD chained = net.forward_from_input(1, x);
   MatD phi = net.forward(0, x);
   EXPECT_EQ(chained, net.forward(1, phi));
@@ -162,7 +162,7 @@ TEST(NnNetworkTest, ConstPredictMatchesForward) {
   const Network<float> net(tril.arch, 6);
   Network<float> cached = net;
   Pcg64 rng(3);
-  RowMatrix<float> x = random_matrix(rng, 5, 3).cast<float>();
+  RowMatrix<float> x = random_weights(rng, 5, 3).cast<float>();
   RowMatrix<float> onehot = RowMatrix<float>::Zero(5, 3);
   for (int b = 0; b < 5; ++b) onehot(b, b % 3) = 1;
   const RowMatrix<float>& phi = cached.forward(0, x);
@@ -268,9 +268,9 @@ TEST(NnNetworkTest, WarmTrainStepsDoNotAllocate) {
   Adam<float> adam_q(AdamSettings{}, q.num_params()), adam_t(AdamSettings{}, tril.num_params());
   Pcg64 rng(8);
   const int batch = 64;
-  RowMatrix<float> s = random_matrix(rng, batch, 4).cast<float>();
-  RowMatrix<float> s3 = random_matrix(rng, batch, 3).cast<float>();
-  RowMatrix<float> next = random_matrix(rng, batch, 2).cast<float>();
+  RowMatrix<float> s = random_weights(rng, batch, 4).cast<float>();
+  RowMatrix<float> s3 = random_weights(rng, batch, 3).cast<float>();
+  RowMatrix<float> next = random_weights(rng, batch, 2).cast<float>();
   std::vector<int> actions(batch);
   for (int b = 0; b < batch; ++b) actions[b] = b % 3;
   Vector<float> targets = Vector<float>::Ones(batch), weights = Vector<float>::Ones(batch), td,

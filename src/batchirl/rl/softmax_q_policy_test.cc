@@ -11,7 +11,7 @@ namespace batchirl::rl {
 namespace {
 
 // A linear Q-network with zero weights: Q(s, ·) = bias for every s.
-std::shared_ptr<QPolicy> constant_q(const std::vector<float>& q) {
+std::shared_ptr<QPolicy> constant_q_policy(const std::vector<float>& q) {
   const int na = static_cast<int>(q.size());
   nn::Network<float> net(q_architecture(2, na, {}), 1);
   net.weight(0, 0).setZero();
@@ -20,7 +20,7 @@ std::shared_ptr<QPolicy> constant_q(const std::vector<float>& q) {
 }
 
 TEST(SoftmaxQPolicy, ProbabilitiesAreSoftmaxOfQOverTau) {
-  const auto q = constant_q({1.0f, 2.0f, 0.5f});
+  const auto q = constant_q_policy({1.0f, 2.0f, 0.5f});
   RowMatrixF obs(2, 2), probs, scores;
   obs << 0.3f, -1.0f, 7.0f, 2.0f;
   RowMatrixF qv;
@@ -50,7 +50,7 @@ TEST(SoftmaxQPolicy, ProbabilitiesAreSoftmaxOfQOverTau) {
 }
 
 TEST(SoftmaxQPolicy, SmallTauIsGreedyLargeTauUniform) {
-  const auto q = constant_q({1.0f, 1.25f, -3.0f});
+  const auto q = constant_q_policy({1.0f, 1.25f, -3.0f});
   RowMatrixF obs = RowMatrixF::Zero(1, 2), probs, greedy;
   q->probabilities(obs, greedy);
   SoftmaxQPolicy(q, 1e-3).probabilities(obs, probs);
@@ -61,13 +61,13 @@ TEST(SoftmaxQPolicy, SmallTauIsGreedyLargeTauUniform) {
   SoftmaxQPolicy(q, 1e6).probabilities(obs, probs);
   for (int a = 0; a < 3; ++a) EXPECT_NEAR(probs(0, a), 1.0 / 3.0, 1e-5);
   // Huge Q-values do not overflow.
-  SoftmaxQPolicy(constant_q({1e30f, 0.0f}), 1.0).probabilities(obs, probs);
+  SoftmaxQPolicy(constant_q_policy({1e30f, 0.0f}), 1.0).probabilities(obs, probs);
   EXPECT_EQ(probs(0, 0), 1.0f);
   EXPECT_EQ(probs(0, 1), 0.0f);
 }
 
 TEST(SoftmaxQPolicy, TauMustBeFiniteAndPositive) {
-  const auto q = constant_q({0.0f, 1.0f});
+  const auto q = constant_q_policy({0.0f, 1.0f});
   for (double tau : {0.0, -1.0, std::numeric_limits<double>::infinity(),
                      std::numeric_limits<double>::quiet_NaN()})
     EXPECT_THROW(SoftmaxQPolicy(q, tau), Error) << tau;

@@ -182,7 +182,7 @@ TEST(TrpoTrainer, LearnsPointMass) {
   s.iterations = 25;
   s.batch_steps = 2500;
   s.seed = 0;
-  test_util::PointMassEnv env;
+  batchirl::test_util::PointMassEnv env;
   TrpoTrainer t(env.spec(), s);
   const auto t0 = std::chrono::steady_clock::now();
   const auto history = t.train(env, {}, print_progress);
@@ -206,15 +206,15 @@ TEST(TrpoTrainer, OptimisesTheHooksReward) {
   s.iterations = 25;
   s.batch_steps = 2500;
   s.seed = 1;
-  test_util::PointMassEnv env;
+  batchirl::test_util::PointMassEnv env;
   TrpoTrainer t(env.spec(), s);
   const TrpoRewardFn moved_target = [](const RowMatrixF& obs, const ActionBatch& acts,
                                        std::vector<double>& rewards) {
     // r_t = −|x_{t+1} − 0.5|, x_{t+1} recomputed from (x_t, v_t) and the clipped force.
     for (Eigen::Index i = 0; i < obs.rows(); ++i) {
       const double f = std::clamp(static_cast<double>(acts.values(i, 0)), -1.0, 1.0);
-      const double v = obs(i, 1) + test_util::PointMassEnv::kDt * f;
-      const double x = obs(i, 0) + test_util::PointMassEnv::kDt * v;
+      const double v = obs(i, 1) + batchirl::test_util::PointMassEnv::kDt * f;
+      const double x = obs(i, 0) + batchirl::test_util::PointMassEnv::kDt * v;
       rewards[i] = -std::abs(x - 0.5);
     }
   };
@@ -226,7 +226,7 @@ TEST(TrpoTrainer, OptimisesTheHooksReward) {
   RowMatrixF o(1, 2);
   for (int k = 0; k < episodes; ++k) {
     env.reset(uint64_t{1000} + k);
-    for (int step = 0; step < test_util::PointMassEnv::kMaxSteps; ++step) {
+    for (int step = 0; step < batchirl::test_util::PointMassEnv::kMaxSteps; ++step) {
       o << env.observation()[0], env.observation()[1];
       policy->act(o, nullptr, a);
       std::vector<float> force{std::clamp(a.values(0, 0), -1.0f, 1.0f)};
