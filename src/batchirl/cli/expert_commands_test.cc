@@ -79,6 +79,20 @@ TEST_F(ExpertCliTest, EvalPrintsJson) {
   EXPECT_NE(output_.find(" ± "), std::string::npos) << output_;
 }
 
+// The committed CartPole-v1 expert plays at the episode cap (500), the level the strict-batch
+// protocol's experts play at, on starts it was never evaluated on, and its config.toml says so.
+TEST_F(ExpertCliTest, CommittedCartPoleV1ExpertPlaysAtTheCap) {
+  const std::string dir = std::string(BATCHIRL_TEST_DATA) + "/../../models/experts/CartPole-v1";
+  ASSERT_EQ(run("expert eval --env CartPole-v1 --model " + dir +
+                "/model.h5 --episodes 20 --seed 7000 --json"),
+            0)
+      << output_;
+  const auto j = nlohmann::json::parse(output_);
+  EXPECT_EQ(j["mean_return"].get<double>(), 500.0);
+  EXPECT_EQ(j["std_return"].get<double>(), 0.0);
+  EXPECT_EQ(rl::load_online_dqn_settings_toml(dir + "/config.toml").target_return, 500.0);
+}
+
 TEST_F(ExpertCliTest, DemosWritesOneDatasetPerSize) {
   const std::string out = (dir_ / "demos").string();
   ASSERT_EQ(run("demos --env CartPole-v0 --model " + cart_model_ +
