@@ -228,7 +228,11 @@ void bind_learn(py::module_& m) {
         d["stop_reason"] = s.stop_reason;
         d["chosen"] = s.chosen;
         d["iterations"] = s.iterations;
-        d["validation_top1"] = s.validation_top1;
+        auto value = [](const std::optional<double>& x) {
+          return x ? py::object(py::float_(*x)) : py::object(py::none());
+        };
+        d["validation_top1"] = value(s.validation_top1);
+        d["validation_action_mse"] = value(s.validation_action_mse);
         d["seconds"] = s.seconds;
         return d;
       },

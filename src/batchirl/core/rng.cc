@@ -172,4 +172,10 @@ void Pcg64::set_state(const State& s) {
   spare_ = s.spare_normal;
 }
 
+Pcg64 seeded_stream(uint64_t seed, uint32_t purpose) {
+  const uint32_t words[3] = {static_cast<uint32_t>(seed), static_cast<uint32_t>(seed >> 32),
+                             purpose};
+  return Pcg64(SeedSequence(std::span<const uint32_t>(words)));
+}
+
 }  // namespace batchirl

@@ -66,4 +66,8 @@ class Pcg64 {
   double spare_ = 0.0;
 };
 
+// An independent stream for one use (`purpose`) of a run's seed: PCG64 seeded by SeedSequence on
+// the words (seed low, seed high, purpose), so streams of one seed never overlap in practice.
+Pcg64 seeded_stream(uint64_t seed, uint32_t purpose);
+
 }  // namespace batchirl

@@ -98,6 +98,8 @@ EvalResult evaluate(Env& env, const Policy& policy, const Policy* expert, const 
       t.match = top_k_match(policy, *heldout, k);
     result.top_k.push_back(t);
   }
+  if (heldout && heldout->action_kind == ActionKind::kContinuous)
+    result.action_mse = greedy_action_mse(policy, *heldout);
   return result;
 }
 
@@ -114,6 +116,7 @@ nlohmann::json to_json(const EvalResult& result) {
   for (const TopKMatch& t : result.top_k) {
     j[result.heldout_set + "_top" + std::to_string(t.k)] = value(t.match);
   }
+  if (result.action_mse) j[result.heldout_set + "_action_mse"] = *result.action_mse;
   const std::optional<DiscountedReturns>& d = result.discounted;
   j["gamma"] = d ? json(d->gamma) : json(nullptr);
   j["discounted_return"] = d ? json(d->policy.mean) : json(nullptr);

@@ -63,7 +63,10 @@ struct EvalResult {
   // (R − R_random) / (R_expert − R_random); none without an expert or when the expert does not
   // beat random (each caller decides what to show then).
   std::optional<double> normalized_return;
-  std::vector<TopKMatch> top_k;                 // one per EvalSettings::top_k, in that order
+  std::vector<TopKMatch> top_k;  // one per EvalSettings::top_k, in that order
+  // Box actions: the greedy action's squared error on the held-out data (rl/action_match.h's
+  // greedy_action_mse), the action match Box actions have; none for discrete or no data.
+  std::optional<double> action_mse;
   std::string heldout_set = "test";             // EvalSettings::heldout_set
   std::optional<DiscountedReturns> discounted;  // with EvalSettings::gamma
   // Value error (thesis Definition 2): |E_s0[V^πE(s0)] − E_s0[V^π(s0)]| with the true reward,
@@ -88,7 +91,8 @@ EvalResult evaluate(Env& env, const Policy& policy, const Policy* expert, const 
                     const EvalSettings& settings);
 
 // mean_return, std_return, expert_return, random_return, normalized_return, <set>_top<k> per
-// requested k (e.g. test_top1 or validation_top1) and the unlabelled top<k> that exp/report.cc
+// requested k (e.g. test_top1 or validation_top1), <set>_action_mse (Box held-out data only),
+// and the unlabelled top<k> that exp/report.cc
 // and scripts/control-table.py still read, gamma, discounted_return,
 // expert_discounted_return, random_discounted_return and value_error (null where the result has
 // no value), as `batchirl eval --json` and the grid's eval.json write them; callers add their own

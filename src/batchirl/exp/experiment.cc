@@ -758,12 +758,16 @@ json run_cell(const ExperimentConfig& config, const fs::path& out, const Cell& c
                      {"final_mmd2", g.final_mmd2}};
     } else {
       s = run_irl(data, demo_file.string(), irl, tmp);
-      const json top3 = s.validation_top3 ? json(*s.validation_top3) : json(nullptr);
+      auto or_null = [](const std::optional<double>& v) { return v ? json(*v) : json(nullptr); };
       irl_summary = {{"stop_reason", s.stop_reason},
                      {"iterations", s.iterations},
                      {"chosen", s.chosen},
-                     {"validation_top1", s.validation_top1},
-                     {"validation_top3", top3}};
+                     {"validation_top1", or_null(s.validation_top1)},
+                     {"validation_top3", or_null(s.validation_top3)}};
+      if (s.validation_action_mse) irl_summary["validation_action_mse"] = *s.validation_action_mse;
+      // bc's training record (returned_untrained names a fallback; exp/report.cc counts it).
+      const json recorded = json::parse(read_text_file(tmp / "result.json"));
+      if (recorded.contains("bc")) irl_summary["bc"] = recorded["bc"];
     }
     const double train_seconds = seconds_since(t0);
 

@@ -182,28 +182,42 @@ IrlRunSummary run_irl(const Dataset& data, const std::string& data_path, const I
   summary.stop_reason = r.stop_reason;
   summary.chosen = r.chosen;
   summary.iterations = r.iterations;
-  summary.validation_top1 = top1_accuracy(*r.final_policy, split.validation);
-  summary.validation_top3 = top_k_match(*r.final_policy, split.validation, 3);
-  // Measured once, after the method has returned its policy.
-  if (test.num_episodes() > 0) {
-    summary.test_top1 = top_k_match(*r.final_policy, test, 1);
-    summary.test_top3 = top_k_match(*r.final_policy, test, 3);
+  // Measured once, after the method has returned its policy; test only with test episodes.
+  if (data.action_kind == ActionKind::kDiscrete) {
+    summary.validation_top1 = top1_accuracy(*r.final_policy, split.validation);
+    summary.validation_top3 = top_k_match(*r.final_policy, split.validation, 3);
+    if (test.num_episodes() > 0) {
+      summary.test_top1 = top_k_match(*r.final_policy, test, 1);
+      summary.test_top3 = top_k_match(*r.final_policy, test, 3);
+    }
+  } else {
+    summary.validation_action_mse = greedy_action_mse(*r.final_policy, split.validation);
+    if (test.num_episodes() > 0) summary.test_action_mse = greedy_action_mse(*r.final_policy, test);
   }
   summary.seconds = ctx.elapsed_seconds();
   result["stop_reason"] = summary.stop_reason;
-  result["validation_top1"] = summary.validation_top1;
+  result["validation_top1"] = value(summary.validation_top1);
   result["validation_top3"] = value(summary.validation_top3);
   result["test_top1"] = value(summary.test_top1);
   result["test_top3"] = value(summary.test_top3);
+  if (data.action_kind == ActionKind::kContinuous) {  // discrete runs' files stay as they were
+    result["validation_action_mse"] = value(summary.validation_action_mse);
+    result["test_action_mse"] = value(summary.test_action_mse);
+  }
   result["seconds"] = summary.seconds;
   // result.json last: its presence marks a finished run.
   write_text_atomically(dir / "result.json", result.dump(2));
   auto shown = [](const std::optional<double>& x) {
     return x ? fmt::format("{:.4f}", *x) : std::string("n/a");
   };
-  log("done in {:.1f}s: final policy validation top-1 {:.4f}, top-3 {}; test top-1 {}, top-3 {}",
-      summary.seconds, summary.validation_top1, shown(summary.validation_top3),
-      shown(summary.test_top1), shown(summary.test_top3));
+  if (data.action_kind == ActionKind::kDiscrete) {
+    log("done in {:.1f}s: final policy validation top-1 {}, top-3 {}; test top-1 {}, top-3 {}",
+        summary.seconds, shown(summary.validation_top1), shown(summary.validation_top3),
+        shown(summary.test_top1), shown(summary.test_top3));
+  } else {
+    log("done in {:.1f}s: final policy validation action mse {}; test action mse {}",
+        summary.seconds, shown(summary.validation_action_mse), shown(summary.test_action_mse));
+  }
   staged.commit();
   return summary;
 }

@@ -21,21 +21,22 @@ struct IrlRunSummary {
   int chosen = 0;           // index of the returned policy (-1 = mixture)
   int iterations = 0;       // IRL policies found (π_1..π_n)
   // Action match of the returned policy on the validation episodes (which early stopping and
-  // policy selection have seen): top-1 is defined for every dataset the pipeline accepts (≥ 2
-  // actions); top-3 is none when |A| ≤ 3 (null in result.json).
-  double validation_top1 = 0;
-  std::optional<double> validation_top3;
+  // policy selection have seen): for discrete actions top-1 is always defined (the pipeline
+  // accepts ≥ 2 actions) and top-3 is none when |A| ≤ 3; for Box actions both are none and the
+  // match is the greedy action's squared error (rl/action_match.h). None is null in result.json.
+  std::optional<double> validation_top1, validation_top3, validation_action_mse;
   // The same on the test episodes (IrlConfig::test_fraction), which the method never saw; none
-  // without test episodes (and top-3 when |A| ≤ 3).
-  std::optional<double> test_top1, test_top3;
+  // without test episodes.
+  std::optional<double> test_top1, test_top3, test_action_mse;
   double seconds = 0;
 };
 
 // Runs config.method on data and writes out_dir (created; files replaced atomically):
 //   config.toml (every setting as run), log.txt, result.json (written last: its presence marks a
-//   finished run; it lists the train/validation/test episode ids and has validation_top1/3 and
-//   test_top1/3) and whatever the method writes (tril.h5, policies/, history.csv,
-//   reward_weights.json, progress.json; see each method's header).
+//   finished run; it lists the train/validation/test episode ids and has validation_top1/3,
+//   test_top1/3 and, for Box actions, validation_action_mse and test_action_mse) and whatever the
+//   method writes (tril.h5, policies/, history.csv, reward_weights.json, progress.json; see each
+//   method's header).
 // resume = true continues a killed run in out_dir: the configuration must equal the one recorded
 // there, and the method's stages reuse what the killed run finished (methods/stages.h); the run
 // is deterministic, so the result equals an uninterrupted one.

@@ -283,7 +283,8 @@ TEST(IrlPipelineTest, DiscreteMethodsRejectContinuousActions) {
   box.append_episode(e);
   const fs::path out = fs::temp_directory_path() / "batchirl_irl_box";
   fs::remove_all(out);
-  for (const std::string m : {"tril+dsfn", "tril", "bc", "lstd-mu", "scirl", "random"}) {
+  // bc is not among them: it regresses Box actions (methods/bc_method_test.cc).
+  for (const std::string m : {"tril+dsfn", "tril", "lstd-mu", "scirl", "random"}) {
     IrlConfig c = small_config();
     c.method = m;
     try {

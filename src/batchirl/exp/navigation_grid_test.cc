@@ -68,11 +68,13 @@ TEST(NavigationGrid, ParsesGmmilAndTheHandCraftedExpert) {
   const ExperimentConfig f = load_experiment(repo / "experiments/figure-5-4-1.toml");
   EXPECT_EQ(expand_grid(f).size(), 4u * 3u * 5u);
   EXPECT_EQ(cell_gmmil_settings(f, expand_grid(f)[0]).iterations, il::GmmilSettings{}.iterations);
-  // Its Reacher panel (where MuJoCo is built): GMMIL alone at 4 sizes × 5 trials, 200 iterations.
+  // Its Reacher panel (where MuJoCo is built): GMMIL (200 iterations) and BC at 4 sizes × 5
+  // trials.
   const std::vector<std::string> ids = env_ids();
   if (std::find(ids.begin(), ids.end(), "Reacher-v5") != ids.end()) {
     const ExperimentConfig r = load_experiment(repo / "experiments/figure-5-4-1-reacher.toml");
-    EXPECT_EQ(expand_grid(r).size(), 4u * 5u);
+    EXPECT_EQ(r.methods, (std::vector<std::string>{"gmmil", "bc"}));
+    EXPECT_EQ(expand_grid(r).size(), 4u * 2u * 5u);
     EXPECT_EQ(cell_gmmil_settings(r, expand_grid(r)[0]).iterations, 200);
   }
 }

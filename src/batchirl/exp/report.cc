@@ -37,6 +37,7 @@ struct CellValues {
   std::map<std::string, int> stop_reasons;
   std::vector<double> iterations;  // loop cells only
   int returned_pi0 = 0;
+  int bc_cells = 0, bc_untrained = 0;
   std::map<std::string, std::vector<double>> transfer_normalized;
   std::map<std::string, std::vector<double>> ope, ope_abs_error;
   std::vector<double> test_patients;
@@ -64,6 +65,14 @@ void add_irl(const json& e, CellValues& g, const fs::path& path) {
           "{}: irl.stop_reason: missing or not a string", path.string());
   const std::string reason = irl["stop_reason"].get<std::string>();
   ++g.stop_reasons[reason];
+  if (irl.contains("bc")) {
+    const json& bc = irl["bc"];
+    require(bc.is_object() && bc.contains("returned_untrained") &&
+                bc["returned_untrained"].is_boolean(),
+            "{}: irl.bc.returned_untrained: missing or not a boolean", path.string());
+    ++g.bc_cells;
+    g.bc_untrained += bc["returned_untrained"].get<bool>();
+  }
   if (reason == "n/a") return;  // no loop: iterations and π0 do not apply
   for (const char* key : {"iterations", "chosen"}) {
     require(irl.contains(key) && irl[key].is_number_integer(),
@@ -321,6 +330,8 @@ std::vector<ReportRow> aggregate_runs(const fs::path& dir) {
     r.loop_cells = static_cast<int>(g.iterations.size());
     r.iterations = mean_se(g.iterations);
     r.returned_pi0 = g.returned_pi0;
+    r.bc_cells = g.bc_cells;
+    r.bc_untrained = g.bc_untrained;
     r.value_error = mean_se(g.value_error);
     for (const auto& [kind, values] : g.transfer_normalized) {
       r.transfer_normalized[kind] = mean_se(values);
@@ -463,6 +474,13 @@ std::string summary_markdown(const std::vector<ReportRow>& rows, const std::stri
         " Transfer: normalised true return of an online DQN trained in the simulator on the reward "
         "alone (learned: the run's wᵀφ; random: a random unit w, same φ; zero: a constant reward).";
   }
+  const bool bc_rows =
+      std::any_of(rows.begin(), rows.end(), [](const ReportRow& r) { return r.bc_cells > 0; });
+  if (bc_rows) {
+    md +=
+        " BC untrained: cells whose BC returned its untrained network (no validation evaluation "
+        "beat the initialisation).";
+  }
   md += "\n\n| env | n | method |";
   std::string rule = "|---|---|---|";
   if (any_variant) {
@@ -472,6 +490,10 @@ std::string summary_markdown(const std::vector<ReportRow>& rows, const std::stri
   md +=
       " cells | normalised return | top-1 | top-3 | stop reasons | mean iterations | returned π0 |";
   rule += "---|---|---|---|---|---|---|";
+  if (bc_rows) {
+    md += " BC untrained |";
+    rule += "---|";
+  }
   for (const std::string& k : kinds) {
     md += fmt::format(" transfer {} |", k);
     rule += "---|";
@@ -509,6 +531,10 @@ std::string summary_markdown(const std::vector<ReportRow>& rows, const std::stri
     md += r.loop_cells > 0
               ? fmt::format(" {:.2f} | {}/{} |", r.iterations.mean, r.returned_pi0, r.loop_cells)
               : std::string(" n/a | n/a |");
+    if (bc_rows) {
+      md += r.bc_cells > 0 ? fmt::format(" {}/{} |", r.bc_untrained, r.bc_cells)
+                           : std::string(" n/a |");
+    }
     for (const std::string& k : kinds) {
       auto it = r.transfer_normalized.find(k);
       md += ' ';

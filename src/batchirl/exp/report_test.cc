@@ -131,6 +131,54 @@ TEST_F(ReportDir, UndefinedTopKCellsAreLeftOut) {
   EXPECT_EQ(gp.find("nan"), std::string::npos) << gp;
 }
 
+// bc cells that returned their untrained network are counted and named in summary.md.
+TEST_F(ReportDir, BcUntrainedColumnCountsTheFallback) {
+  auto write = [&](const std::string& rel, const std::string& method, json irl) {
+    json e = {
+        {"env", "E-v0"},      {"n", 1},          {"method", method}, {"normalized_return", 0.5},
+        {"mean_return", 1.0}, {"top1", nullptr}, {"top3", nullptr},  {"irl", irl}};
+    write_text_atomically(dir_ / rel / "eval.json", e.dump());
+  };
+  auto bc = [](bool untrained) {
+    return json{
+        {"stop_reason", "n/a"},
+        {"iterations", 0},
+        {"chosen", 0},
+        {"bc", {{"best_iteration", untrained ? 0 : 500}, {"returned_untrained", untrained}}}};
+  };
+  write("E-v0/1/bc/seed-0", "bc", bc(true));
+  write("E-v0/1/bc/seed-1", "bc", bc(false));
+  write("E-v0/1/bc/seed-2", "bc", bc(true));
+  write("E-v0/1/gmmil/seed-0", "gmmil", json{{"stop_reason", "n/a"}, {"iterations", 0}});
+  write_text_atomically(dir_ / "experiment.json",
+                        json{{"envs", {"E-v0"}}, {"methods", {"gmmil", "bc"}}}.dump());
+  const std::vector<ReportRow> rows = aggregate_runs(dir_);
+  ASSERT_EQ(rows.size(), 2u);
+  EXPECT_EQ(rows[1].method, "bc");
+  EXPECT_EQ(rows[1].bc_cells, 3);
+  EXPECT_EQ(rows[1].bc_untrained, 2);
+  EXPECT_EQ(rows[0].bc_cells, 0);
+  const std::string md = summary_markdown(rows, "T");
+  EXPECT_NE(md.find("BC untrained: cells whose BC returned its untrained network"),
+            std::string::npos)
+      << md;
+  EXPECT_NE(md.find("| returned π0 | BC untrained |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| E-v0 | 1 | bc | 3 |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| n/a | n/a | 2/3 |\n"), std::string::npos) << md;
+  EXPECT_NE(md.find("| n/a | n/a | n/a |\n"), std::string::npos) << md;  // gmmil: no bc record
+  // A malformed record names the file and the field.
+  write("E-v0/1/bc/seed-3", "bc",
+        json{{"stop_reason", "n/a"}, {"bc", {{"returned_untrained", "yes"}}}});
+  try {
+    aggregate_runs(dir_);
+    ADD_FAILURE() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("seed-3/eval.json: irl.bc.returned_untrained"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
 // What the IRL loop did and reward transfer, per group: stop reasons counted, iterations and π0
 // over loop cells only, transfer means over the cells that have it, variants grouped apart.
 TEST_F(ReportDir, LoopAndTransferColumns) {

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <cmath>
 #include <cstdint>
 
 #include "batchirl/core/rng.h"
@@ -36,6 +37,39 @@ inline Dataset synthetic(int episodes, int length, int obs_dim, int num_actions,
       ep.observations.row(t) = s.transpose().cast<float>();
       ep.next_observations.row(t) = next.transpose().cast<float>();
       ep.actions.push_back(a);
+      ep.rewards.push_back(0.0);
+    }
+    ep.truncated = true;
+    ds.append_episode(ep);
+  }
+  return ds;
+}
+
+// Box-action episodes: i.i.d. N(0,1) states (obs_dim ≥ 3) with the smooth expert
+// a = (0.8 sin s0 + 0.3 s1, 0.5 s2 − 0.2 s0 s1) plus N(0, noise²) per dimension, and
+// s' = 0.9 s (dynamics play no part in BC). The noise is the floor of any regression's MSE.
+inline Dataset smooth_box(int episodes, int length, int obs_dim, double noise, uint64_t seed) {
+  Pcg64 rng(seed);
+  Dataset ds;
+  ds.env_id = "SyntheticBox-v0";
+  ds.action_kind = ActionKind::kContinuous;
+  ds.observations.resize(0, obs_dim);
+  ds.next_observations.resize(0, obs_dim);
+  ds.continuous_actions.resize(0, 2);
+  for (int e = 0; e < episodes; ++e) {
+    Episode ep;
+    ep.observations.resize(length, obs_dim);
+    ep.next_observations.resize(length, obs_dim);
+    ep.continuous_actions.resize(length, 2);
+    for (int t = 0; t < length; ++t) {
+      Eigen::VectorXd s(obs_dim);
+      for (int d = 0; d < obs_dim; ++d) s[d] = rng.normal();
+      ep.observations.row(t) = s.transpose().cast<float>();
+      ep.next_observations.row(t) = (0.9 * s).transpose().cast<float>();
+      ep.continuous_actions(t, 0) =
+          static_cast<float>(0.8 * std::sin(s[0]) + 0.3 * s[1] + noise * rng.normal());
+      ep.continuous_actions(t, 1) =
+          static_cast<float>(0.5 * s[2] - 0.2 * s[0] * s[1] + noise * rng.normal());
       ep.rewards.push_back(0.0);
     }
     ep.truncated = true;

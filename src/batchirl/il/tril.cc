@@ -21,13 +21,6 @@ using nlohmann::json;
 
 constexpr Eigen::Index kEvalChunk = 8192;  // validation rows per forward pass (bounds memory)
 
-// Independent streams for the three random uses of one seed (split uses Pcg64(seed) itself).
-Pcg64 stream(uint64_t seed, uint32_t purpose) {
-  const uint32_t words[3] = {static_cast<uint32_t>(seed), static_cast<uint32_t>(seed >> 32),
-                             purpose};
-  return Pcg64(SeedSequence(std::span<const uint32_t>(words)));
-}
-
 void check_dataset(const Dataset& data) {
   require(data.num_transitions() > 0, "tril: the dataset is empty");
   require(data.action_kind == ActionKind::kDiscrete,
@@ -219,7 +212,8 @@ TrilModel train_tril(const Split& split, const TrilSettings& s) {
   const std::vector<int>& a_train = split.train.actions;
   const std::vector<int>& a_val = split.validation.actions;
 
-  Pcg64 init_rng = stream(s.seed, 1), batch_rng = stream(s.seed, 2);
+  // Independent streams for initialisation and batches (the split uses Pcg64(seed) itself).
+  Pcg64 init_rng = seeded_stream(s.seed, 1), batch_rng = seeded_stream(s.seed, 2);
   nn::Network<float>& net = model.network;
   net = nn::Network<float>(tril_architecture(s, obs_dim, num_actions), init_rng);
   nn::Adam<float> adam(s.adam, net.num_params());

@@ -7,13 +7,14 @@
 #include "batchirl/core/atomic_file.h"
 #include "batchirl/core/error.h"
 #include "batchirl/data/split.h"
-#include "batchirl/rl/action_match.h"
 #include "batchirl/exp/irl_pipeline.h"
 #include "batchirl/methods/test_util.h"
+#include "batchirl/rl/action_match.h"
 
 namespace batchirl {
 namespace {
-using namespace test_util;  // demos, small_config, baseline_config, fresh_dir, json_vector, fs, json
+using namespace test_util;  // demos, small_config, baseline_config, fresh_dir, json_vector, fs,
+                            // json
 
 TEST(BaselineFeatures, BaselinesWarmStartedWithTrilFeatures) {
   Dataset data = demos(3);
@@ -27,7 +28,7 @@ TEST(BaselineFeatures, BaselinesWarmStartedWithTrilFeatures) {
   EXPECT_EQ(result["features"], "tril:trunk_onehot");
   auto policy = load_run_policy(out);
   Split split = split_episodes(data, {0.7, 0});
-  EXPECT_DOUBLE_EQ(top_k_match(*policy, split.validation, 1).value(), s.validation_top1);
+  EXPECT_DOUBLE_EQ(top_k_match(*policy, split.validation, 1).value(), s.validation_top1.value());
   // A dataset whose env has no hand-made basis works with TRIL's φ, and fails with the basis.
   data.env_id = "Sepsis";
   c.method = "lstd-mu";

@@ -1,15 +1,57 @@
 #include "batchirl/methods/bc_method.h"
 
+#include "batchirl/il/continuous_bc.h"
 #include "batchirl/methods/stages.h"
 
 namespace batchirl {
 
-MethodResult run_bc(const MethodContext& ctx) { return pi0_result(pi0_stage(ctx, /*bc=*/true)); }
+namespace {
+
+// result.json's "bc": how training ended. best_iteration 0 means no evaluation beat the untrained
+// network on the validation episodes, so the returned policy is the initialisation (a fallback,
+// named as such: returned_untrained).
+nlohmann::json training_record(int64_t iterations_run, int64_t best_iteration, double best_val,
+                               const char* val_key) {
+  return {{"iterations_run", iterations_run},
+          {"best_iteration", best_iteration},
+          {std::string("best_") + val_key, best_val},
+          {"returned_untrained", best_iteration == 0}};
+}
+
+// Box actions: the squared-error regression of il/continuous_bc.h, saved as bc.h5.
+MethodResult run_continuous_bc(const MethodContext& ctx) {
+  const std::string file = "bc.h5";
+  const bool reuse = ctx.resume && std::filesystem::exists(ctx.out_dir / file);
+  const il::ContinuousBcModel m = reuse ? il::load_continuous_bc(ctx.out_dir / file)
+                                        : il::train_continuous_bc(ctx.split, ctx.config.tril);
+  if (!reuse) il::save_continuous_bc(ctx.out_dir / file, m);
+  const auto& h = m.history;
+  ctx.log("bc (continuous): {} iterations (best at {}{}), validation mse {:.5f}, {:.1f}s",
+          h.iterations_run, h.best_iteration, h.best_iteration == 0 ? ": untrained" : "",
+          h.best_val_mse, ctx.elapsed_seconds());
+  MethodResult r;
+  r.final_policy = m.policy();
+  r.final_policy_record = {{"kind", "file"}, {"path", file}};
+  r.extra["bc"] = training_record(h.iterations_run, h.best_iteration, h.best_val_mse, "val_mse");
+  return r;
+}
+
+}  // namespace
+
+MethodResult run_bc(const MethodContext& ctx) {
+  if (ctx.data.action_kind == ActionKind::kContinuous) return run_continuous_bc(ctx);
+  const Pi0 pi0 = pi0_stage(ctx, /*bc=*/true);
+  MethodResult r = pi0_result(pi0);
+  const il::TrilHistory& h = pi0.model.history;
+  r.extra["bc"] = training_record(h.iterations_run, h.best_iteration, h.best_val_loss, "val_loss");
+  return r;
+}
 
 namespace {
 const bool bc_registered = register_method({
     .name = kBcMethod,
-    .summary = "behaviour cloning (the TRIL network with λ = 0)",
+    .summary = "behaviour cloning (the TRIL network with λ = 0; squared error for Box actions)",
+    .discrete_only = false,
     // config.toml records the λ that ran.
     .configure = [](IrlConfig& c) { c.tril.lambda = 0.0; },
     .run = run_bc,

@@ -7,13 +7,16 @@
 #include "batchirl/core/atomic_file.h"
 #include "batchirl/core/error.h"
 #include "batchirl/data/split.h"
-#include "batchirl/rl/action_match.h"
 #include "batchirl/exp/irl_pipeline.h"
+#include "batchirl/il/continuous_bc.h"
+#include "batchirl/il/test_util.h"
 #include "batchirl/methods/test_util.h"
+#include "batchirl/rl/action_match.h"
 
 namespace batchirl {
 namespace {
-using namespace test_util;  // demos, small_config, baseline_config, fresh_dir, json_vector, fs, json
+using namespace test_util;  // demos, small_config, baseline_config, fresh_dir, json_vector, fs,
+                            // json
 
 TEST(BcMethod, IsTrilWithoutTransitionHeadAndRecordsLambdaZero) {
   Dataset data = demos(3);
@@ -27,7 +30,74 @@ TEST(BcMethod, IsTrilWithoutTransitionHeadAndRecordsLambdaZero) {
   json result = json::parse(read_text_file(b / "result.json"));
   EXPECT_EQ(result["final_policy"]["path"], "tril.h5");
   EXPECT_EQ(result["stop_reason"], "n/a");
+  // How training ended, with the fallback named: best_iteration 0 is the untrained network.
+  EXPECT_EQ(result["bc"]["best_iteration"], bc.history.best_iteration);
+  EXPECT_EQ(result["bc"]["iterations_run"], bc.history.iterations_run);
+  EXPECT_EQ(result["bc"]["returned_untrained"], bc.history.best_iteration == 0);
   fs::remove_all(b);
+}
+
+TEST(BcMethod, RegressesBoxActionsAndReportsTheirSquaredError) {
+  const Dataset data = il::fixtures::smooth_box(10, 100, 4, 0.05, 3);
+  IrlConfig c = small_config();
+  c.method = "bc";
+  c.tril.hidden = {32, 32};
+  c.tril.feature_dim = 16;
+  c.tril.adam.lr = 1e-3;
+  c.tril.max_iterations = 2000;
+  c.tril.eval_every = 250;
+  c.test_fraction = 0.2;
+  fs::path b = fresh_dir("bc_box");
+  const IrlRunSummary s = run_irl(data, "x", c, b);
+  json result = json::parse(read_text_file(b / "result.json"));
+  EXPECT_EQ(result["final_policy"]["path"], "bc.h5");
+  auto policy = load_run_policy(b);
+  EXPECT_EQ(policy->name(), "gaussian");
+  // Box actions have no top-k: null, and the squared error instead, on validation and on the
+  // test episodes the method never saw.
+  EXPECT_TRUE(result["validation_top1"].is_null());
+  EXPECT_TRUE(result["test_top1"].is_null());
+  EXPECT_FALSE(s.validation_top1.has_value());
+  const auto val_ids = result["validation_episodes"].get<std::vector<int>>();
+  const auto test_ids = result["test_episodes"].get<std::vector<int>>();
+  ASSERT_EQ(test_ids.size(), 2u);
+  EXPECT_DOUBLE_EQ(result["validation_action_mse"].get<double>(),
+                   greedy_action_mse(*policy, data.subset(val_ids)));
+  const double test_mse = result["test_action_mse"].get<double>();
+  EXPECT_DOUBLE_EQ(test_mse, greedy_action_mse(*policy, data.subset(test_ids)));
+  EXPECT_LT(test_mse, 0.03);  // well under the actions' second moment (≈ 0.33)
+  EXPECT_EQ(s.test_action_mse.value(), test_mse);
+  EXPECT_EQ(load_irl_config(b / "config.toml").tril.lambda, 0.0);
+
+  const il::ContinuousBcModel saved = il::load_continuous_bc(b / "bc.h5");
+  EXPECT_EQ(result["bc"]["best_iteration"], saved.history.best_iteration);
+  EXPECT_GT(saved.history.best_iteration, 0);
+  EXPECT_EQ(result["bc"]["returned_untrained"], false);
+  EXPECT_EQ(result["bc"]["best_val_mse"], saved.history.best_val_mse);
+
+  // --resume reuses bc.h5: the same policy and record, no retraining.
+  const auto before = read_text_file(b / "bc.h5");
+  run_irl(data, "x", c, b, /*resume=*/true);
+  EXPECT_EQ(read_text_file(b / "bc.h5"), before);
+  const json resumed = json::parse(read_text_file(b / "result.json"));
+  EXPECT_EQ(resumed["test_action_mse"].get<double>(), test_mse);
+  EXPECT_EQ(resumed["bc"], result["bc"]);
+  fs::remove_all(b);
+}
+
+TEST(BcMethod, DiscreteOnlyMethodsStillRejectBoxData) {
+  const Dataset data = il::fixtures::smooth_box(3, 20, 4, 0.05, 3);
+  for (const std::string m : {"tril", "tril+dsfn", "random"}) {
+    IrlConfig c = small_config();
+    c.method = m;
+    try {
+      run_irl(data, "box.h5", c, fresh_dir("bc_box_reject"));
+      ADD_FAILURE() << m << ": no error";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("needs discrete actions"), std::string::npos)
+          << e.what();
+    }
+  }
 }
 
 }  // namespace

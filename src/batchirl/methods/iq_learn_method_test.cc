@@ -48,9 +48,9 @@ TEST(IqLearnMethod, WritesAQPolicyTheRunDirectoryReloadsAndRecordsItsTable) {
   const auto policy = load_run_policy(b);
   EXPECT_EQ(policy->name(), "dqn");
   const Split split = split_episodes(data, {IrlConfig{}.train_fraction, 0, 0.0});
-  EXPECT_DOUBLE_EQ(top1_accuracy(*policy, split.validation), s.validation_top1);
-  EXPECT_DOUBLE_EQ(result["validation_top1"].get<double>(), s.validation_top1);
-  EXPECT_GT(s.validation_top1, 0.7);
+  EXPECT_DOUBLE_EQ(top1_accuracy(*policy, split.validation), s.validation_top1.value());
+  EXPECT_DOUBLE_EQ(result["validation_top1"].get<double>(), s.validation_top1.value());
+  EXPECT_GT(s.validation_top1.value(), 0.7);
   // The model file is IQ-Learn's too: its rewards are r = Q − γ·V(s′).
   const il::IqLearnModel m = il::load_iq_learn(b / kIqLearnFile);
   EXPECT_EQ(m.history.steps_run, 1500);

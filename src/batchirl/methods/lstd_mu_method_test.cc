@@ -7,13 +7,14 @@
 #include "batchirl/core/atomic_file.h"
 #include "batchirl/core/error.h"
 #include "batchirl/data/split.h"
-#include "batchirl/rl/action_match.h"
 #include "batchirl/exp/irl_pipeline.h"
 #include "batchirl/methods/test_util.h"
+#include "batchirl/rl/action_match.h"
 
 namespace batchirl {
 namespace {
-using namespace test_util;  // demos, small_config, baseline_config, fresh_dir, json_vector, fs, json
+using namespace test_util;  // demos, small_config, baseline_config, fresh_dir, json_vector, fs,
+                            // json
 
 TEST(LstdMuMethod, LstdMuRunsTheLoopOnTheHandMadeBasisWithoutAnEnvironment) {
   Dataset data = demos(4);
@@ -41,7 +42,7 @@ TEST(LstdMuMethod, LstdMuRunsTheLoopOnTheHandMadeBasisWithoutAnEnvironment) {
   EXPECT_EQ(result["mu_expert"].size(), 200u);
   auto policy = load_run_policy(out);
   Split split = split_episodes(data, {0.7, 0});
-  EXPECT_DOUBLE_EQ(top_k_match(*policy, split.validation, 1).value(), s.validation_top1);
+  EXPECT_DOUBLE_EQ(top_k_match(*policy, split.validation, 1).value(), s.validation_top1.value());
   IrlConfig again = load_irl_config(out / "config.toml");
   EXPECT_EQ(again.method, "lstd-mu");
   EXPECT_EQ(again.baseline.features, "basis");

@@ -7,6 +7,7 @@
 #include "batchirl/core/json_read.h"
 #include "batchirl/il/tril.h"
 #include "batchirl/nn/model_io.h"
+#include "batchirl/rl/gaussian_policy.h"
 #include "batchirl/rl/offline_dqn.h"
 #include "batchirl/rl/q_policy.h"
 #include "batchirl/rl/trpo_policy.h"
@@ -136,6 +137,15 @@ std::shared_ptr<const Policy> load_policy_chain(const fs::path& path,
     if (kind == "tril") return std::make_shared<il::TrilPolicy>(il::load_tril(path));
     // TRPO policies (GMMIL's, or trained on an env reward): categorical or Gaussian.
     if (kind == rl::kTrpoPolicyKind) return rl::load_trpo_policy(path);
+    // A Gaussian policy written as such (bc on Box actions, il/continuous_bc.h).
+    if (kind == "gaussian") {
+      try {
+        return std::make_shared<rl::GaussianPolicy>(std::move(loaded.network),
+                                                    loaded.extras.normalizer);
+      } catch (const Error& e) {
+        fail("{}: {}", path.string(), e.what());
+      }
+    }
     if (kind == "dqn" && meta.contains("behavior")) {
       // An offline-DQN policy restricted to its behaviour model's support.
       require(meta["behavior"].is_string() && meta.value("bcq_threshold", 0.0) > 0,

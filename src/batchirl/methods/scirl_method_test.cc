@@ -7,13 +7,14 @@
 #include "batchirl/core/atomic_file.h"
 #include "batchirl/core/error.h"
 #include "batchirl/data/split.h"
-#include "batchirl/rl/action_match.h"
 #include "batchirl/exp/irl_pipeline.h"
 #include "batchirl/methods/test_util.h"
+#include "batchirl/rl/action_match.h"
 
 namespace batchirl {
 namespace {
-using namespace test_util;  // demos, small_config, baseline_config, fresh_dir, json_vector, fs, json
+using namespace test_util;  // demos, small_config, baseline_config, fresh_dir, json_vector, fs,
+                            // json
 
 TEST(ScirlMethod, ScirlRecordsClassifierAndMdpSolverPolicies) {
   Dataset data = demos(4);
@@ -27,7 +28,7 @@ TEST(ScirlMethod, ScirlRecordsClassifierAndMdpSolverPolicies) {
   json result = json::parse(read_text_file(out / "result.json"));
   EXPECT_EQ(result["final_policy"]["path"], "policies/scirl_classifier.json");
   const json& pols = result["policies"];
-  EXPECT_DOUBLE_EQ(pols["classifier"]["validation_top1"].get<double>(), s.validation_top1);
+  EXPECT_DOUBLE_EQ(pols["classifier"]["validation_top1"].get<double>(), s.validation_top1.value());
   EXPECT_GT(pols["mdp_solver"]["dqn_iterations"].get<int64_t>(), 0);
   EXPECT_LT(result["scirl"]["objective"].get<double>(),
             result["scirl"]["objective_at_zero"].get<double>());
@@ -35,7 +36,8 @@ TEST(ScirlMethod, ScirlRecordsClassifierAndMdpSolverPolicies) {
   Split split = split_episodes(data, {0.7, 0});
   auto classifier = load_run_policy(out);
   EXPECT_EQ(classifier->name(), "scirl");
-  EXPECT_DOUBLE_EQ(top_k_match(*classifier, split.validation, 1).value(), s.validation_top1);
+  EXPECT_DOUBLE_EQ(top_k_match(*classifier, split.validation, 1).value(),
+                   s.validation_top1.value());
   auto dqn = load_policy_file(out / "policies/scirl_dqn.h5");
   EXPECT_DOUBLE_EQ(top_k_match(*dqn, split.validation, 1).value(),
                    pols["mdp_solver"]["validation_top1"].get<double>());

@@ -42,8 +42,8 @@ TEST(TrilDsfnMethod, TrilDsfnWritesAReloadableRunDirectory) {
   // The run directory reloads and re-evaluates to the same numbers.
   auto policy = load_run_policy(out);
   Split split = split_episodes(data, {0.7, 0});
-  EXPECT_DOUBLE_EQ(top_k_match(*policy, split.validation, 1).value(), s.validation_top1);
-  EXPECT_DOUBLE_EQ(result["validation_top1"].get<double>(), s.validation_top1);
+  EXPECT_DOUBLE_EQ(top_k_match(*policy, split.validation, 1).value(), s.validation_top1.value());
+  EXPECT_DOUBLE_EQ(result["validation_top1"].get<double>(), s.validation_top1.value());
   // The config as run parses back to what was run: the given settings plus the seeds the run
   // derived (an independent expectation, not the file compared with itself).
   IrlConfig again = load_irl_config(out / "config.toml");

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include "batchirl/core/error.h"
@@ -52,6 +53,28 @@ std::optional<double> top_k_match(const Policy& policy, const Dataset& data, int
 double top1_accuracy(const Policy& policy, const Dataset& data) {
   const std::optional<double> top1 = top_k_match(policy, data, 1);
   return top1 ? *top1 : 1.0;
+}
+
+double greedy_action_mse(const Policy& policy, const Dataset& data) {
+  require(data.action_kind == ActionKind::kContinuous, "action mse: needs continuous actions");
+  require(data.num_transitions() > 0, "action mse: the dataset has no transitions");
+  const ActionSpace space = policy.action_space();
+  require(
+      policy.obs_dim() == data.obs_dim() && space.is_box() && space.dim() == data.act_dim(),
+      "action mse: policy ({} obs, {}) does not fit the data ({} obs, {} action dims)",
+      policy.obs_dim(),
+      space.is_box() ? fmt::format("{} action dims", space.dim()) : std::string("discrete actions"),
+      data.obs_dim(), data.act_dim());
+  ActionBatch greedy;
+  policy.act(data.observations, nullptr, greedy);
+  const RowMatrixF& a = data.continuous_actions;
+  double sum = 0;
+  for (Eigen::Index i = 0; i < a.rows(); ++i)
+    for (Eigen::Index d = 0; d < a.cols(); ++d) {
+      const double e = static_cast<double>(greedy.values(i, d)) - static_cast<double>(a(i, d));
+      sum += e * e;
+    }
+  return sum / static_cast<double>(a.size());
 }
 
 }  // namespace batchirl

@@ -1,5 +1,6 @@
 // Action matching on held-out demonstrations: the fraction of transitions whose demonstrated
-// action is among the policy's k highest-scoring actions (top-1 and top-3 in the thesis).
+// action is among the policy's k highest-scoring actions (top-1 and top-3 in the thesis), or for
+// Box actions the squared error of the policy's greedy action.
 #pragma once
 
 #include <optional>
@@ -23,5 +24,11 @@ std::optional<double> top_k_match(const Policy& policy, const Dataset& data, int
 // least 2 actions defines; 1 for a one-action dataset, where every policy plays the only action
 // and so all policies tie (the pipeline refuses such data, so no report shows that 1).
 double top1_accuracy(const Policy& policy, const Dataset& data);
+
+// Action match for Box actions: the mean over transitions and action dimensions of
+// (a_greedy(s) − a)², where a_greedy is the policy's greedy action (μ(s) for a Gaussian) and a
+// the demonstrated one, in the actions' raw units. Throws Error for discrete actions, empty data
+// or a policy that does not fit the data.
+double greedy_action_mse(const Policy& policy, const Dataset& data);
 
 }  // namespace batchirl
