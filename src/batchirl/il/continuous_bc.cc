@@ -19,7 +19,7 @@ namespace {
 using nlohmann::json;
 
 constexpr Eigen::Index kBcEvalChunk = 8192;  // validation rows per forward pass (bounds memory)
-constexpr double kMinStd = 1e-6;             // floor of the fitted σ (a perfect fit has none)
+constexpr double kBcMinStd = 1e-6;             // floor of the fitted σ (a perfect fit has none)
 
 void check_box_dataset(const Dataset& data, const char* which) {
   require(data.num_transitions() > 0, "bc: the {} split is empty", which);
@@ -35,25 +35,25 @@ void check_box_dataset(const Dataset& data, const char* which) {
   batchirl::validate(data, "bc dataset");
 }
 
-json number_or_null(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
+json bc_number_or_null(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
 
-json history_json(const ContinuousBcHistory& h) {
+json bc_history_json(const ContinuousBcHistory& h) {
   json train = json::array(), val = json::array();
-  for (double x : h.train_loss) train.push_back(number_or_null(x));
-  for (double x : h.val_mse) val.push_back(number_or_null(x));
+  for (double x : h.train_loss) train.push_back(bc_number_or_null(x));
+  for (double x : h.val_mse) val.push_back(bc_number_or_null(x));
   return json{{"iterations", h.iterations},
               {"train_loss", train},
               {"val_mse", val},
               {"iterations_run", h.iterations_run},
               {"best_iteration", h.best_iteration},
-              {"best_val_mse", number_or_null(h.best_val_mse)},
+              {"best_val_mse", bc_number_or_null(h.best_val_mse)},
               {"stopped_early", h.stopped_early},
               {"overlapping_split", h.overlapping_split},
               {"train_transitions", h.train_transitions},
               {"validation_transitions", h.validation_transitions}};
 }
 
-ContinuousBcHistory history_from(const json& j) {
+ContinuousBcHistory bc_history_from(const json& j) {
   ContinuousBcHistory h;
   const double nan = std::numeric_limits<double>::quiet_NaN();
   auto numbers = [&](const char* key) {
@@ -157,8 +157,9 @@ ContinuousBcModel train_continuous_bc(const Split& split, const TrilSettings& s)
     hist.val_mse.push_back(val);
     train_sum = 0;
     train_count = 0;
-    const bool stop = stopping.update(val);
-    if (stopping.last_was_best()) {
+    const bool stop = stopping.update(val) && s.stopping == TrilStopping::kValidation;
+    // kFixed keeps the weights of the last step, so its record is the last evaluation's.
+    if (stopping.last_was_best() || s.stopping == TrilStopping::kFixed) {
       best_params = net.params();
       hist.best_iteration = iteration;
       hist.best_val_mse = val;
@@ -198,7 +199,7 @@ ContinuousBcModel train_continuous_bc(const Split& split, const TrilSettings& s)
   auto log_std = net.vector("log_std");
   for (int d = 0; d < act_dim; ++d) {
     const double rms = std::sqrt(sum_sq[d] / static_cast<double>(n_train));
-    log_std[d] = static_cast<float>(std::log(std::max(rms, kMinStd)));
+    log_std[d] = static_cast<float>(std::log(std::max(rms, kBcMinStd)));
   }
   progress.finish(
       fmt::format("best val mse {:.5f} at iteration {}", hist.best_val_mse, hist.best_iteration));
@@ -217,7 +218,7 @@ void save_continuous_bc(const std::filesystem::path& path, const ContinuousBcMod
                          {"obs_dim", model.obs_dim},
                          {"act_dim", model.act_dim},
                          {"settings", settings_to_json(model.settings)},
-                         {"history", history_json(model.history)}}
+                         {"history", bc_history_json(model.history)}}
                         .dump();
   nn::save_model<float>(path, model.network, extras);
 }
@@ -241,7 +242,7 @@ ContinuousBcModel load_continuous_bc(const std::filesystem::path& path) {
   try {
     m.obs_dim = meta.at("obs_dim").get<int>();
     m.act_dim = meta.at("act_dim").get<int>();
-    m.history = history_from(meta.at("history"));
+    m.history = bc_history_from(meta.at("history"));
   } catch (const json::exception& e) {
     fail("{}: metadata: {}", where, e.what());
   }

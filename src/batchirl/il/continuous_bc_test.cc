@@ -89,6 +89,22 @@ TEST(ContinuousBc, EarlyStopsOnAStalledValidationLoss) {
   EXPECT_LT(m.history.iterations_run, 50000);
 }
 
+TEST(ContinuousBc, FixedStoppingRunsEveryStepAndKeepsTheLastWeights) {
+  TrilSettings s = small_bc_settings();
+  s.max_iterations = 2000;
+  s.patience = 1;
+  s.min_improvement = 1.0;  // would stop at the second evaluation under kValidation
+  s.stopping = TrilStopping::kFixed;
+  const Split split = box_split(4);
+  const ContinuousBcModel m = train_continuous_bc(split, s);
+  EXPECT_EQ(m.history.iterations_run, 2000);
+  EXPECT_FALSE(m.history.stopped_early);
+  EXPECT_EQ(m.history.best_iteration, 2000);
+  EXPECT_EQ(m.history.best_val_mse, m.history.val_mse.back());
+  s.stopping = TrilStopping::kValidation;
+  EXPECT_TRUE(train_continuous_bc(split, s).history.stopped_early);
+}
+
 TEST(ContinuousBc, FitsSigmaToTheResidualNoise) {
   const ContinuousBcModel m = train_continuous_bc(box_split(20), small_bc_settings());
   for (double log_std : m.policy()->log_std()) {

@@ -255,8 +255,9 @@ TrilModel train_tril(const Split& split, const TrilSettings& s) {
     hist.val_accuracy.push_back(accuracy);
     train_sum = 0;
     train_count = 0;
-    const bool stop = stopping.update(total);
-    if (stopping.last_was_best()) {
+    const bool stop = stopping.update(total) && s.stopping == TrilStopping::kValidation;
+    // kFixed keeps the weights of the last step, so its record is the last evaluation's.
+    if (stopping.last_was_best() || s.stopping == TrilStopping::kFixed) {
       best_params = net.params();
       hist.best_iteration = iteration;
       hist.best_val_loss = total;

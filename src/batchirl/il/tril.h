@@ -49,6 +49,16 @@ enum class TransitionLoss {
 BATCHIRL_ENUM(TransitionLoss, {TransitionLoss::kMse, "mse"},
               {TransitionLoss::kGaussianNll, "gaussian_nll"})
 
+// How training ends and which weights it keeps.
+enum class TrilStopping {
+  kValidation,  // early stopping on the validation episodes, best weights kept (the thesis; default)
+  kFixed,       // exactly max_iterations steps, the last weights kept: nothing is selected on the
+                // validation episodes, so the pipeline's π0 stages train on all of them too
+                // (methods/stages.h fit_split); small data, where one validation episode decides
+};
+BATCHIRL_ENUM(TrilStopping, {TrilStopping::kValidation, "validation"},
+              {TrilStopping::kFixed, "fixed"})
+
 struct TrilSettings {
   // Architecture (thesis Table 4.5.3: 2 hidden layers of 128, tanh; authors' dim_phi = 64).
   std::vector<int> hidden = {128, 128};
@@ -66,6 +76,7 @@ struct TrilSettings {
   double min_improvement = 5e-3;  // δ of Table 4.5.3
   int patience = 10;              // evaluations without improvement before stopping
   double stop_below = 0.0;        // stop once L_val < this (0 = off)
+  TrilStopping stopping = TrilStopping::kValidation;  // kFixed: no early stopping, last weights
   double train_fraction = 0.7;    // episodes in train (thesis 70/30), split by data/split
   double normalizer_clip = 5.0;   // z-scores clipped to ±clip (authors: 5); 0 = no clipping
   uint64_t seed = 0;              // split, initialisation and batch sampling
@@ -77,7 +88,7 @@ void validate(const TrilSettings& settings);
 // quiet is recorded too: it is part of a run's configuration file (it changes no number).
 BATCHIRL_SETTINGS(TrilSettings, hidden, feature_dim, head_gain, lambda, transition_loss, adam,
                   batch_size, max_iterations, eval_every, min_improvement, patience, stop_below,
-                  train_fraction, normalizer_clip, seed, quiet)
+                  stopping, train_fraction, normalizer_clip, seed, quiet)
 
 struct TrilHistory {
   std::vector<int64_t> iterations;  // iteration of each evaluation (0 = before training)

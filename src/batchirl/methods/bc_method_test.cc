@@ -100,5 +100,38 @@ TEST(BcMethod, DiscreteOnlyMethodsStillRejectBoxData) {
   }
 }
 
+// [tril] stopping = "fixed": π0 trains on every non-test episode for max_iterations steps, on
+// both action kinds; the default keeps 30 % of them for early stopping.
+TEST(BcMethod, FixedStoppingTrainsOnEveryEpisodeForEveryStep) {
+  IrlConfig c = small_config();
+  c.method = "bc";
+  c.tril.max_iterations = 600;
+  c.tril.eval_every = 200;
+  c.test_fraction = 0.25;
+  c.tril.stopping = il::TrilStopping::kFixed;
+  const Dataset discrete = demos(4), box = il::fixtures::smooth_box(4, 50, 4, 0.05, 3);
+  for (const Dataset* data : {&discrete, &box}) {
+    fs::path b = fresh_dir("bc_fixed");
+    run_irl(*data, "x", c, b);
+    const json result = json::parse(read_text_file(b / "result.json"));
+    const auto test_ids = result["test_episodes"].get<std::vector<int>>();
+    ASSERT_EQ(test_ids.size(), 1u);
+    const int64_t seen = data->num_transitions() - data->subset(test_ids).num_transitions();
+    EXPECT_EQ(result["bc"]["iterations_run"], 600);
+    EXPECT_EQ(result["bc"]["best_iteration"], 600);
+    if (data == &discrete) {
+      const il::TrilModel m = il::load_tril(b / "tril.h5");
+      EXPECT_EQ(m.history.train_transitions, seen);
+      EXPECT_TRUE(m.history.overlapping_split);
+    } else {
+      const il::ContinuousBcModel m = il::load_continuous_bc(b / "bc.h5");
+      EXPECT_EQ(m.history.train_transitions, seen);
+      EXPECT_TRUE(m.history.overlapping_split);
+    }
+    EXPECT_EQ(load_irl_config(b / "config.toml").tril.stopping, il::TrilStopping::kFixed);
+    fs::remove_all(b);
+  }
+}
+
 }  // namespace
 }  // namespace batchirl

@@ -30,7 +30,7 @@ void check_for_run(const OfflineDqnSettings& s) {
 }
 
 // A resumed run may go on longer or checkpoint at another cadence.
-const std::initializer_list<const char*> kMayChange = {"max_iterations", "checkpoint_every"};
+const std::initializer_list<const char*> kOfflineMayChange = {"max_iterations", "checkpoint_every"};
 
 void check_offline_dataset(const Dataset& d, const char* which) {
   require(d.action_kind == ActionKind::kDiscrete, "offline dqn: {} set must have discrete actions",
@@ -164,7 +164,7 @@ OfflineResult OfflineDqn::run(int64_t until_iteration) {
 
 void OfflineDqn::save_checkpoint(const std::filesystem::path& path) const {
   write_dqn_checkpoint(path, "offline", [&](DqnCheckpointWriter& w) {
-    write_settings(w, settings_to_json(s_), kMayChange);
+    write_settings(w, settings_to_json(s_), kOfflineMayChange);
     w.ints("data_fingerprint", {std::bit_cast<int64_t>(data_fingerprint_)});
     write_learner(w, *learner_);
     w.ints("counters", {iter_, converged_ ? 1 : 0});
@@ -182,7 +182,7 @@ std::unique_ptr<OfflineDqn> OfflineDqn::resume(const Dataset& train, const Datas
                                                std::shared_ptr<const Policy> behavior) {
   auto d = std::make_unique<OfflineDqn>(train, validation, reward, settings, std::move(behavior));
   read_dqn_checkpoint(checkpoint, "offline", [&](DqnCheckpointReader& r) {
-    check_settings(r, settings_to_json(d->s_), kMayChange);
+    check_settings(r, settings_to_json(d->s_), kOfflineMayChange);
     require(std::bit_cast<uint64_t>(r.ints("data_fingerprint", 1)[0]) == d->data_fingerprint_,
             "{}: checkpoint was written for a different train set or reward", r.where());
     read_learner(r, *d->learner_);

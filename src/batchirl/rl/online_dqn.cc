@@ -25,7 +25,7 @@ const OnlineDqnSettings& checked(const OnlineDqnSettings& s) {
 }
 
 // A resumed run may go on longer or checkpoint at another cadence.
-const std::initializer_list<const char*> kMayChange = {"max_steps", "checkpoint_every"};
+const std::initializer_list<const char*> kOnlineMayChange = {"max_steps", "checkpoint_every"};
 
 }  // namespace
 
@@ -164,7 +164,7 @@ bool OnlineDqn::run(int64_t until_step) {
 void OnlineDqn::save_checkpoint(const std::filesystem::path& path) const {
   write_dqn_checkpoint(path, "online", [&](DqnCheckpointWriter& w) {
     w.text("env", env_.spec().id);
-    write_settings(w, settings_to_json(s_), kMayChange);
+    write_settings(w, settings_to_json(s_), kOnlineMayChange);
     write_learner(w, learner_);
     const auto n = static_cast<Eigen::Index>(learner_.replay().size());
     write_transitions(w, ring_, n);
@@ -190,7 +190,7 @@ std::unique_ptr<OnlineDqn> OnlineDqn::resume(Env& env, const OnlineDqnSettings& 
   read_dqn_checkpoint(checkpoint, "online", [&](DqnCheckpointReader& r) {
     require(r.text("env") == env.spec().id, "{}: checkpoint is for {}, not {}", r.where(),
             r.text("env"), env.spec().id);
-    check_settings(r, settings_to_json(d->s_), kMayChange);
+    check_settings(r, settings_to_json(d->s_), kOnlineMayChange);
     read_learner(r, d->learner_);
     const std::vector<int64_t> c = r.ints("counters", 7);
     const Eigen::Index n = c[6];
