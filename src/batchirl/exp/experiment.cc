@@ -745,6 +745,7 @@ json run_cell(const ExperimentConfig& config, const fs::path& out, const Cell& c
     const bool gmmil = cell.method == kGmmilMethod;
     IrlRunSummary s;
     json irl_summary;
+    json result;  // the batch run's result.json (gmmil cells write none of that kind)
     if (gmmil) {
       // Learns in the simulator (no split, no loop): every demonstration episode is expert data.
       const il::GmmilRunSummary g =
@@ -766,14 +767,14 @@ json run_cell(const ExperimentConfig& config, const fs::path& out, const Cell& c
                      {"validation_top3", or_null(s.validation_top3)}};
       if (s.validation_action_mse) irl_summary["validation_action_mse"] = *s.validation_action_mse;
       // bc's training record (returned_untrained names a fallback; exp/report.cc counts it).
-      const json recorded = json::parse(read_text_file(tmp / "result.json"));
-      if (recorded.contains("bc")) irl_summary["bc"] = recorded["bc"];
+      result = json::parse(read_text_file(tmp / "result.json"));
+      if (result.contains("bc")) irl_summary["bc"] = result["bc"];
     }
     const double train_seconds = seconds_since(t0);
 
     if (from_file || uses_clinician(config, cell.env)) {
-      // Patient cells: action match on the test patients the run held out; no rollouts.
-      const json result = json::parse(read_text_file(tmp / "result.json"));
+      // Patient cells (never gmmil: the grid refuses it there): action match on the test patients
+      // the run held out; no rollouts.
       auto or_null = [](const std::optional<double>& v) { return v ? json(*v) : json(nullptr); };
       json e = {
           {"env", cell.env},

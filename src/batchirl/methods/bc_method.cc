@@ -22,8 +22,10 @@ nlohmann::json training_record(int64_t iterations_run, int64_t best_iteration, d
 MethodResult run_continuous_bc(const MethodContext& ctx) {
   const std::string file = "bc.h5";
   const bool reuse = ctx.resume && std::filesystem::exists(ctx.out_dir / file);
-  const il::ContinuousBcModel m = reuse ? il::load_continuous_bc(ctx.out_dir / file)
-                                        : il::train_continuous_bc(fit_split(ctx), ctx.config.tril);
+  Split storage;
+  const il::ContinuousBcModel m =
+      reuse ? il::load_continuous_bc(ctx.out_dir / file)
+            : il::train_continuous_bc(fit_split(ctx, storage), ctx.config.tril);
   if (!reuse) il::save_continuous_bc(ctx.out_dir / file, m);
   const auto& h = m.history;
   ctx.log("bc (continuous): {} iterations (best at {}{}), validation mse {:.5f}, {:.1f}s",

@@ -19,9 +19,8 @@ json vector_json(const Eigen::VectorXd& v) {
   return std::vector<double>(v.data(), v.data() + v.size());
 }
 
-Split fit_split(const MethodContext& ctx) {
+const Split& fit_split(const MethodContext& ctx, Split& all) {
   if (ctx.config.tril.stopping != il::TrilStopping::kFixed) return ctx.split;
-  Split all;
   all.train = ctx.data;
   all.validation = ctx.data;
   all.test = ctx.data.empty_like();
@@ -38,9 +37,10 @@ Pi0 pi0_stage(const MethodContext& ctx, bool bc, const std::string& file) {
   const bool reuse = ctx.resume && fs::exists(ctx.out_dir / file);
   Pi0 p;
   p.file = file;
+  Split storage;
   p.model = reuse ? il::load_tril(ctx.out_dir / file)
-            : bc  ? il::train_bc(fit_split(ctx), ctx.config.tril)
-                  : il::train_tril(fit_split(ctx), ctx.config.tril);
+            : bc  ? il::train_bc(fit_split(ctx, storage), ctx.config.tril)
+                  : il::train_tril(fit_split(ctx, storage), ctx.config.tril);
   if (!reuse) il::save_tril(ctx.out_dir / file, p.model);
   p.policy = std::make_shared<il::TrilPolicy>(p.model);
   ctx.log("{}: {} iterations (best at {}), validation loss {:.4f}, {:.1f}s", p.policy->name(),
@@ -57,7 +57,8 @@ MethodResult pi0_result(const Pi0& pi0) {
 }
 
 il::TrilModel tril_features_stage(const MethodContext& ctx, const std::string& file) {
-  il::TrilModel m = il::train_tril(fit_split(ctx), ctx.config.tril);
+  Split storage;
+  il::TrilModel m = il::train_tril(fit_split(ctx, storage), ctx.config.tril);
   il::save_tril(ctx.out_dir / file, m);
   ctx.log("tril (features): {} iterations, {:.1f}s", m.history.iterations_run,
           ctx.elapsed_seconds());

@@ -23,7 +23,8 @@ namespace batchirl {
 // The episodes a TRIL/BC network trains on: the run's split, or under [tril] stopping = "fixed"
 // (nothing is selected on the validation episodes) every episode the method sees as both train
 // and validation (flagged overlapping), so small data loses none of its episodes to validation.
-Split fit_split(const MethodContext& ctx);
+// Returns ctx.split itself, or that union built in `storage` (no copy of the run's split).
+const Split& fit_split(const MethodContext& ctx, Split& storage);
 
 // π0: TRIL, or BC (TRIL with λ = 0), on the dataset with the run's TRIL settings. Written to
 // <run>/<file>; on resume an existing file is loaded instead of training again.
