@@ -59,13 +59,17 @@ void run_irl_command(const IrlOptions& opt) {
   auto shown = [](const std::optional<double>& x) {
     return x ? fmt::format("{:.3f}", *x) : std::string("n/a");
   };
+  // Squared errors of Box actions are often well under 1e-3: significant digits, not decimals.
+  auto shown_mse = [](const std::optional<double>& x) {
+    return x ? fmt::format("{:.3g}", *x) : std::string("n/a");
+  };
   const std::string match =
       data.action_kind == ActionKind::kDiscrete
           ? fmt::format("validation top-1 {}, top-3 {}; test top-1 {}, top-3 {}",
                         shown(s.validation_top1), shown(s.validation_top3), shown(s.test_top1),
                         shown(s.test_top3))
           : fmt::format("validation action mse {}; test action mse {}",
-                        shown(s.validation_action_mse), shown(s.test_action_mse));
+                        shown_mse(s.validation_action_mse), shown_mse(s.test_action_mse));
   fmt::print("method {}: {} IRL iterations, stop {}, chosen policy {}; {}; {:.1f}s -> {}\n",
              s.method, s.iterations, s.stop_reason, s.chosen, match, s.seconds, opt.out);
 }

@@ -215,8 +215,12 @@ IrlRunSummary run_irl(const Dataset& data, const std::string& data_path, const I
         summary.seconds, shown(summary.validation_top1), shown(summary.validation_top3),
         shown(summary.test_top1), shown(summary.test_top3));
   } else {
+    auto shown_mse = [](const std::optional<double>& x) {
+      return x ? fmt::format("{:.4g}", *x) : std::string("n/a");
+    };
     log("done in {:.1f}s: final policy validation action mse {}; test action mse {}",
-        summary.seconds, shown(summary.validation_action_mse), shown(summary.test_action_mse));
+        summary.seconds, shown_mse(summary.validation_action_mse),
+        shown_mse(summary.test_action_mse));
   }
   staged.commit();
   return summary;
