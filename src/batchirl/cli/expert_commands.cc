@@ -271,9 +271,6 @@ struct DemosOptions {
   const CLI::Option* min_return_opt = nullptr;  // given?
 };
 
-// The softmax expert's action draws: a stream apart from the reset seeds seed + k (as the
-// clinician's, eval/sepsis.h).
-constexpr uint64_t kSoftmaxActionSeedOffset = 3'000'000'000ULL;
 // --min-return runs at most this many episodes per one requested.
 constexpr int kMinReturnAttemptsPerEpisode = 20;
 
@@ -318,7 +315,7 @@ void run_demos(const DemosOptions& opt) {
               opt.model, q->name());
       policy = std::make_shared<rl::SoftmaxQPolicy>(qnet, opt.tau);
       rs.stochastic = true;
-      rs.action_seed = opt.seed + kSoftmaxActionSeedOffset;
+      rs.action_seed = opt.seed + rl::kSoftmaxActionSeedOffset;
       policy_name = "softmax";
     } else {
       policy = q;

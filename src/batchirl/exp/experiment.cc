@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cctype>
 #include <chrono>
+#include <cmath>
 #include <optional>
 #include <set>
 
@@ -32,6 +33,7 @@
 #include "batchirl/rl/action_match.h"
 #include "batchirl/rl/expert_preset.h"
 #include "batchirl/rl/rollout.h"
+#include "batchirl/rl/softmax_q_policy.h"
 
 namespace batchirl {
 namespace fs = std::filesystem;
@@ -104,11 +106,18 @@ int max_size(const ExperimentConfig& c) {
 
 // The cached-demonstration rule of one (env, seed), compared before reusing a cache.
 json demo_rule(const ExperimentConfig& c, const std::string& env, uint64_t seed) {
-  return {{"env", env},
-          {"expert", c.expert_path(env)},
-          {"demo_start_seed", block_seed(seed) + c.demos.seed},
-          {"heldout_start_seed", block_seed(seed) + c.demos.heldout_seed},
-          {"heldout_episodes", c.demos.heldout_episodes}};
+  json rule = {{"env", env},
+               {"expert", c.expert_path(env)},
+               {"demo_start_seed", block_seed(seed) + c.demos.seed},
+               {"heldout_start_seed", block_seed(seed) + c.demos.heldout_seed},
+               {"heldout_episodes", c.demos.heldout_episodes}};
+  // Only when not greedy, so caches recorded before softmax demonstrations stay valid. Subsampling
+  // is applied per cell to the cached whole episodes, so it is not part of the rule.
+  if (c.demos.policy != "greedy") {
+    rule["policy"] = c.demos.policy;
+    rule["tau"] = c.demos.tau;
+  }
+  return rule;
 }
 
 fs::path meta_path(const fs::path& out, const std::string& env, uint64_t seed) {
@@ -185,6 +194,12 @@ void record_experiment(const ExperimentConfig& c, const fs::path& out) {
     }
     old_shared.erase("experts");
     now_shared.erase("experts");
+    // [demos] as bound (defaults filled), so keys added to it since a directory was made do not
+    // make that directory's settings "other".
+    if (old_shared.contains("demos")) {
+      old_shared["demos"] = settings_to_json(
+          settings_from_json<GridDemoSettings>(old_shared["demos"], path.string() + ": demos"));
+    }
     require(old_shared == now_shared,
             "{}: this output directory was made with other shared settings ([irl], [demos], "
             "[eval] or [transfer]) than {}; use another --out",
@@ -226,6 +241,17 @@ void validate(const GridDemoSettings& s) {
           "heldout_episodes: must be in [1, {}], got {}", kTrialSeedStride / 2, s.heldout_episodes);
   require(s.heldout_seed < kTrialSeedStride, "heldout_seed: must be < {}, got {}", kTrialSeedStride,
           s.heldout_seed);
+  require(s.policy == "greedy" || s.policy == "softmax",
+          "policy: unknown '{}' (expected greedy or softmax)", s.policy);
+  if (s.policy == "softmax") {
+    require(std::isfinite(s.tau) && s.tau > 0,
+            "tau: must be finite and > 0 with policy softmax, "
+            "got {}",
+            s.tau);
+  } else {
+    require(s.tau == 0, "tau: is the temperature of policy = \"softmax\"; policy is {}", s.policy);
+  }
+  require(s.subsample >= 1, "subsample: must be >= 1, got {}", s.subsample);
 }
 
 void validate(const GridTransferSettings& s) {
@@ -417,6 +443,10 @@ ExperimentConfig experiment_from_json(const json& j, const std::string& source) 
             source);
   }
   for (const std::string& env : c.envs) {
+    require(c.demos.policy == "greedy" || (c.expert_path(env) != kHandCraftedExpert &&
+                                           c.expert_path(env) != kClinicianExpert),
+            "{}: demos.policy = \"{}\" samples a Q-network expert; {}'s expert is {}", source,
+            c.demos.policy, env, c.expert_path(env));
     if (c.expert_path(env) == kHandCraftedExpert) {
       require(il::is_hypercube_env(env),
               "{}: experts.\"{}\": the hand-crafted expert is the HypercubeNav envs'", source, env);
@@ -582,10 +612,20 @@ void prepare_demos(const ExperimentConfig& config, const fs::path& out, const st
     write_meta(demos);
     return;
   }
-  auto expert = load_policy_file(config.expert_path(env));
+  std::shared_ptr<const Policy> expert = load_policy_file(config.expert_path(env));
+  if (config.demos.policy == "softmax") {
+    auto q = std::dynamic_pointer_cast<const rl::QPolicy>(expert);
+    require(q != nullptr,
+            "{}: demos.policy softmax samples softmax(Q/tau) from a Q-network; {} is a {} policy",
+            config.source, config.expert_path(env), expert->name());
+    expert = std::make_shared<rl::SoftmaxQPolicy>(q, config.demos.tau);
+    rs.stochastic = true;
+    rs.action_seed = rs.seed + rl::kSoftmaxActionSeedOffset;
+  }
   Dataset demos = collect_episodes(*sim, *expert, rs);
   rs.episodes = config.demos.heldout_episodes;
   rs.seed = rule["heldout_start_seed"].get<uint64_t>();
+  rs.action_seed = rs.seed + rl::kSoftmaxActionSeedOffset;  // used by a softmax expert only
   Dataset heldout = collect_episodes(*sim, *expert, rs);
   save_dataset(demos_path(out, env, seed), demos);
   save_dataset(heldout_path(out, env, seed), heldout);
@@ -741,7 +781,12 @@ json run_cell(const ExperimentConfig& config, const fs::path& out, const Cell& c
     const Dataset all = load_dataset(demo_file);
     require(all.num_episodes() >= cell.n, "{}: {} episodes, the cell needs {}", demo_file.string(),
             all.num_episodes(), cell.n);
-    const Dataset data = all.first_n_episodes(cell.n);
+    // [demos] subsample: every k-th step of the cell's whole episodes (a prepared --data file is
+    // used as it is).
+    const Dataset data =
+        from_file || config.demos.subsample == 1
+            ? all.first_n_episodes(cell.n)
+            : subsample_episodes(all.first_n_episodes(cell.n), config.demos.subsample);
     const bool gmmil = cell.method == kGmmilMethod;
     IrlRunSummary s;
     json irl_summary;

@@ -29,6 +29,15 @@ struct GridDemoSettings {
   // Held-out expert episodes for top-1/top-3 (never seen by any learner).
   int heldout_episodes = 10;
   uint64_t heldout_seed = 900'000;
+  // How the expert acts in the demonstrations (the held-out episodes too): "greedy" (default), or
+  // "softmax", a ~ softmax(Q/tau) from a Q-network expert, as the strict-batch protocol's
+  // stochastic experts (IQ-Learn; `batchirl demos --policy softmax`). Its action draws use a
+  // stream apart from the reset seeds (rl/softmax_q_policy.h kSoftmaxActionSeedOffset).
+  std::string policy = "greedy";
+  double tau = 0.0;  // softmax temperature, > 0 with "softmax" (0 otherwise)
+  // Every subsample-th step of each demonstration episode is kept (each with its own s′ and its
+  // original time step), as `demos --subsample`; the held-out episodes stay whole. 1 = all.
+  int subsample = 1;
 };
 
 struct GridEvalSettings {
@@ -65,7 +74,7 @@ void validate(const GridDemoSettings& s);
 void validate(const GridEvalSettings& s);
 void validate(const GridTransferSettings& s);
 void validate(const GridOpeSettings& s);
-BATCHIRL_SETTINGS(GridDemoSettings, seed, heldout_episodes, heldout_seed)
+BATCHIRL_SETTINGS(GridDemoSettings, seed, heldout_episodes, heldout_seed, policy, tau, subsample)
 BATCHIRL_SETTINGS(GridEvalSettings, episodes, seed)
 BATCHIRL_SETTINGS(GridTransferSettings, rewards, episodes, steps, seed)
 BATCHIRL_SETTINGS(GridOpeSettings, estimators, iterations, seed)

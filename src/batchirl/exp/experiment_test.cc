@@ -17,11 +17,14 @@
 #include "batchirl/core/atomic_file.h"
 #include "batchirl/core/error.h"
 #include "batchirl/core/toml_json.h"
+#include "batchirl/data/io.h"
 #include "batchirl/exp/cluster.h"
 #include "batchirl/exp/irl_pipeline.h"
 #include "batchirl/exp/process_pool.h"
 #include "batchirl/exp/report.h"
 #include "batchirl/exp/test_util.h"
+#include "batchirl/methods/method.h"
+#include "batchirl/rl/action_match.h"
 
 namespace batchirl {
 namespace {
@@ -187,6 +190,19 @@ TEST(ExperimentGrid, BadConfigsNameTheField) {
   EXPECT_TRUE(contains(with("variants", {{"v", {{"seed", 3}}}}), "variants.v.seed: set per cell"));
   EXPECT_TRUE(contains(with("variants", {{"v", {{"train_fraction", 2}}}}),
                        "grid.toml: variants.v.train_fraction: must be in (0, 1)"));
+  // [demos] policy / tau / subsample
+  EXPECT_TRUE(
+      contains(with("demos", {{"policy", "boltzmann"}}),
+               "grid.toml: demos.policy: unknown 'boltzmann' (expected greedy or softmax)"));
+  EXPECT_TRUE(
+      contains(with("demos", {{"policy", "softmax"}}), "demos.tau: must be finite and > 0"));
+  EXPECT_TRUE(contains(with("demos", {{"tau", 0.5}}), "demos.tau: is the temperature of"));
+  EXPECT_TRUE(contains(with("demos", {{"subsample", 0}}), "demos.subsample: must be >= 1"));
+  json nav = base_grid();
+  nav["envs"] = {"HypercubeNav-d5-v0"};
+  nav["demos"] = {{"policy", "softmax"}, {"tau", 1.0}};
+  EXPECT_TRUE(contains(parse_error(nav), "samples a Q-network expert; HypercubeNav-d5-v0's expert"))
+      << parse_error(nav);
   json missing = base_grid();
   missing.erase("seeds");
   EXPECT_TRUE(contains(parse_error(missing), "seeds: missing"));
@@ -251,6 +267,61 @@ TEST(ExperimentGrid, RecordAcceptsFewerEnvsButKeepsEachEnvsExpert) {
   other_eval["eval"] = {{"episodes", 7}};
   EXPECT_NE(error(other_eval).find("other shared settings"), std::string::npos);
   EXPECT_EQ(json::parse(read_text_file(out / "experiment.json")), record);
+  fs::remove_all(out);
+}
+
+// A directory recorded before [demos] had policy / tau / subsample still takes its grid: the
+// record is compared as bound, with defaults filled.
+TEST(ExperimentGrid, RecordFromBeforeNewDemosKeysStillMatches) {
+  const fs::path out = fresh_dir("record_old_demos");
+  const ExperimentConfig c = experiment_from_json(base_grid(), "grid.toml");
+  record_experiment(c, out);
+  json old = json::parse(read_text_file(out / "experiment.json"));
+  for (const char* key : {"policy", "tau", "subsample"}) old["shared"]["demos"].erase(key);
+  write_text_atomically(out / "experiment.json", old.dump());
+  EXPECT_NO_THROW(record_experiment(c, out));
+  json softmax = base_grid();
+  softmax["demos"] = {{"policy", "softmax"}, {"tau", 1.0}};
+  try {
+    record_experiment(experiment_from_json(softmax, "softmax.toml"), out);
+    ADD_FAILURE() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("other shared settings"), std::string::npos) << e.what();
+  }
+  fs::remove_all(out);
+}
+
+// [demos] policy = "softmax", subsample = K: the strict-batch protocol's stochastic expert and
+// every K-th step, recorded and cut by the grid itself.
+TEST(ExperimentGrid, SoftmaxDemosAndSubsampledCells) {
+  const fs::path out = fresh_dir("softmax_demos");
+  json j = base_grid();
+  j["envs"] = {"CartPole-v0"};
+  j["sizes"] = {2};
+  j["methods"] = {"bc"};
+  j["seeds"] = {0};
+  j["demos"] = {{"policy", "softmax"}, {"tau", 0.1}, {"subsample", 4}, {"heldout_episodes", 2}};
+  j["eval"] = {{"episodes", 2}};
+  j["irl"] = {{"tril", {{"max_iterations", 200}}}};
+  j["experts"] = {{"CartPole-v0", (kRepo / "models/experts/CartPole-v0/model.h5").string()}};
+  const ExperimentConfig c = experiment_from_json(j, "grid.toml");
+  record_experiment(c, out);
+  prepare_demos(c, out, "CartPole-v0", 0);
+  const Dataset demos = load_dataset(demos_path(out, "CartPole-v0", 0));
+  // Softmax: the recorded actions are not all the greedy expert's.
+  const auto greedy = load_policy_file(c.expert_path("CartPole-v0"));
+  EXPECT_LT(top1_accuracy(*greedy, demos), 0.99) << top1_accuracy(*greedy, demos);
+  EXPECT_GT(top1_accuracy(*greedy, demos), 0.6) << top1_accuracy(*greedy, demos);
+  // The same rule records the same episodes again (the action draws are seeded).
+  fs::remove_all(out / "demos");
+  prepare_demos(c, out, "CartPole-v0", 0);
+  const Dataset again = load_dataset(demos_path(out, "CartPole-v0", 0));
+  EXPECT_EQ(again.actions, demos.actions);
+  // The cell trains on every 4th step of its 2 whole episodes.
+  const json e = run_cell(c, out, expand_grid(c)[0]);
+  const Dataset cut = subsample_episodes(demos.first_n_episodes(2), 4);
+  EXPECT_EQ(e.at("demo_transitions").get<int64_t>(), cut.num_transitions());
+  EXPECT_LT(cut.num_transitions(), demos.first_n_episodes(2).num_transitions() / 3);
   fs::remove_all(out);
 }
 

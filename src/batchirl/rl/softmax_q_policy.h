@@ -11,6 +11,10 @@
 
 namespace batchirl::rl {
 
+// Where recorders put a softmax expert's action draws: seed + this, a stream apart from the
+// reset seeds seed + k (`batchirl demos`, the grid's [demos]).
+inline constexpr uint64_t kSoftmaxActionSeedOffset = 3'000'000'000ULL;
+
 class SoftmaxQPolicy : public Policy {
  public:
   // Error unless tau is finite and > 0.
