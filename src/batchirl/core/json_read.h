@@ -2,6 +2,7 @@
 // nlohmann's exceptions escape as internal errors.
 #pragma once
 
+#include <cmath>
 #include <nlohmann/json.hpp>
 #include <string>
 
@@ -22,6 +23,15 @@ auto reading_json(const std::string& where, F&& read) -> decltype(read()) {
   } catch (const nlohmann::json::exception& e) {
     throw_json_error(where, e);
   }
+}
+
+// JSON cannot hold NaN or ±inf (nlohmann writes null): a number as JSON, null where it is not
+// finite, and back, null read as if_null.
+inline nlohmann::json finite_or_null(double v) {
+  return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr);
+}
+inline double number_or(const nlohmann::json& j, double if_null) {
+  return j.is_null() ? if_null : j.get<double>();
 }
 
 }  // namespace batchirl

@@ -8,6 +8,7 @@
 #include <tuple>
 
 #include "batchirl/core/error.h"
+#include "batchirl/core/json_read.h"
 #include "batchirl/core/limits.h"
 #include "batchirl/core/rng.h"
 #include "batchirl/data/normalizer.h"
@@ -477,11 +478,10 @@ OpeResult combine_mixture(const std::vector<OpeResult>& parts, const std::vector
 }
 
 json to_json(const OpeResult& r) {
-  auto number = [](double v) { return std::isfinite(v) ? json(v) : json(nullptr); };
   json j = {{"method", r.method},
-            {"estimate", number(r.estimate)},
-            {"ci_low", number(r.ci_low)},
-            {"ci_high", number(r.ci_high)},
+            {"estimate", finite_or_null(r.estimate)},
+            {"ci_low", finite_or_null(r.ci_low)},
+            {"ci_high", finite_or_null(r.ci_high)},
             {"ci_level", r.ci_level},
             {"ci", r.ci},
             {"reward", r.reward},
@@ -491,12 +491,12 @@ json to_json(const OpeResult& r) {
             {"transitions", r.transitions},
             {"seconds", r.seconds},
             {"settings", r.settings}};
-  j["ess"] = r.ess ? number(*r.ess) : json(nullptr);
+  j["ess"] = r.ess ? finite_or_null(*r.ess) : json(nullptr);
   if (r.nonzero_weight_episodes) j["nonzero_weight_episodes"] = *r.nonzero_weight_episodes;
   if (r.weighted_steps) j["weighted_steps"] = *r.weighted_steps;
   if (!r.note.empty()) j["note"] = r.note;
   if (r.longest_episode) j["longest_episode"] = *r.longest_episode;
-  if (r.bellman_rmse) j["bellman_rmse"] = number(*r.bellman_rmse);
+  if (r.bellman_rmse) j["bellman_rmse"] = finite_or_null(*r.bellman_rmse);
   if (!r.components.empty()) {
     json parts = json::array();
     for (std::size_t k = 0; k < r.components.size(); ++k) {

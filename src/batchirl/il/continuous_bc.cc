@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 
 #include "batchirl/core/error.h"
+#include "batchirl/core/json_read.h"
 #include "batchirl/core/progress.h"
 #include "batchirl/core/rng.h"
 #include "batchirl/core/settings.h"
@@ -19,7 +20,7 @@ namespace {
 using nlohmann::json;
 
 constexpr Eigen::Index kBcEvalChunk = 8192;  // validation rows per forward pass (bounds memory)
-constexpr double kBcMinStd = 1e-6;             // floor of the fitted σ (a perfect fit has none)
+constexpr double kBcMinStd = 1e-6;           // floor of the fitted σ (a perfect fit has none)
 
 void check_box_dataset(const Dataset& data, const char* which) {
   require(data.num_transitions() > 0, "bc: the {} split is empty", which);
@@ -35,18 +36,16 @@ void check_box_dataset(const Dataset& data, const char* which) {
   batchirl::validate(data, "bc dataset");
 }
 
-json bc_number_or_null(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
-
 json bc_history_json(const ContinuousBcHistory& h) {
   json train = json::array(), val = json::array();
-  for (double x : h.train_loss) train.push_back(bc_number_or_null(x));
-  for (double x : h.val_mse) val.push_back(bc_number_or_null(x));
+  for (double x : h.train_loss) train.push_back(finite_or_null(x));
+  for (double x : h.val_mse) val.push_back(finite_or_null(x));
   return json{{"iterations", h.iterations},
               {"train_loss", train},
               {"val_mse", val},
               {"iterations_run", h.iterations_run},
               {"best_iteration", h.best_iteration},
-              {"best_val_mse", bc_number_or_null(h.best_val_mse)},
+              {"best_val_mse", finite_or_null(h.best_val_mse)},
               {"stopped_early", h.stopped_early},
               {"overlapping_split", h.overlapping_split},
               {"train_transitions", h.train_transitions},
@@ -58,7 +57,7 @@ ContinuousBcHistory bc_history_from(const json& j) {
   const double nan = std::numeric_limits<double>::quiet_NaN();
   auto numbers = [&](const char* key) {
     std::vector<double> v;
-    for (const auto& x : j.at(key)) v.push_back(x.is_null() ? nan : x.get<double>());
+    for (const auto& x : j.at(key)) v.push_back(number_or(x, nan));
     return v;
   };
   h.iterations = j.at("iterations").get<std::vector<int64_t>>();
@@ -66,8 +65,7 @@ ContinuousBcHistory bc_history_from(const json& j) {
   h.val_mse = numbers("val_mse");
   h.iterations_run = j.at("iterations_run").get<int64_t>();
   h.best_iteration = j.at("best_iteration").get<int64_t>();
-  const json& best = j.at("best_val_mse");
-  h.best_val_mse = best.is_null() ? nan : best.get<double>();
+  h.best_val_mse = number_or(j.at("best_val_mse"), nan);
   h.stopped_early = j.at("stopped_early").get<bool>();
   h.overlapping_split = j.at("overlapping_split").get<bool>();
   h.train_transitions = j.at("train_transitions").get<int>();

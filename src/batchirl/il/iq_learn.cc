@@ -7,6 +7,7 @@
 #include <numeric>
 
 #include "batchirl/core/error.h"
+#include "batchirl/core/json_read.h"
 #include "batchirl/core/rng.h"
 #include "batchirl/data/normalizer.h"
 #include "batchirl/nn/losses.h"
@@ -173,7 +174,7 @@ void draw_without_replacement(std::vector<int64_t>& idx, std::size_t k, Pcg64& r
 // NaN (the train loss before any step) as null, since JSON has no NaN, and back.
 json numbers_json(const std::vector<double>& v) {
   json out = json::array();
-  for (double x : v) out.push_back(std::isfinite(x) ? json(x) : json(nullptr));
+  for (double x : v) out.push_back(finite_or_null(x));
   return out;
 }
 std::vector<double> numbers_from(const json& j) {

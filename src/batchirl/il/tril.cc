@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "batchirl/core/error.h"
+#include "batchirl/core/json_read.h"
 #include "batchirl/core/limits.h"
 #include "batchirl/core/progress.h"
 #include "batchirl/core/rng.h"
@@ -45,12 +46,6 @@ RowMatrixF normalised(const nn::Normalizer& norm, const RowMatrixF& obs, int obs
   RowMatrixF x = obs;
   norm.apply(x);
   return x;
-}
-
-// JSON cannot hold NaN or ±inf (nlohmann writes null); read null back as NaN.
-json number_or_null(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
-double number_from(const json& j, double if_null) {
-  return j.is_null() ? if_null : j.get<double>();
 }
 
 }  // namespace
@@ -406,7 +401,7 @@ namespace {
 json history_to_json(const TrilHistory& h) {
   auto numbers = [](const std::vector<double>& v) {
     json a = json::array();
-    for (double x : v) a.push_back(number_or_null(x));
+    for (double x : v) a.push_back(finite_or_null(x));
     return a;
   };
   return json{{"iterations", h.iterations},
@@ -417,7 +412,7 @@ json history_to_json(const TrilHistory& h) {
               {"val_accuracy", numbers(h.val_accuracy)},
               {"iterations_run", h.iterations_run},
               {"best_iteration", h.best_iteration},
-              {"best_val_loss", number_or_null(h.best_val_loss)},
+              {"best_val_loss", finite_or_null(h.best_val_loss)},
               {"stopped_early", h.stopped_early},
               {"overlapping_split", h.overlapping_split},
               {"train_transitions", h.train_transitions},
@@ -428,7 +423,7 @@ TrilHistory history_from_json(const json& j) {
   const double nan = std::numeric_limits<double>::quiet_NaN();
   auto numbers = [&](const char* key) {
     std::vector<double> v;
-    for (const auto& x : j.at(key)) v.push_back(number_from(x, nan));
+    for (const auto& x : j.at(key)) v.push_back(number_or(x, nan));
     return v;
   };
   TrilHistory h;
@@ -440,7 +435,7 @@ TrilHistory history_from_json(const json& j) {
   h.val_accuracy = numbers("val_accuracy");
   h.iterations_run = j.at("iterations_run").get<int64_t>();
   h.best_iteration = j.at("best_iteration").get<int64_t>();
-  h.best_val_loss = number_from(j.at("best_val_loss"), std::numeric_limits<double>::infinity());
+  h.best_val_loss = number_or(j.at("best_val_loss"), std::numeric_limits<double>::infinity());
   h.stopped_early = j.at("stopped_early").get<bool>();
   h.overlapping_split = j.at("overlapping_split").get<bool>();
   h.train_transitions = j.at("train_transitions").get<int>();

@@ -19,18 +19,18 @@ json vector_json(const Eigen::VectorXd& v) {
   return std::vector<double>(v.data(), v.data() + v.size());
 }
 
-const Split& fit_split(const MethodContext& ctx, Split& all) {
+const Split& fit_split(const MethodContext& ctx, Split& storage) {
   if (ctx.config.tril.stopping != il::TrilStopping::kFixed) return ctx.split;
-  all.train = ctx.data;
-  all.validation = ctx.data;
-  all.test = ctx.data.empty_like();
-  all.train_episodes = ctx.split.train_episodes;
-  all.train_episodes.insert(all.train_episodes.end(), ctx.split.validation_episodes.begin(),
-                            ctx.split.validation_episodes.end());
-  std::sort(all.train_episodes.begin(), all.train_episodes.end());
-  all.validation_episodes = all.train_episodes;
-  all.overlapping = true;
-  return all;
+  storage.train = ctx.data;
+  storage.validation = ctx.data;
+  storage.test = ctx.data.empty_like();
+  storage.train_episodes = ctx.split.train_episodes;
+  storage.train_episodes.insert(storage.train_episodes.end(), ctx.split.validation_episodes.begin(),
+                                ctx.split.validation_episodes.end());
+  std::sort(storage.train_episodes.begin(), storage.train_episodes.end());
+  storage.validation_episodes = storage.train_episodes;
+  storage.overlapping = true;
+  return storage;
 }
 
 Pi0 pi0_stage(const MethodContext& ctx, bool bc, const std::string& file) {

@@ -68,13 +68,8 @@ double greedy_action_mse(const Policy& policy, const Dataset& data) {
   ActionBatch greedy;
   policy.act(data.observations, nullptr, greedy);
   const RowMatrixF& a = data.continuous_actions;
-  double sum = 0;
-  for (Eigen::Index i = 0; i < a.rows(); ++i)
-    for (Eigen::Index d = 0; d < a.cols(); ++d) {
-      const double e = static_cast<double>(greedy.values(i, d)) - static_cast<double>(a(i, d));
-      sum += e * e;
-    }
-  return sum / static_cast<double>(a.size());
+  return (greedy.values.cast<double>() - a.cast<double>()).squaredNorm() /
+         static_cast<double>(a.size());
 }
 
 }  // namespace batchirl
