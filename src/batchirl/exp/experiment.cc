@@ -419,10 +419,20 @@ ExperimentConfig experiment_from_json(const json& j, const std::string& source) 
         require(!override_table.contains(key), "{}.{}: set per cell by the grid (use {}s = [...])",
                 at, key, key);
       }
+      json patch = override_table;
+      if (patch.contains("methods")) {
+        std::vector<std::string> applies = string_list(patch, "methods", at);
+        for (const std::string& m : applies) {
+          require(std::find(c.methods.begin(), c.methods.end(), m) != c.methods.end(),
+                  "{}.methods: '{}' is not one of the grid's methods", at, m);
+        }
+        c.variant_methods[name] = std::move(applies);
+        patch.erase("methods");
+      }
       json merged_irl = c.irl;
-      merged_irl.merge_patch(override_table);
+      merged_irl.merge_patch(patch);
       irl_config_from_json(merged_irl, at);  // the merged table must be a whole valid config
-      c.variants[name] = override_table;
+      c.variants[name] = patch;
     }
   }
   const bool lists_gmmil =
@@ -437,7 +447,7 @@ ExperimentConfig experiment_from_json(const json& j, const std::string& source) 
     validate(settings_from_json<il::GmmilSettings>(c.gmmil, where));
   }
   if (lists_gmmil) {
-    require(c.variants.empty(),
+    require(c.variants_of(kGmmilMethod) == std::vector<std::string>{""},
             "{}: variants are [irl] overrides and gmmil takes no [irl]: run gmmil in a grid "
             "without [variants]",
             source);
@@ -511,15 +521,25 @@ fs::path Cell::relative_dir() const {
   return fs::path(env) / std::to_string(n) / leaf / fmt::format("seed-{}", seed);
 }
 
+std::vector<std::string> ExperimentConfig::variants_of(const std::string& method) const {
+  std::vector<std::string> names;
+  for (const auto& [name, override_table] : variants) {
+    auto it = variant_methods.find(name);
+    if (it == variant_methods.end() ||
+        std::find(it->second.begin(), it->second.end(), method) != it->second.end()) {
+      names.push_back(name);
+    }
+  }
+  if (names.empty()) names.push_back("");  // no variant applies: one cell without one
+  return names;
+}
+
 std::vector<Cell> expand_grid(const ExperimentConfig& config) {
-  std::vector<std::string> variants;
-  for (const auto& [name, override_table] : config.variants) variants.push_back(name);
-  if (variants.empty()) variants.push_back("");  // no variant axis
   std::vector<Cell> cells;
   for (const std::string& env : config.envs) {
     for (int n : config.sizes) {
       for (const std::string& method : config.methods) {
-        for (const std::string& variant : variants) {
+        for (const std::string& variant : config.variants_of(method)) {
           for (uint64_t seed : config.seeds) {
             cells.push_back({static_cast<int>(cells.size()), env, n, method, seed, variant});
           }

@@ -102,6 +102,11 @@ struct ExperimentConfig {
   // [variants.<name>] tables: [irl]-style overrides merged over [irl] (JSON merge patch), one more
   // grid axis. Empty: no variant axis (cells as before). Ordered by name.
   std::map<std::string, nlohmann::json> variants;
+  // A variant's own `methods = [...]` key: the methods it applies to (absent = every method). A
+  // method no variant applies to runs once, without a variant. Not part of the override.
+  std::map<std::string, std::vector<std::string>> variant_methods;
+  // The variants that apply to method, by name ({""} when none: one cell without a variant).
+  std::vector<std::string> variants_of(const std::string& method) const;
   // The [gmmil] table (il/gmmil.h GmmilSettings, seed excepted: set per cell) of the cells whose
   // method is gmmil (kGmmilMethod), as written; empty = the defaults.
   nlohmann::json gmmil = nlohmann::json::object();

@@ -70,6 +70,35 @@ TEST(ExperimentGrid, ExpandsEnvSizeMethodSeedInOrder) {
   EXPECT_EQ(c.expert_path("Acrobot-v1"), "models/experts/Acrobot-v1/model.h5");
 }
 
+// A variant with its own `methods` applies to those only; a method no variant applies to runs
+// once, without a variant, and `methods` is not part of the [irl] override.
+TEST(ExperimentGrid, VariantsApplyToTheirMethods) {
+  json j = base_grid();
+  j["sizes"] = {1};
+  j["seeds"] = {0};
+  j["variants"] = {{"fixed", {{"methods", {"bc", "tril"}}, {"tril", {{"stopping", "fixed"}}}}},
+                   {"plain", json::object()}};
+  const ExperimentConfig c = experiment_from_json(j, "grid.toml");
+  std::vector<std::string> leaves;
+  for (const Cell& cell : expand_grid(c)) {
+    if (cell.env == "CartPole-v0") leaves.push_back(cell.relative_dir().parent_path().filename());
+  }
+  EXPECT_EQ(leaves, (std::vector<std::string>{"tril@fixed", "tril@plain", "bc@fixed", "bc@plain",
+                                              "tril+dsfn@plain"}));
+  EXPECT_EQ(c.variants.at("fixed"), (json{{"tril", {{"stopping", "fixed"}}}}));
+  EXPECT_EQ(cell_irl_config(c, expand_grid(c)[0]).tril.stopping, il::TrilStopping::kFixed);
+
+  j["variants"].erase("plain");
+  const ExperimentConfig only = experiment_from_json(j, "grid.toml");
+  leaves.clear();
+  for (const Cell& cell : expand_grid(only)) {
+    if (cell.env == "CartPole-v0") leaves.push_back(cell.relative_dir().parent_path().filename());
+  }
+  EXPECT_EQ(leaves, (std::vector<std::string>{"tril@fixed", "bc@fixed", "tril+dsfn"}));
+  EXPECT_EQ(cell_irl_config(only, expand_grid(only)[2]).tril.stopping,
+            il::TrilStopping::kValidation);
+}
+
 TEST(ExperimentGrid, CommittedGridsParse) {
   const ExperimentConfig smoke = load_experiment(kRepo / "experiments/smoke.toml");
   EXPECT_EQ(expand_grid(smoke).size(), 12u);
@@ -188,6 +217,11 @@ TEST(ExperimentGrid, BadConfigsNameTheField) {
   EXPECT_TRUE(contains(with("variants", {{"v", {{"dqn", {{"bcq_treshold", 0}}}}}}),
                        "grid.toml: variants.v.dqn: unknown key 'bcq_treshold'"));
   EXPECT_TRUE(contains(with("variants", {{"v", {{"seed", 3}}}}), "variants.v.seed: set per cell"));
+  EXPECT_TRUE(
+      contains(with("variants", {{"v", {{"methods", {"bc", "lstd-mu"}}}}}),
+               "grid.toml: variants.v.methods: 'lstd-mu' is not one of the grid's methods"));
+  EXPECT_TRUE(
+      contains(with("variants", {{"v", {{"methods", "bc"}}}}), "variants.v: methods: must be"));
   EXPECT_TRUE(contains(with("variants", {{"v", {{"train_fraction", 2}}}}),
                        "grid.toml: variants.v.train_fraction: must be in (0, 1)"));
   // [demos] policy / tau / subsample
