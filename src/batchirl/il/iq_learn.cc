@@ -142,161 +142,41 @@ typename IqObjective<T>::Terms IqObjective<T>::evaluate(
 template class IqObjective<float>;
 template class IqObjective<double>;
 
-namespace {
-
-RowMatrixF normalised_obs(const nn::Normalizer& norm, const RowMatrixF& obs, int obs_dim,
-                          const char* who) {
-  require(obs.cols() == obs_dim, "{}: observations have {} columns, need {}", who, obs.cols(),
-          obs_dim);
-  RowMatrixF x = obs;
-  norm.apply(x);
-  return x;
-}
-
-RowMatrixF episode_starts(const Dataset& d) {
-  RowMatrixF s(d.num_episodes(), d.obs_dim());
-  for (int e = 0; e < d.num_episodes(); ++e) s.row(e) = d.observations.row(d.episode_begin(e));
-  return s;
-}
-
-std::vector<float> not_done_of(const Dataset& d) {
-  std::vector<float> out(d.terminated.size());
-  for (std::size_t i = 0; i < out.size(); ++i) out[i] = d.terminated[i] ? 0.0f : 1.0f;
-  return out;
-}
-
-// The first k entries of idx become a uniform draw of k distinct entries (partial Fisher-Yates).
-void draw_without_replacement(std::vector<int64_t>& idx, std::size_t k, Pcg64& rng) {
-  for (std::size_t i = 0; i < k; ++i)
-    std::swap(idx[i], idx[i + rng.below(static_cast<uint64_t>(idx.size() - i))]);
-}
-
-// NaN (the train loss before any step) as null, since JSON has no NaN, and back.
-json numbers_json(const std::vector<double>& v) {
-  json out = json::array();
-  for (double x : v) out.push_back(finite_or_null(x));
-  return out;
-}
-std::vector<double> numbers_from(const json& j) {
-  std::vector<double> out;
-  for (const json& x : j)
-    out.push_back(x.is_null() ? std::numeric_limits<double>::quiet_NaN() : x.get<double>());
-  return out;
-}
-
-void check_data(const Dataset& d, const char* which) {
-  require(d.action_kind == ActionKind::kDiscrete && d.num_actions > 0,
-          "iq-learn: the {} split must have discrete actions", which);
-  require(d.num_transitions() > 0, "iq-learn: the {} split is empty", which);
-  require(d.next_observations.rows() == d.observations.rows() &&
-              d.next_observations.cols() == d.observations.cols(),
-          "iq-learn: the {} split needs next observations", which);
-}
-
-}  // namespace
-
 IqLearnModel train_iq_learn(const Split& split, const IqLearnSettings& s, uint64_t seed,
                             const IqProgress& progress) {
   validate(s);
-  const Dataset& train = split.train;
-  const Dataset& val = split.validation;
-  check_data(train, "train");
-  check_data(val, "validation");
-  require(val.obs_dim() == train.obs_dim() && val.num_actions == train.num_actions,
-          "iq-learn: train and validation splits disagree on dimensions");
-
+  const QTrainingSpec spec{.who = "iq-learn",
+                           .hidden = s.hidden,
+                           .adam = s.adam,
+                           .batch_size = s.batch_size,
+                           .steps = s.steps,
+                           .eval_every = s.eval_every,
+                           .normalize = s.normalize,
+                           .normalizer_clip = s.normalizer_clip,
+                           .target_update_every = s.target_update_every,
+                           .needs_starts = s.value_loss == IqValueLoss::kV0};
+  IqObjective<float> objective(s);
+  const QLoss loss = [&](nn::Network<float>& net, const QBatch& b, const nn::Network<float>* target,
+                         bool grads) {
+    return objective.evaluate(net, b.x, b.actions, b.next, b.not_done, b.starts, target, grads)
+        .total;
+  };
+  const int obs_dim = split.train.obs_dim(), num_actions = split.train.num_actions;
+  TrainedQNetwork trained = train_q_network(
+      split, spec, iq_learn_architecture(s, std::max(obs_dim, 1), std::max(num_actions, 1)), loss,
+      seed, progress);
   IqLearnModel m;
   m.settings = s;
-  m.obs_dim = train.obs_dim();
-  m.num_actions = train.num_actions;
-  const Normalizer fitted = Normalizer::fit(train);
-  m.normalizer = nn::make_normalizer(fitted.mean, fitted.std, s.normalizer_clip);
-
-  const RowMatrixF x = normalised_obs(m.normalizer, train.observations, m.obs_dim, "iq-learn");
-  const RowMatrixF xn =
-      normalised_obs(m.normalizer, train.next_observations, m.obs_dim, "iq-learn");
-  const RowMatrixF x0 = normalised_obs(m.normalizer, episode_starts(train), m.obs_dim, "iq-learn");
-  const std::vector<float> nd = not_done_of(train);
-  const RowMatrixF vx = normalised_obs(m.normalizer, val.observations, m.obs_dim, "iq-learn");
-  const RowMatrixF vxn = normalised_obs(m.normalizer, val.next_observations, m.obs_dim, "iq-learn");
-  const RowMatrixF vx0 = normalised_obs(m.normalizer, episode_starts(val), m.obs_dim, "iq-learn");
-  const std::vector<float> vnd = not_done_of(val);
-  const std::vector<int> vact(val.actions.begin(), val.actions.end());
-
-  Pcg64 rng(seed);
-  m.network = nn::Network<float>(iq_learn_architecture(s, m.obs_dim, m.num_actions), rng);
-  const bool use_target = s.target_update_every > 0;
-  nn::Network<float> target;
-  if (use_target) target = m.network;
-  nn::Adam<float> adam(s.adam, m.network.num_params());
-  IqObjective<float> objective(s);
-
-  const std::size_t n = static_cast<std::size_t>(train.num_transitions());
-  const std::size_t bsz = std::min(n, static_cast<std::size_t>(s.batch_size));
-  const std::size_t n0 = static_cast<std::size_t>(x0.rows());
-  const std::size_t b0 = std::min(n0, static_cast<std::size_t>(s.batch_size));
-  std::vector<int64_t> idx(n), idx0(n0);
-  std::iota(idx.begin(), idx.end(), 0);
-  std::iota(idx0.begin(), idx0.end(), 0);
-  RowMatrixF xb(bsz, m.obs_dim), xnb(bsz, m.obs_dim), x0b(b0, m.obs_dim);
-  std::vector<int> ab(bsz);
-  std::vector<float> ndb(bsz);
-  const bool v0 = s.value_loss == IqValueLoss::kV0;
-
-  double loss_sum = 0;
-  int64_t loss_count = 0;
-  auto evaluate_now = [&](int64_t step) {
-    IqObjective<float> val_objective(s);
-    const auto terms = val_objective.evaluate(m.network, vx, vact, vxn, vnd, vx0,
-                                              use_target ? &target : nullptr, false);
-    const RowMatrixF q = m.network.predict(0, vx);
-    std::vector<int> best;
-    nn::argmax_rows(q, best);
-    int64_t hits = 0;
-    for (std::size_t i = 0; i < best.size(); ++i) hits += best[i] == vact[i];
-    m.history.steps.push_back(step);
-    m.history.train_loss.push_back(loss_count > 0 ? loss_sum / static_cast<double>(loss_count)
-                                                  : std::numeric_limits<double>::quiet_NaN());
-    m.history.val_loss.push_back(terms.total);
-    m.history.val_top1.push_back(static_cast<double>(hits) / static_cast<double>(best.size()));
-    loss_sum = 0;
-    loss_count = 0;
-    if (progress) progress(m.history);
-  };
-
-  evaluate_now(0);
-  for (int64_t step = 1; step <= s.steps; ++step) {
-    draw_without_replacement(idx, bsz, rng);
-    for (std::size_t k = 0; k < bsz; ++k) {
-      const auto i = static_cast<Eigen::Index>(idx[k]);
-      xb.row(static_cast<Eigen::Index>(k)) = x.row(i);
-      xnb.row(static_cast<Eigen::Index>(k)) = xn.row(i);
-      ab[k] = train.actions[static_cast<std::size_t>(i)];
-      ndb[k] = nd[static_cast<std::size_t>(i)];
-    }
-    if (v0) {
-      draw_without_replacement(idx0, b0, rng);
-      for (std::size_t k = 0; k < b0; ++k)
-        x0b.row(static_cast<Eigen::Index>(k)) = x0.row(static_cast<Eigen::Index>(idx0[k]));
-    }
-    m.network.zero_grad();
-    const auto terms =
-        objective.evaluate(m.network, xb, ab, xnb, ndb, x0b, use_target ? &target : nullptr, true);
-    require(std::isfinite(terms.total),
-            "iq-learn: the loss diverged at step {} (try a smaller adam.lr, or divergence chi2)",
-            step);
-    adam.step(m.network.params(), m.network.grads());
-    loss_sum += terms.total;
-    ++loss_count;
-    if (use_target && step % s.target_update_every == 0) target.params() = m.network.params();
-    if (step % s.eval_every == 0 || step == s.steps) evaluate_now(step);
-  }
-  m.history.steps_run = s.steps;
+  m.obs_dim = obs_dim;
+  m.num_actions = num_actions;
+  m.network = std::move(trained.network);
+  m.normalizer = std::move(trained.normalizer);
+  m.history = std::move(trained.history);
   return m;
 }
 
 RowMatrixF IqLearnModel::q_values(const RowMatrixF& obs) const {
-  return network.predict(0, normalised_obs(normalizer, obs, obs_dim, "iq-learn model"));
+  return network.predict(0, normalised_observations(normalizer, obs, obs_dim, "iq-learn model"));
 }
 
 Eigen::VectorXd IqLearnModel::values(const RowMatrixF& obs) const {
@@ -344,53 +224,24 @@ std::shared_ptr<rl::QPolicy> IqLearnModel::greedy_policy() const {
 }
 
 void save_iq_learn(const std::filesystem::path& path, const IqLearnModel& model) {
-  const json meta = {{"kind", "iq_learn"},
-                     {"settings", settings_to_json(model.settings)},
-                     {"history",
-                      {{"steps", model.history.steps},
-                       {"train_loss", numbers_json(model.history.train_loss)},
-                       {"val_loss", numbers_json(model.history.val_loss)},
-                       {"val_top1", numbers_json(model.history.val_top1)},
-                       {"steps_run", model.history.steps_run}}}};
-  nn::save_model(path, model.network, nn::ModelExtras{model.normalizer, meta.dump()});
+  save_q_network(path, model.network, model.normalizer,
+                 {{"kind", "iq_learn"},
+                  {"settings", settings_to_json(model.settings)},
+                  {"history", history_to_json(model.history)}});
 }
 
 IqLearnModel load_iq_learn(const std::filesystem::path& path) {
-  nn::LoadedModel<float> loaded = nn::load_model<float>(path);
+  LoadedQNetwork loaded = load_q_network(path, "iq_learn");
   const std::string where = path.string() + ": metadata";
-  json meta;
-  try {
-    meta = json::parse(loaded.extras.metadata);
-  } catch (const json::exception&) {
-    fail("{}: not JSON", where);
-  }
-  require(meta.is_object() && meta.value("kind", "") == "iq_learn", "{}: kind: not \"iq_learn\"",
-          where);
-  require(loaded.extras.normalizer.has_value(), "{}: normalizer: missing", path.string());
   IqLearnModel m;
-  require(meta.contains("settings"), "{}: settings: missing", where);
-  m.settings = settings_from_json<IqLearnSettings>(meta["settings"], where + ": settings");
+  require(loaded.meta.contains("settings"), "{}: settings: missing", where);
+  m.settings = settings_from_json<IqLearnSettings>(loaded.meta["settings"], where + ": settings");
   m.network = std::move(loaded.network);
-  m.normalizer = *loaded.extras.normalizer;
-  const nn::Architecture& arch = m.network.architecture();
-  require(arch.parts.size() == 1 && arch.parts[0].name == "q" && arch.parts[0].source.empty(),
-          "{}: architecture: not a Q-network (one part \"q\")", path.string());
-  m.obs_dim = arch.input_dim;
-  m.num_actions = m.network.output_dim(0);
-  require(m.normalizer.mean.size() == m.obs_dim, "{}: normalizer: {} entries, input {}",
-          path.string(), m.normalizer.mean.size(), m.obs_dim);
-  if (meta.contains("history") && meta["history"].is_object()) {
-    try {
-      const json& h = meta["history"];
-      m.history.steps = h.at("steps").get<std::vector<int64_t>>();
-      m.history.train_loss = numbers_from(h.at("train_loss"));
-      m.history.val_loss = numbers_from(h.at("val_loss"));
-      m.history.val_top1 = numbers_from(h.at("val_top1"));
-      m.history.steps_run = h.at("steps_run").get<int64_t>();
-    } catch (const json::exception&) {
-      fail("{}: history: malformed", where);
-    }
-  }
+  m.normalizer = std::move(loaded.normalizer);
+  m.obs_dim = loaded.obs_dim;
+  m.num_actions = loaded.num_actions;
+  if (loaded.meta.contains("history") && loaded.meta["history"].is_object())
+    m.history = history_from_json(loaded.meta["history"], where);
   return m;
 }
 

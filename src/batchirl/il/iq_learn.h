@@ -47,6 +47,7 @@
 #include "batchirl/core/settings.h"
 #include "batchirl/data/dataset.h"
 #include "batchirl/data/split.h"
+#include "batchirl/il/q_network_training.h"
 #include "batchirl/nn/adam.h"
 #include "batchirl/nn/model_io.h"
 #include "batchirl/nn/network.h"
@@ -73,22 +74,20 @@ struct IqLearnSettings {
   int64_t target_update_every = 0;  // 0: no target network (config.yaml train.use_target False)
   nn::AdamSettings adam = iq_learn_adam();
   int batch_size = 32;
-  int64_t steps = 100000;        // gradient steps, fixed (no early stopping)
-  int64_t eval_every = 5000;     // validation loss and top-1 every this many steps (logged)
+  int64_t steps = 100000;     // gradient steps, fixed (no early stopping)
+  int64_t eval_every = 5000;  // validation loss and top-1 every this many steps (logged)
+  // z-score observations on the train split (batchirl's convention); false = raw observations,
+  // as the reference feeds them.
+  bool normalize = true;
   double normalizer_clip = 5.0;  // z-scores clipped to ±clip; 0 = no clipping
 };
 // "temperature: must be > 0, got 0": the caller adds the table path in front.
 void validate(const IqLearnSettings& s);
 BATCHIRL_SETTINGS(IqLearnSettings, hidden, temperature, gamma, divergence, chi2_alpha, value_loss,
-                  target_update_every, adam, batch_size, steps, eval_every, normalizer_clip)
+                  target_update_every, adam, batch_size, steps, eval_every, normalize,
+                  normalizer_clip)
 
-struct IqLearnHistory {
-  std::vector<int64_t> steps;      // step of each evaluation (0 = before training)
-  std::vector<double> train_loss;  // mean minibatch loss since the previous evaluation (NaN at 0)
-  std::vector<double> val_loss;    // the objective on the whole validation split
-  std::vector<double> val_top1;    // greedy action match on the validation split
-  int64_t steps_run = 0;
-};
+using IqLearnHistory = QTrainingHistory;
 
 // The objective on one batch of normalised inputs, with its gradient (used by training and, in
 // double precision, by the gradient test). Buffers are reused between calls.

@@ -14,6 +14,7 @@
 #include "batchirl/data/test_util.h"
 #include "batchirl/env/env.h"
 #include "batchirl/eval/collect.h"
+#include "batchirl/il/test_util.h"
 #include "batchirl/methods/method.h"
 #include "batchirl/nn/gradcheck.h"
 #include "batchirl/rl/rollout.h"
@@ -98,31 +99,7 @@ TEST(IqLearnObjective, ValueExpertTermsMatchTheirClosedForm) {
   EXPECT_GE(t.total, 0.0);
 }
 
-// A 4-state chain (one-hot observations): the expert always moves right (action 1) from states
-// 0, 1, 2 to the goal 3, where the episode terminates; episodes start at 0, 1 or 2.
-Dataset chain_demos(int episodes) {
-  Dataset d;
-  d.env_id = "";
-  d.num_actions = 2;
-  d.observations.resize(0, 4);
-  d.next_observations.resize(0, 4);
-  for (int e = 0; e < episodes; ++e) {
-    Episode ep;
-    const int start = e % 3;
-    const int len = 3 - start;
-    ep.observations = RowMatrixF::Zero(len, 4);
-    ep.next_observations = RowMatrixF::Zero(len, 4);
-    for (int t = 0; t < len; ++t) {
-      ep.observations(t, start + t) = 1;
-      ep.next_observations(t, start + t + 1) = 1;
-      ep.actions.push_back(1);
-      ep.rewards.push_back(0.0);
-    }
-    ep.terminated = true;
-    d.append_episode(ep);
-  }
-  return d;
-}
+using fixtures::chain_demos;
 
 IqLearnSettings chain_settings() {
   IqLearnSettings s;

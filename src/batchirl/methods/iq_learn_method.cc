@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "batchirl/il/iq_learn.h"
+#include "batchirl/methods/stages.h"
 
 namespace batchirl {
 namespace fs = std::filesystem;
@@ -35,20 +36,9 @@ MethodResult run_iq_learn(const MethodContext& ctx) {
   // The recovered reward on the validation split: the expert's action against the others'
   // mean, a check that r ranks what the expert did first (Q − γV(s′) shares V(s′) across a).
   const Dataset& val = ctx.split.validation;
-  const std::vector<double> r_expert = model.rewards(val);
-  const RowMatrixF q = model.q_values(val.observations);
-  double expert_mean = 0, other_mean = 0;
-  for (int64_t i = 0; i < val.num_transitions(); ++i) {
-    const int a = val.actions[static_cast<std::size_t>(i)];
-    double others = 0;
-    for (int b = 0; b < model.num_actions; ++b)
-      if (b != a) others += q(i, b) - q(i, a);  // r(s,b) − r(s,a)
-    expert_mean += r_expert[static_cast<std::size_t>(i)];
-    other_mean += r_expert[static_cast<std::size_t>(i)] +
-                  (model.num_actions > 1 ? others / (model.num_actions - 1) : 0.0);
-  }
-  expert_mean /= static_cast<double>(val.num_transitions());
-  other_mean /= static_cast<double>(val.num_transitions());
+  const RewardRanking ranking =
+      reward_ranking(val, model.q_values(val.observations), model.rewards(val));
+  const double expert_mean = ranking.expert_action, other_mean = ranking.other_actions;
 
   MethodResult r;
   r.final_policy = model.greedy_policy();

@@ -19,6 +19,24 @@ json vector_json(const Eigen::VectorXd& v) {
   return std::vector<double>(v.data(), v.data() + v.size());
 }
 
+RewardRanking reward_ranking(const Dataset& d, const RowMatrixF& q,
+                             const std::vector<double>& r_expert) {
+  const int num_actions = static_cast<int>(q.cols());
+  RewardRanking out;
+  for (int64_t i = 0; i < d.num_transitions(); ++i) {
+    const int a = d.actions[static_cast<std::size_t>(i)];
+    double others = 0;
+    for (int b = 0; b < num_actions; ++b)
+      if (b != a) others += q(i, b) - q(i, a);  // r(s,b) − r(s,a)
+    out.expert_action += r_expert[static_cast<std::size_t>(i)];
+    out.other_actions += r_expert[static_cast<std::size_t>(i)] +
+                         (num_actions > 1 ? others / (num_actions - 1) : 0.0);
+  }
+  out.expert_action /= static_cast<double>(d.num_transitions());
+  out.other_actions /= static_cast<double>(d.num_transitions());
+  return out;
+}
+
 const Split& fit_split(const MethodContext& ctx, Split& storage) {
   if (ctx.config.tril.stopping != il::TrilStopping::kFixed) return ctx.split;
   storage.train = ctx.data;

@@ -86,6 +86,15 @@ MethodResult apprenticeship_stage(const MethodContext& ctx, const Pi0& behavior,
                                   const RowMatrixD* phi_train, const RowMatrixD* phi_val,
                                   const BatchAlProblem& problem, const MuOfPolicy& mu_of);
 
+// A Q-network method's recovered reward on a split (r(s,·) = Q(s,·) minus a term of s′ alone, so
+// r(s,b) − r(s,a) = Q(s,b) − Q(s,a)): its mean on the expert's actions and on the other actions,
+// a check that r ranks what the expert did first. r_expert[i] = r(s_i, a_i); q = Q(s_i,·).
+struct RewardRanking {
+  double expert_action = 0, other_actions = 0;
+};
+RewardRanking reward_ranking(const Dataset& d, const RowMatrixF& q,
+                             const std::vector<double>& r_expert);
+
 // A vector as a JSON list of numbers.
 nlohmann::json vector_json(const Eigen::VectorXd& v);
 
