@@ -47,7 +47,7 @@ std::vector<double> numbers_from(const json& j) {
   return out;
 }
 
-void check_data(const Dataset& d, const std::string& who, const char* which) {
+void check_q_training_data(const Dataset& d, const std::string& who, const char* which) {
   require(d.action_kind == ActionKind::kDiscrete && d.num_actions > 0,
           "{}: the {} split must have discrete actions", who, which);
   require(d.num_transitions() > 0, "{}: the {} split is empty", who, which);
@@ -124,8 +124,8 @@ TrainedQNetwork train_q_network(const Split& split, const QTrainingSpec& spec,
   const std::string& who = spec.who;
   const Dataset& train = split.train;
   const Dataset& val = split.validation;
-  check_data(train, who, "train");
-  check_data(val, who, "validation");
+  check_q_training_data(train, who, "train");
+  check_q_training_data(val, who, "validation");
   require(val.obs_dim() == train.obs_dim() && val.num_actions == train.num_actions,
           "{}: train and validation splits disagree on dimensions", who);
   const int obs_dim = train.obs_dim();
