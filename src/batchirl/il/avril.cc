@@ -11,6 +11,20 @@
 namespace batchirl::il {
 using nlohmann::json;
 
+namespace {
+QTrainingSpec avril_spec(const AvrilSettings& s) {
+  return QTrainingSpec{.who = "avril",
+                       .hidden = s.hidden,
+                       .adam = s.adam,
+                       .batch_size = s.batch_size,
+                       .steps = s.steps,
+                       .eval_every = s.eval_every,
+                       .normalize = s.normalize,
+                       .normalizer_clip = s.normalizer_clip};
+}
+
+}  // namespace
+
 void validate(const AvrilSettings& s) {
   for (const auto* layers : {&s.hidden, &s.encoder_hidden}) {
     const char* key = layers == &s.hidden ? "hidden" : "encoder_hidden";
@@ -20,17 +34,7 @@ void validate(const AvrilSettings& s) {
   require(std::isfinite(s.lambda) && s.lambda >= 0, "lambda: must be >= 0, got {}", s.lambda);
   require(std::isfinite(s.gamma) && s.gamma >= 0 && s.gamma < 1, "gamma: must be in [0, 1), got {}",
           s.gamma);
-  require(std::isfinite(s.adam.lr) && s.adam.lr > 0, "adam.lr: must be > 0, got {}", s.adam.lr);
-  require(s.adam.eps > 0, "adam.eps: must be > 0, got {}", s.adam.eps);
-  require(s.adam.beta1 >= 0 && s.adam.beta1 < 1, "adam.beta1: must be in [0, 1), got {}",
-          s.adam.beta1);
-  require(s.adam.beta2 >= 0 && s.adam.beta2 < 1, "adam.beta2: must be in [0, 1), got {}",
-          s.adam.beta2);
-  require(s.batch_size > 0, "batch_size: must be > 0, got {}", s.batch_size);
-  require(s.steps >= 0, "steps: must be >= 0, got {}", s.steps);
-  require(s.eval_every > 0, "eval_every: must be > 0, got {}", s.eval_every);
-  require(std::isfinite(s.normalizer_clip) && s.normalizer_clip >= 0,
-          "normalizer_clip: must be >= 0, got {}", s.normalizer_clip);
+  validate(avril_spec(s));
 }
 
 nn::Architecture avril_q_architecture(const AvrilSettings& s, int obs_dim, int num_actions) {
@@ -123,14 +127,7 @@ template class AvrilObjective<double>;
 AvrilModel train_avril(const Split& split, const AvrilSettings& s, uint64_t seed,
                        const std::function<void(const QTrainingHistory&)>& progress) {
   validate(s);
-  const QTrainingSpec spec{.who = "avril",
-                           .hidden = s.hidden,
-                           .adam = s.adam,
-                           .batch_size = s.batch_size,
-                           .steps = s.steps,
-                           .eval_every = s.eval_every,
-                           .normalize = s.normalize,
-                           .normalizer_clip = s.normalizer_clip};
+  const QTrainingSpec spec = avril_spec(s);
   const int obs_dim = std::max(split.train.obs_dim(), 1);
   const int num_actions = std::max(split.train.num_actions, 1);
   AvrilModel m;
@@ -151,13 +148,9 @@ AvrilModel train_avril(const Split& split, const AvrilSettings& s, uint64_t seed
   };
   TrainedQNetwork trained = train_q_network(
       split, spec, avril_q_architecture(s, obs_dim, num_actions), loss, seed, progress);
-  m.settings = s;
-  m.obs_dim = split.train.obs_dim();
-  m.num_actions = split.train.num_actions;
-  m.network = std::move(trained.network);
-  m.normalizer = std::move(trained.normalizer);
-  m.history = std::move(trained.history);
-  return m;
+  AvrilModel out = q_model_from<AvrilModel>(std::move(trained), s, split);
+  out.encoder = std::move(m.encoder);
+  return out;
 }
 
 RowMatrixF AvrilModel::q_values(const RowMatrixF& obs) const {
@@ -186,28 +179,15 @@ std::shared_ptr<rl::QPolicy> AvrilModel::greedy_policy() const {
 
 void save_avril(const std::filesystem::path& q_path, const std::filesystem::path& encoder_path,
                 const AvrilModel& model) {
-  const json meta = {{"kind", "avril"},
-                     {"settings", settings_to_json(model.settings)},
-                     {"history", history_to_json(model.history)}};
   // The encoder first: a run directory whose Q-network file exists has its encoder too.
   nn::save_model(encoder_path, model.encoder,
                  nn::ModelExtras{model.normalizer, json{{"kind", "avril_reward"}}.dump()});
-  save_q_network(q_path, model.network, model.normalizer, meta);
+  save_q_model(q_path, model, "avril");
 }
 
 AvrilModel load_avril(const std::filesystem::path& q_path,
                       const std::filesystem::path& encoder_path) {
-  LoadedQNetwork loaded = load_q_network(q_path, "avril");
-  const std::string where = q_path.string() + ": metadata";
-  AvrilModel m;
-  require(loaded.meta.contains("settings"), "{}: settings: missing", where);
-  m.settings = settings_from_json<AvrilSettings>(loaded.meta["settings"], where + ": settings");
-  m.network = std::move(loaded.network);
-  m.normalizer = std::move(loaded.normalizer);
-  m.obs_dim = loaded.obs_dim;
-  m.num_actions = loaded.num_actions;
-  if (loaded.meta.contains("history") && loaded.meta["history"].is_object())
-    m.history = history_from_json(loaded.meta["history"], where);
+  AvrilModel m = load_q_model<AvrilModel>(q_path, "avril");
   nn::LoadedModel<float> enc = nn::load_model<float>(encoder_path);
   const nn::Architecture& arch = enc.network.architecture();
   const int out = m.settings.state_only ? 2 : 2 * m.num_actions;

@@ -93,7 +93,7 @@ TEST(AvrilObjective, TermsMatchTheirDefinitions) {
   EXPECT_NEAR(t.td_nll, td_nll, 1e-12);
 }
 
-AvrilSettings chain_settings(double lambda) {
+AvrilSettings avril_chain_settings(double lambda) {
   AvrilSettings s;
   s.steps = 3000;
   s.eval_every = 1000;
@@ -112,7 +112,7 @@ TEST(AvrilChain, LearnsTheExpertsActionAndThePosteriorFollowsTheTdError) {
   const RowMatrixF next = RowMatrixF::Identity(4, 4).bottomRows(3);
   const std::vector<int32_t> right = {1, 1, 1};
   for (double lambda : {0.0, 1.0}) {
-    const AvrilModel m = train_avril(split, chain_settings(lambda), 4);
+    const AvrilModel m = train_avril(split, avril_chain_settings(lambda), 4);
     RowMatrixF greedy;
     m.greedy_policy()->probabilities(states, greedy);
     for (int s = 0; s < 3; ++s) EXPECT_EQ(greedy(s, 1), 1.0f) << "λ " << lambda;
@@ -140,7 +140,7 @@ TEST(AvrilChain, LearnsTheExpertsActionAndThePosteriorFollowsTheTdError) {
 TEST(AvrilChain, SameSeedSameNetworksAndTheFilesRoundTrip) {
   batchirl::testing::TempDir dir;
   const Split split = split_episodes(chain_demos(6), {0.7, 1});
-  AvrilSettings s = chain_settings(1.0);
+  AvrilSettings s = avril_chain_settings(1.0);
   s.steps = 300;
   s.state_only = false;
   const AvrilModel a = train_avril(split, s, 8), b = train_avril(split, s, 8),
@@ -162,7 +162,7 @@ TEST(AvrilChain, SameSeedSameNetworksAndTheFilesRoundTrip) {
   EXPECT_TRUE(scores == a.q_values(states));
   // The encoder must be the Q-network's: another model's file is refused, naming it.
   save_avril(dir / "q2.h5", dir / "r2.h5",
-             train_avril(split_episodes(chain_demos(6), {0.7, 1}), chain_settings(1.0), 1));
+             train_avril(split_episodes(chain_demos(6), {0.7, 1}), avril_chain_settings(1.0), 1));
   try {
     load_avril(dir / "q.h5", dir / "r2.h5");  // state-action Q-network, state-only encoder
     ADD_FAILURE() << "no error";

@@ -15,28 +15,30 @@
 namespace batchirl::il {
 using nlohmann::json;
 
+namespace {
+QTrainingSpec iq_learn_spec(const IqLearnSettings& s) {
+  return QTrainingSpec{.who = "iq-learn",
+                       .hidden = s.hidden,
+                       .adam = s.adam,
+                       .batch_size = s.batch_size,
+                       .steps = s.steps,
+                       .eval_every = s.eval_every,
+                       .normalize = s.normalize,
+                       .normalizer_clip = s.normalizer_clip,
+                       .target_update_every = s.target_update_every,
+                       .needs_starts = s.value_loss == IqValueLoss::kV0};
+}
+
+}  // namespace
+
 void validate(const IqLearnSettings& s) {
-  require(!s.hidden.empty(), "hidden: needs at least one layer");
-  for (int h : s.hidden) require(h > 0, "hidden: widths must be > 0, got {}", h);
   require(std::isfinite(s.temperature) && s.temperature > 0, "temperature: must be > 0, got {}",
           s.temperature);
   require(std::isfinite(s.gamma) && s.gamma >= 0 && s.gamma < 1, "gamma: must be in [0, 1), got {}",
           s.gamma);
   require(std::isfinite(s.chi2_alpha) && s.chi2_alpha > 0, "chi2_alpha: must be > 0, got {}",
           s.chi2_alpha);
-  require(s.target_update_every >= 0, "target_update_every: must be >= 0, got {}",
-          s.target_update_every);
-  require(std::isfinite(s.adam.lr) && s.adam.lr > 0, "adam.lr: must be > 0, got {}", s.adam.lr);
-  require(s.adam.eps > 0, "adam.eps: must be > 0, got {}", s.adam.eps);
-  require(s.adam.beta1 >= 0 && s.adam.beta1 < 1, "adam.beta1: must be in [0, 1), got {}",
-          s.adam.beta1);
-  require(s.adam.beta2 >= 0 && s.adam.beta2 < 1, "adam.beta2: must be in [0, 1), got {}",
-          s.adam.beta2);
-  require(s.batch_size > 0, "batch_size: must be > 0, got {}", s.batch_size);
-  require(s.steps >= 0, "steps: must be >= 0, got {}", s.steps);
-  require(s.eval_every > 0, "eval_every: must be > 0, got {}", s.eval_every);
-  require(std::isfinite(s.normalizer_clip) && s.normalizer_clip >= 0,
-          "normalizer_clip: must be >= 0, got {}", s.normalizer_clip);
+  validate(iq_learn_spec(s));
 }
 
 nn::Architecture iq_learn_architecture(const IqLearnSettings& s, int obs_dim, int num_actions) {
@@ -145,16 +147,7 @@ template class IqObjective<double>;
 IqLearnModel train_iq_learn(const Split& split, const IqLearnSettings& s, uint64_t seed,
                             const IqProgress& progress) {
   validate(s);
-  const QTrainingSpec spec{.who = "iq-learn",
-                           .hidden = s.hidden,
-                           .adam = s.adam,
-                           .batch_size = s.batch_size,
-                           .steps = s.steps,
-                           .eval_every = s.eval_every,
-                           .normalize = s.normalize,
-                           .normalizer_clip = s.normalizer_clip,
-                           .target_update_every = s.target_update_every,
-                           .needs_starts = s.value_loss == IqValueLoss::kV0};
+  const QTrainingSpec spec = iq_learn_spec(s);
   IqObjective<float> objective(s);
   const QLoss loss = [&](nn::Network<float>& net, const QBatch& b, const nn::Network<float>* target,
                          bool grads) {
@@ -162,17 +155,11 @@ IqLearnModel train_iq_learn(const Split& split, const IqLearnSettings& s, uint64
         .total;
   };
   const int obs_dim = split.train.obs_dim(), num_actions = split.train.num_actions;
-  TrainedQNetwork trained = train_q_network(
-      split, spec, iq_learn_architecture(s, std::max(obs_dim, 1), std::max(num_actions, 1)), loss,
-      seed, progress);
-  IqLearnModel m;
-  m.settings = s;
-  m.obs_dim = obs_dim;
-  m.num_actions = num_actions;
-  m.network = std::move(trained.network);
-  m.normalizer = std::move(trained.normalizer);
-  m.history = std::move(trained.history);
-  return m;
+  return q_model_from<IqLearnModel>(
+      train_q_network(split, spec,
+                      iq_learn_architecture(s, std::max(obs_dim, 1), std::max(num_actions, 1)),
+                      loss, seed, progress),
+      s, split);
 }
 
 RowMatrixF IqLearnModel::q_values(const RowMatrixF& obs) const {
@@ -224,25 +211,11 @@ std::shared_ptr<rl::QPolicy> IqLearnModel::greedy_policy() const {
 }
 
 void save_iq_learn(const std::filesystem::path& path, const IqLearnModel& model) {
-  save_q_network(path, model.network, model.normalizer,
-                 {{"kind", "iq_learn"},
-                  {"settings", settings_to_json(model.settings)},
-                  {"history", history_to_json(model.history)}});
+  save_q_model(path, model, "iq_learn");
 }
 
 IqLearnModel load_iq_learn(const std::filesystem::path& path) {
-  LoadedQNetwork loaded = load_q_network(path, "iq_learn");
-  const std::string where = path.string() + ": metadata";
-  IqLearnModel m;
-  require(loaded.meta.contains("settings"), "{}: settings: missing", where);
-  m.settings = settings_from_json<IqLearnSettings>(loaded.meta["settings"], where + ": settings");
-  m.network = std::move(loaded.network);
-  m.normalizer = std::move(loaded.normalizer);
-  m.obs_dim = loaded.obs_dim;
-  m.num_actions = loaded.num_actions;
-  if (loaded.meta.contains("history") && loaded.meta["history"].is_object())
-    m.history = history_from_json(loaded.meta["history"], where);
-  return m;
+  return load_q_model<IqLearnModel>(path, "iq_learn");
 }
 
 }  // namespace batchirl::il

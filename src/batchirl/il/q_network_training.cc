@@ -58,6 +58,24 @@ void check_q_training_data(const Dataset& d, const std::string& who, const char*
 
 }  // namespace
 
+void validate(const QTrainingSpec& s) {
+  require(!s.hidden.empty(), "hidden: needs at least one layer");
+  for (int h : s.hidden) require(h > 0, "hidden: widths must be > 0, got {}", h);
+  require(std::isfinite(s.adam.lr) && s.adam.lr > 0, "adam.lr: must be > 0, got {}", s.adam.lr);
+  require(s.adam.eps > 0, "adam.eps: must be > 0, got {}", s.adam.eps);
+  require(s.adam.beta1 >= 0 && s.adam.beta1 < 1, "adam.beta1: must be in [0, 1), got {}",
+          s.adam.beta1);
+  require(s.adam.beta2 >= 0 && s.adam.beta2 < 1, "adam.beta2: must be in [0, 1), got {}",
+          s.adam.beta2);
+  require(s.batch_size > 0, "batch_size: must be > 0, got {}", s.batch_size);
+  require(s.steps >= 0, "steps: must be >= 0, got {}", s.steps);
+  require(s.eval_every > 0, "eval_every: must be > 0, got {}", s.eval_every);
+  require(std::isfinite(s.normalizer_clip) && s.normalizer_clip >= 0,
+          "normalizer_clip: must be >= 0, got {}", s.normalizer_clip);
+  require(s.target_update_every >= 0, "target_update_every: must be >= 0, got {}",
+          s.target_update_every);
+}
+
 json history_to_json(const QTrainingHistory& h) {
   return {{"steps", h.steps},
           {"train_loss", numbers_json(h.train_loss)},

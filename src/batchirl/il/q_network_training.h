@@ -14,6 +14,8 @@
 #include <string>
 #include <vector>
 
+#include "batchirl/core/error.h"
+#include "batchirl/core/settings.h"
 #include "batchirl/data/split.h"
 #include "batchirl/nn/adam.h"
 #include "batchirl/nn/model_io.h"
@@ -45,6 +47,10 @@ struct QTrainingSpec {
   int64_t target_update_every = 0;  // > 0: a target copy, hard-updated, passed to the loss
   bool needs_starts = false;        // the loss reads the batch's episode starts
 };
+
+// The loop's own settings checks, each Error naming the key as the method's table spells it
+// ("adam.lr: must be > 0, got 0"; the caller adds the table path in front).
+void validate(const QTrainingSpec& spec);
 
 // One normalised minibatch (or the whole validation split).
 struct QBatch {
@@ -84,6 +90,43 @@ struct LoadedQNetwork {
   int obs_dim = 0, num_actions = 0;
 };
 LoadedQNetwork load_q_network(const std::filesystem::path& path, const std::string& kind);
+
+// A method's model (settings, network, normalizer, obs_dim, num_actions, history) from a trained
+// network, and its model file with metadata {kind, settings, history} back.
+template <typename Model, typename Settings>
+Model q_model_from(TrainedQNetwork&& trained, const Settings& s, const Split& split) {
+  Model m;
+  m.settings = s;
+  m.obs_dim = split.train.obs_dim();
+  m.num_actions = split.train.num_actions;
+  m.network = std::move(trained.network);
+  m.normalizer = std::move(trained.normalizer);
+  m.history = std::move(trained.history);
+  return m;
+}
+template <typename Model>
+void save_q_model(const std::filesystem::path& path, const Model& m, const std::string& kind) {
+  save_q_network(path, m.network, m.normalizer,
+                 {{"kind", kind},
+                  {"settings", settings_to_json(m.settings)},
+                  {"history", history_to_json(m.history)}});
+}
+template <typename Model>
+Model load_q_model(const std::filesystem::path& path, const std::string& kind) {
+  LoadedQNetwork loaded = load_q_network(path, kind);
+  const std::string where = path.string() + ": metadata";
+  Model m;
+  require(loaded.meta.contains("settings"), "{}: settings: missing", where);
+  m.settings =
+      settings_from_json<decltype(m.settings)>(loaded.meta["settings"], where + ": settings");
+  m.network = std::move(loaded.network);
+  m.normalizer = std::move(loaded.normalizer);
+  m.obs_dim = loaded.obs_dim;
+  m.num_actions = loaded.num_actions;
+  if (loaded.meta.contains("history") && loaded.meta["history"].is_object())
+    m.history = history_from_json(loaded.meta["history"], where);
+  return m;
+}
 
 // Raw observations through a model's normaliser; Error naming who on a width mismatch.
 RowMatrixF normalised_observations(const nn::Normalizer& norm, const RowMatrixF& obs, int obs_dim,

@@ -9,24 +9,26 @@
 namespace batchirl::il {
 using nlohmann::json;
 
+namespace {
+QTrainingSpec rcal_spec(const RcalSettings& s) {
+  return QTrainingSpec{.who = "rcal",
+                       .hidden = s.hidden,
+                       .adam = s.adam,
+                       .batch_size = s.batch_size,
+                       .steps = s.steps,
+                       .eval_every = s.eval_every,
+                       .normalize = s.normalize,
+                       .normalizer_clip = s.normalizer_clip};
+}
+
+}  // namespace
+
 void validate(const RcalSettings& s) {
-  require(!s.hidden.empty(), "hidden: needs at least one layer");
-  for (int h : s.hidden) require(h > 0, "hidden: widths must be > 0, got {}", h);
   require(std::isfinite(s.margin) && s.margin >= 0, "margin: must be >= 0, got {}", s.margin);
   require(std::isfinite(s.lambda) && s.lambda >= 0, "lambda: must be >= 0, got {}", s.lambda);
   require(std::isfinite(s.gamma) && s.gamma >= 0 && s.gamma < 1, "gamma: must be in [0, 1), got {}",
           s.gamma);
-  require(std::isfinite(s.adam.lr) && s.adam.lr > 0, "adam.lr: must be > 0, got {}", s.adam.lr);
-  require(s.adam.eps > 0, "adam.eps: must be > 0, got {}", s.adam.eps);
-  require(s.adam.beta1 >= 0 && s.adam.beta1 < 1, "adam.beta1: must be in [0, 1), got {}",
-          s.adam.beta1);
-  require(s.adam.beta2 >= 0 && s.adam.beta2 < 1, "adam.beta2: must be in [0, 1), got {}",
-          s.adam.beta2);
-  require(s.batch_size > 0, "batch_size: must be > 0, got {}", s.batch_size);
-  require(s.steps >= 0, "steps: must be >= 0, got {}", s.steps);
-  require(s.eval_every > 0, "eval_every: must be > 0, got {}", s.eval_every);
-  require(std::isfinite(s.normalizer_clip) && s.normalizer_clip >= 0,
-          "normalizer_clip: must be >= 0, got {}", s.normalizer_clip);
+  validate(rcal_spec(s));
 }
 
 nn::Architecture rcal_architecture(const RcalSettings& s, int obs_dim, int num_actions) {
@@ -90,31 +92,18 @@ template class RcalObjective<double>;
 RcalModel train_rcal(const Split& split, const RcalSettings& s, uint64_t seed,
                      const std::function<void(const QTrainingHistory&)>& progress) {
   validate(s);
-  const QTrainingSpec spec{.who = "rcal",
-                           .hidden = s.hidden,
-                           .adam = s.adam,
-                           .batch_size = s.batch_size,
-                           .steps = s.steps,
-                           .eval_every = s.eval_every,
-                           .normalize = s.normalize,
-                           .normalizer_clip = s.normalizer_clip};
+  const QTrainingSpec spec = rcal_spec(s);
   RcalObjective<float> objective(s);
   const QLoss loss = [&](nn::Network<float>& net, const QBatch& b, const nn::Network<float>*,
                          bool grads) {
     return objective.evaluate(net, b.x, b.actions, b.next, b.not_done, grads).total;
   };
   const int obs_dim = split.train.obs_dim(), num_actions = split.train.num_actions;
-  TrainedQNetwork trained = train_q_network(
-      split, spec, rcal_architecture(s, std::max(obs_dim, 1), std::max(num_actions, 1)), loss, seed,
-      progress);
-  RcalModel m;
-  m.settings = s;
-  m.obs_dim = obs_dim;
-  m.num_actions = num_actions;
-  m.network = std::move(trained.network);
-  m.normalizer = std::move(trained.normalizer);
-  m.history = std::move(trained.history);
-  return m;
+  return q_model_from<RcalModel>(
+      train_q_network(split, spec,
+                      rcal_architecture(s, std::max(obs_dim, 1), std::max(num_actions, 1)), loss,
+                      seed, progress),
+      s, split);
 }
 
 RowMatrixF RcalModel::q_values(const RowMatrixF& obs) const {
@@ -149,25 +138,11 @@ std::shared_ptr<rl::QPolicy> RcalModel::greedy_policy() const {
 }
 
 void save_rcal(const std::filesystem::path& path, const RcalModel& model) {
-  save_q_network(path, model.network, model.normalizer,
-                 {{"kind", "rcal"},
-                  {"settings", settings_to_json(model.settings)},
-                  {"history", history_to_json(model.history)}});
+  save_q_model(path, model, "rcal");
 }
 
 RcalModel load_rcal(const std::filesystem::path& path) {
-  LoadedQNetwork loaded = load_q_network(path, "rcal");
-  const std::string where = path.string() + ": metadata";
-  RcalModel m;
-  require(loaded.meta.contains("settings"), "{}: settings: missing", where);
-  m.settings = settings_from_json<RcalSettings>(loaded.meta["settings"], where + ": settings");
-  m.network = std::move(loaded.network);
-  m.normalizer = std::move(loaded.normalizer);
-  m.obs_dim = loaded.obs_dim;
-  m.num_actions = loaded.num_actions;
-  if (loaded.meta.contains("history") && loaded.meta["history"].is_object())
-    m.history = history_from_json(loaded.meta["history"], where);
-  return m;
+  return load_q_model<RcalModel>(path, "rcal");
 }
 
 }  // namespace batchirl::il

@@ -80,7 +80,7 @@ TEST(RcalObjective, TermsMatchTheirDefinitions) {
   EXPECT_GE(t.margin, 0.0);  // the hinge is never negative: the expert's own action adds 0
 }
 
-RcalSettings chain_settings(double lambda) {
+RcalSettings rcal_chain_settings(double lambda) {
   RcalSettings s;
   s.steps = 3000;
   s.eval_every = 1000;
@@ -100,7 +100,7 @@ TEST(RcalChain, LearnsTheMarginAndTheRewardTermMakesTheExpertsRewardSparse) {
   const std::vector<int32_t> right = {1, 1, 1};
   double l1_without = 0, l1_with = 0;
   for (double lambda : {0.0, 1.0}) {
-    const RcalModel m = train_rcal(split, chain_settings(lambda), 4);
+    const RcalModel m = train_rcal(split, rcal_chain_settings(lambda), 4);
     const RowMatrixF q = m.q_values(states);
     const std::vector<double> r = m.rewards(states, right, next, terminated);
     for (int s = 0; s < 3; ++s) {
@@ -118,7 +118,8 @@ TEST(RcalChain, LearnsTheMarginAndTheRewardTermMakesTheExpertsRewardSparse) {
 }
 
 TEST(RcalChain, TerminalTransitionsDoNotBootstrapAndTruncatedOnesDo) {
-  const RcalModel m = train_rcal(split_episodes(chain_demos(3), {0.7, 1}), chain_settings(0.1), 4);
+  const RcalModel m =
+      train_rcal(split_episodes(chain_demos(3), {0.7, 1}), rcal_chain_settings(0.1), 4);
   const RowMatrixF s = RowMatrixF::Identity(4, 4).row(2), n = RowMatrixF::Identity(4, 4).row(3);
   const std::vector<int32_t> a = {1};
   const std::vector<uint8_t> term = {1}, trunc = {0};
@@ -131,7 +132,7 @@ TEST(RcalChain, TerminalTransitionsDoNotBootstrapAndTruncatedOnesDo) {
 
 TEST(RcalChain, SameSeedSameNetworkOtherSeedOther) {
   const Split split = split_episodes(chain_demos(6), {0.7, 1});
-  RcalSettings s = chain_settings(0.1);
+  RcalSettings s = rcal_chain_settings(0.1);
   s.steps = 300;
   const RcalModel a = train_rcal(split, s, 8), b = train_rcal(split, s, 8),
                   c = train_rcal(split, s, 9);
@@ -146,7 +147,7 @@ TEST(RcalChain, SameSeedSameNetworkOtherSeedOther) {
 
 TEST(RcalModelFile, RoundTripsAndLoadsAsAGreedyQPolicy) {
   batchirl::testing::TempDir dir;
-  RcalSettings s = chain_settings(0.2);
+  RcalSettings s = rcal_chain_settings(0.2);
   s.steps = 200;
   s.margin = 0.8;
   const RcalModel m = train_rcal(split_episodes(chain_demos(6), {0.7, 1}), s, 2);

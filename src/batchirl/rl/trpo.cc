@@ -15,7 +15,7 @@ namespace batchirl::rl {
 
 namespace {
 
-void positive(bool ok, const char* field) {
+void require_trpo_positive(bool ok, const char* field) {
   require(ok, "trpo settings: {} must be positive", field);
 }
 
@@ -42,23 +42,23 @@ void validate(const TrpoSettings& s) {
   check_hidden(s.hidden, "hidden");
   check_hidden(s.vf_hidden, "vf_hidden");
   require(std::isfinite(s.log_std_init), "trpo settings: log_std_init must be finite");
-  positive(s.max_kl > 0, "max_kl");
-  positive(s.cg_iters > 0, "cg_iters");
+  require_trpo_positive(s.max_kl > 0, "max_kl");
+  require_trpo_positive(s.cg_iters > 0, "cg_iters");
   require(s.cg_damping >= 0, "trpo settings: cg_damping must be >= 0, got {}", s.cg_damping);
-  positive(s.line_search_backtracks > 0, "line_search_backtracks");
+  require_trpo_positive(s.line_search_backtracks > 0, "line_search_backtracks");
   require(s.line_search_accept_ratio >= 0 && s.line_search_accept_ratio < 1,
           "trpo settings: line_search_accept_ratio must be in [0, 1), got {}",
           s.line_search_accept_ratio);
   require(s.gamma >= 0 && s.gamma <= 1, "trpo settings: gamma must be in [0, 1], got {}", s.gamma);
   require(s.lam >= 0 && s.lam <= 1, "trpo settings: lam must be in [0, 1], got {}", s.lam);
-  positive(s.batch_steps > 0, "batch_steps");
+  require_trpo_positive(s.batch_steps > 0, "batch_steps");
   require(s.batch_steps <= limits::kMaxBufferCapacity,
           "trpo settings: batch_steps {} is over the cap of {}", s.batch_steps,
           limits::kMaxBufferCapacity);
   require(s.iterations >= 0, "trpo settings: iterations must be >= 0, got {}", s.iterations);
-  positive(s.vf_lr > 0, "vf_lr");
+  require_trpo_positive(s.vf_lr > 0, "vf_lr");
   require(s.vf_epochs >= 0, "trpo settings: vf_epochs must be >= 0, got {}", s.vf_epochs);
-  positive(s.vf_batch_size > 0, "vf_batch_size");
+  require_trpo_positive(s.vf_batch_size > 0, "vf_batch_size");
 }
 
 // ---- RunningMeanStd ----
