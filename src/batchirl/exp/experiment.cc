@@ -117,6 +117,7 @@ json demo_rule(const ExperimentConfig& c, const std::string& env, uint64_t seed)
     rule["policy"] = c.demos.policy;
     rule["tau"] = c.demos.tau;
   }
+  if (!std::isnan(c.demos.min_return)) rule["min_return"] = c.demos.min_return;  // same reason
   return rule;
 }
 
@@ -197,8 +198,10 @@ void record_experiment(const ExperimentConfig& c, const fs::path& out) {
     // [demos] as bound (defaults filled), so keys added to it since a directory was made do not
     // make that directory's settings "other".
     if (old_shared.contains("demos")) {
-      old_shared["demos"] = settings_to_json(
-          settings_from_json<GridDemoSettings>(old_shared["demos"], path.string() + ": demos"));
+      old_shared["demos"] =
+          json::parse(settings_to_json(settings_from_json<GridDemoSettings>(
+                                           old_shared["demos"], path.string() + ": demos"))
+                          .dump());
     }
     require(old_shared == now_shared,
             "{}: this output directory was made with other shared settings ([irl], [demos], "
@@ -252,6 +255,8 @@ void validate(const GridDemoSettings& s) {
     require(s.tau == 0, "tau: is the temperature of policy = \"softmax\"; policy is {}", s.policy);
   }
   require(s.subsample >= 1, "subsample: must be >= 1, got {}", s.subsample);
+  require(std::isnan(s.min_return) || std::isfinite(s.min_return),
+          "min_return: must be finite (or absent: no filter), got {}", s.min_return);
 }
 
 void validate(const GridTransferSettings& s) {
@@ -302,7 +307,9 @@ json ExperimentConfig::shared_settings() const {
     shared["data"] = data;
     shared.erase("experts");
   }
-  return shared;
+  // Through text: a NaN setting ([demos] min_return unset) is null, and null equals null where
+  // NaN never equals itself.
+  return json::parse(shared.dump());
 }
 
 json ExperimentConfig::to_json() const {
@@ -372,7 +379,11 @@ ExperimentConfig experiment_from_json(const json& j, const std::string& source) 
     uint64_t begin, end;
   };
   std::vector<Range> ranges = {
-      {"demos.seed + max(sizes)", c.demos.seed, c.demos.seed + static_cast<uint64_t>(max_size(c))},
+      {std::isnan(c.demos.min_return) ? "demos.seed + max(sizes)"
+                                      : "demos.seed + 20 * max(sizes) (min_return)",
+       c.demos.seed,
+       c.demos.seed + static_cast<uint64_t>(max_size(c)) *
+                          (std::isnan(c.demos.min_return) ? 1u : kMinReturnAttempts)},
       {"eval.seed + eval.episodes", c.eval.seed,
        c.eval.seed + static_cast<uint64_t>(c.eval.episodes)},
       {"demos.heldout_seed + demos.heldout_episodes", c.demos.heldout_seed,
@@ -603,13 +614,13 @@ void prepare_demos(const ExperimentConfig& config, const fs::path& out, const st
   rs.episodes = needed;
   rs.seed = rule["demo_start_seed"].get<uint64_t>();
   // The metadata last: its presence (with this rule) marks a complete cache.
-  auto write_meta = [&](const Dataset& demos) {
-    write_text_atomically(meta,
-                          json{{"rule", rule},
-                               {"episodes", needed},
-                               {"transitions", demos.num_transitions()},
-                               {"mean_return", summarize_returns(demos.episode_returns(), {}).mean}}
-                              .dump(2));
+  auto write_meta = [&](const Dataset& demos, int attempts = 0) {
+    json m = {{"rule", rule},
+              {"episodes", needed},
+              {"transitions", demos.num_transitions()},
+              {"mean_return", summarize_returns(demos.episode_returns(), {}).mean}};
+    if (attempts > 0) m["attempts"] = attempts;  // episodes run to keep `episodes` (min_return)
+    write_text_atomically(meta, m.dump(2));
   };
   if (clinician) {
     // As `batchirl demos --policy clinician --seed <demo_start_seed>`: the clinician samples its
@@ -642,14 +653,30 @@ void prepare_demos(const ExperimentConfig& config, const fs::path& out, const st
     rs.stochastic = true;
     rs.action_seed = rs.seed + rl::kSoftmaxActionSeedOffset;
   }
-  Dataset demos = collect_episodes(*sim, *expert, rs);
+  Dataset demos;
+  int attempts = needed;
+  if (std::isnan(config.demos.min_return)) {
+    demos = collect_episodes(*sim, *expert, rs);
+  } else {
+    attempts = needed * kMinReturnAttempts;
+    FilteredEpisodes kept =
+        collect_episodes_with_return(*sim, *expert, rs, config.demos.min_return, attempts);
+    require(kept.data.num_episodes() == needed,
+            "{}: demos.min_return {}: only {} of {} {} episodes (reset seeds {}..{}) had a return "
+            ">= {}; {} are needed",
+            config.source, config.demos.min_return, kept.data.num_episodes(), kept.attempts, env,
+            rs.seed, rs.seed + static_cast<uint64_t>(kept.attempts) - 1, config.demos.min_return,
+            needed);
+    demos = std::move(kept.data);
+    attempts = kept.attempts;
+  }
   rs.episodes = config.demos.heldout_episodes;
   rs.seed = rule["heldout_start_seed"].get<uint64_t>();
   rs.action_seed = rs.seed + rl::kSoftmaxActionSeedOffset;  // used by a softmax expert only
   Dataset heldout = collect_episodes(*sim, *expert, rs);
   save_dataset(demos_path(out, env, seed), demos);
   save_dataset(heldout_path(out, env, seed), heldout);
-  write_meta(demos);
+  write_meta(demos, std::isnan(config.demos.min_return) ? 0 : attempts);
 }
 
 // A killed grid leaves the temporary directories of the cells it was running

@@ -6,6 +6,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <limits>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -38,7 +39,14 @@ struct GridDemoSettings {
   // Every subsample-th step of each demonstration episode is kept (each with its own s′ and its
   // original time step), as `demos --subsample`; the held-out episodes stay whole. 1 = all.
   int subsample = 1;
+  // Keep only demonstration episodes whose return is >= min_return ("at the expert's level", as
+  // the strict-batch protocol's expert data), running further start seeds of the trial's block,
+  // at most kMinReturnAttempts per episode needed (`batchirl demos --min-return`). NaN (the
+  // default, null in JSON) keeps every episode. The held-out episodes are not filtered.
+  double min_return = std::numeric_limits<double>::quiet_NaN();
 };
+// Episodes run per demonstration episode needed under [demos] min_return, at most.
+inline constexpr int kMinReturnAttempts = 20;
 
 struct GridEvalSettings {
   int episodes = 100;       // thesis: 100 evaluation episodes
@@ -74,7 +82,8 @@ void validate(const GridDemoSettings& s);
 void validate(const GridEvalSettings& s);
 void validate(const GridTransferSettings& s);
 void validate(const GridOpeSettings& s);
-BATCHIRL_SETTINGS(GridDemoSettings, seed, heldout_episodes, heldout_seed, policy, tau, subsample)
+BATCHIRL_SETTINGS(GridDemoSettings, seed, heldout_episodes, heldout_seed, policy, tau, subsample,
+                  min_return)
 BATCHIRL_SETTINGS(GridEvalSettings, episodes, seed)
 BATCHIRL_SETTINGS(GridTransferSettings, rewards, episodes, steps, seed)
 BATCHIRL_SETTINGS(GridOpeSettings, estimators, iterations, seed)

@@ -234,6 +234,9 @@ TEST(ExperimentGrid, BadConfigsNameTheField) {
   EXPECT_TRUE(contains(with("variants", {{"v", {{"train_fraction", 2}}}}),
                        "grid.toml: variants.v.train_fraction: must be in (0, 1)"));
   // [demos] policy / tau / subsample
+  EXPECT_TRUE(contains(with("demos", {{"min_return", "high"}}), "demos.min_return: wrong type"));
+  EXPECT_TRUE(contains(with("demos", {{"min_return", 1.0}, {"seed", 499'990}}),
+                       "start seeds overlap"));  // 20 attempts per episode reach eval.seed
   EXPECT_TRUE(
       contains(with("demos", {{"policy", "boltzmann"}}),
                "grid.toml: demos.policy: unknown 'boltzmann' (expected greedy or softmax)"));
@@ -366,6 +369,63 @@ TEST(ExperimentGrid, SoftmaxDemosAndSubsampledCells) {
   EXPECT_EQ(e.at("demo_transitions").get<int64_t>(), cut.num_transitions());
   EXPECT_LT(cut.num_transitions(), demos.first_n_episodes(2).num_transitions() / 3);
   fs::remove_all(out);
+}
+
+// [demos] min_return keeps the episodes at the expert's level: the first ones of the trial's
+// sequence whose return reaches it (the unfiltered recording's, in order), and says so when too
+// few do.
+TEST(ExperimentGrid, MinReturnKeepsTheQualifyingEpisodesInOrder) {
+  const fs::path out = fresh_dir("min_return_demos");
+  json j = base_grid();
+  j["envs"] = {"CartPole-v0"};
+  j["sizes"] = {8};
+  j["methods"] = {"bc"};
+  j["seeds"] = {0};
+  j["demos"] = {{"policy", "softmax"}, {"tau", 0.3}, {"heldout_episodes", 2}};
+  j["experts"] = {{"CartPole-v0", (kRepo / "models/experts/CartPole-v0/model.h5").string()}};
+  const ExperimentConfig all = experiment_from_json(j, "grid.toml");
+  prepare_demos(all, out, "CartPole-v0", 0);
+  const Dataset whole = load_dataset(demos_path(out, "CartPole-v0", 0));
+  std::vector<double> returns = whole.episode_returns();
+  std::vector<double> sorted = returns;
+  std::sort(sorted.begin(), sorted.end());
+  const double threshold = sorted[4];  // about half of the episodes reach it
+  ASSERT_LT(sorted.front(), threshold) << "every episode scores the same: no filter to test";
+  std::vector<int> qualifying;
+  for (int e = 0; e < whole.num_episodes(); ++e)
+    if (returns[static_cast<std::size_t>(e)] >= threshold) qualifying.push_back(e);
+  ASSERT_GE(qualifying.size(), 3u);
+
+  const fs::path filtered_out = fresh_dir("min_return_demos_filtered");
+  j["sizes"] = {3};
+  j["demos"]["min_return"] = threshold;
+  const ExperimentConfig filtered = experiment_from_json(j, "grid.toml");
+  prepare_demos(filtered, filtered_out, "CartPole-v0", 0);
+  const Dataset kept = load_dataset(demos_path(filtered_out, "CartPole-v0", 0));
+  ASSERT_EQ(kept.num_episodes(), 3);
+  for (int k = 0; k < 3; ++k) {
+    const Episode a = kept.episode(k), b = whole.episode(qualifying[static_cast<std::size_t>(k)]);
+    EXPECT_EQ(a.actions, b.actions) << "kept episode " << k;
+    EXPECT_GE(kept.episode_returns()[static_cast<std::size_t>(k)], threshold);
+  }
+  const json meta = json::parse(read_text_file(filtered_out / "demos/CartPole-v0/seed-0.json"));
+  EXPECT_EQ(meta["rule"]["min_return"], threshold);
+  EXPECT_EQ(meta["attempts"], qualifying[2] + 1);  // episodes run until the third qualified
+
+  j["demos"]["min_return"] = 1e9;
+  const fs::path none_out = fresh_dir("min_return_none");
+  try {
+    prepare_demos(experiment_from_json(j, "grid.toml"), none_out, "CartPole-v0", 0);
+    ADD_FAILURE() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("grid.toml: demos.min_return 1000000000: only 0 of 60 "
+                                         "CartPole-v0 episodes"),
+              std::string::npos)
+        << e.what();
+  }
+  fs::remove_all(out);
+  fs::remove_all(filtered_out);
+  fs::remove_all(none_out);
 }
 
 // A grid over an env the directory has not seen joins it (an ablation run one env at a time).
