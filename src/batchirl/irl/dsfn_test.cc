@@ -420,5 +420,48 @@ TEST(DsfnTest, DISABLED_ThesisSizeCartPoleTiming) {
   }
 }
 
+// The target network's lag decays as γ^(τ·iterations): the same τ·T with a faster τ and fewer
+// iterations should estimate μ as well in a fifth of the time. Prints the relative error against
+// Monte Carlo for τ·T = 500 (the thesis's 0.01 × 50 000) at τ = 0.01, 0.025, 0.05 and 0.1, on the
+// small and the wide feature map, 3 seeds each (run by hand; the numbers are in the README).
+TEST(DsfnTest, DISABLED_EqualTargetLagFewerIterations) {
+  auto env = make_env("CartPole-v0");
+  CartPoleHandPolicy pi;
+  RolloutSettings collect;
+  collect.episodes = 10;
+  collect.seed = 100;
+  collect.stochastic = true;
+  Dataset data = collect_episodes(*env, pi, collect);
+  Split split = split_episodes(data, {0.7, 0});
+  std::vector<uint64_t> seeds;
+  for (int k = 0; k < collect.episodes; ++k) seeds.push_back(collect.seed + k);
+  MonteCarloSettings mc;
+  mc.horizon = 1000;
+  mc.rollouts_per_start = 10;
+  for (int wide = 0; wide < 2; ++wide) {
+    CartPoleFeatures small;
+    WideFeatures big;
+    const FeatureMap& phi = wide ? static_cast<const FeatureMap&>(big) : small;
+    const Eigen::VectorXd ref = monte_carlo_mu_from_seeds(*env, pi, phi, seeds, mc);
+    for (auto [tau, iters] : std::vector<std::pair<double, int64_t>>{
+             {0.01, 50000}, {0.025, 20000}, {0.05, 10000}, {0.1, 5000}}) {
+      double err = 0, secs = 0;
+      for (uint64_t seed : {1, 2, 3}) {
+        DsfnSettings s;
+        s.tau = tau;
+        s.max_iterations = iters;
+        s.delta = 0.0;
+        s.seed = seed;
+        DsfnModel m = Dsfn::fit(split.train, split.validation, phi, pi, s);
+        const Eigen::VectorXd est = m.mu_of_policy(episode_initial_observations(data), pi);
+        err += (est - ref).norm() / ref.norm() / 3;
+        secs += m.info().seconds / 3;
+      }
+      std::printf("d=%d tau=%.3f iterations=%lld: rel err vs MC %.4f (mean of 3 seeds), %.2f s\n",
+                  phi.dim(), tau, static_cast<long long>(iters), err, secs);
+    }
+  }
+}
+
 }  // namespace
 }  // namespace batchirl::irl
