@@ -114,6 +114,12 @@ TEST(ExperimentGrid, CommittedGridsParse) {
     EXPECT_EQ(sb_cells.size(), 5u * (2 * 2 + 2 + 2 + 1) * 10u) << env;
     EXPECT_EQ(sb.variants_of("avril"), std::vector<std::string>{""}) << env;
     EXPECT_EQ(sb.variants_of("iq-learn"), (std::vector<std::string>{"raw", "zscore"})) << env;
+    // TRIL+DSFN on 5 of the trials, into the same directory: the same shared settings.
+    const ExperimentConfig td =
+        load_experiment(kRepo / fmt::format("experiments/strict-batch-{}-v1-tril-dsfn.toml", env));
+    EXPECT_EQ(expand_grid(td).size(), 5u * 5u) << env;
+    EXPECT_EQ(td.shared_settings(), sb.shared_settings()) << env;
+    EXPECT_EQ(td.out, sb.out) << env;
   }
   const ExperimentConfig rt = load_experiment(kRepo / "experiments/reward-transfer.toml");
   EXPECT_EQ(expand_grid(rt).size(), 3u * 3u * 3u * 3u);
