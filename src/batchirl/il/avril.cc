@@ -130,27 +130,26 @@ AvrilModel train_avril(const Split& split, const AvrilSettings& s, uint64_t seed
   const QTrainingSpec spec = avril_spec(s);
   const int obs_dim = std::max(split.train.obs_dim(), 1);
   const int num_actions = std::max(split.train.num_actions, 1);
-  AvrilModel m;
   Pcg64 encoder_rng(seed + kAvrilEncoderSeedOffset);
-  m.encoder = nn::Network<float>(avril_encoder_architecture(s, obs_dim, num_actions), encoder_rng);
-  nn::Adam<float> encoder_adam(s.adam, m.encoder.num_params());
+  nn::Network<float> encoder(avril_encoder_architecture(s, obs_dim, num_actions), encoder_rng);
+  nn::Adam<float> encoder_adam(s.adam, encoder.num_params());
   AvrilObjective<float> objective(s);
   // The encoder is trained inside the loss: its Adam steps right after its gradient, the
   // Q-network's in the shared loop right after; Adam is per parameter, so the two are one joint
   // step. Validation calls (grads = false) leave it alone.
   const QLoss loss = [&](nn::Network<float>& net, const QBatch& b, const nn::Network<float>*,
                          bool grads) {
-    if (grads) m.encoder.zero_grad();
+    if (grads) encoder.zero_grad();
     const double total =
-        objective.evaluate(net, m.encoder, b.x, b.actions, b.next, b.not_done, grads).total;
-    if (grads && std::isfinite(total)) encoder_adam.step(m.encoder.params(), m.encoder.grads());
+        objective.evaluate(net, encoder, b.x, b.actions, b.next, b.not_done, grads).total;
+    if (grads && std::isfinite(total)) encoder_adam.step(encoder.params(), encoder.grads());
     return total;
   };
   TrainedQNetwork trained = train_q_network(
       split, spec, avril_q_architecture(s, obs_dim, num_actions), loss, seed, progress);
-  AvrilModel out = q_model_from<AvrilModel>(std::move(trained), s, split);
-  out.encoder = std::move(m.encoder);
-  return out;
+  AvrilModel m = q_model_from<AvrilModel>(std::move(trained), s, split);
+  m.encoder = std::move(encoder);
+  return m;
 }
 
 RowMatrixF AvrilModel::q_values(const RowMatrixF& obs) const {
