@@ -106,12 +106,13 @@ TEST(ExperimentGrid, CommittedGridsParse) {
   EXPECT_TRUE(smoke.transfer.rewards.empty());
   EXPECT_FALSE(smoke.shared_settings().contains("transfer"));  // old output dirs stay reusable
 
-  // The strict-batch grids: BC and TRIL × 2 stopping rules, IQ-Learn × 2 inputs, RCAL × 2 λ, AVRIL.
+  // The strict-batch grids: BC and TRIL × 2 stopping rules, IQ-Learn × 2 inputs, RCAL × 2 λ, AVRIL,
+  // ValueDICE.
   for (const char* env : {"cartpole", "acrobot"}) {
     const ExperimentConfig sb =
         load_experiment(kRepo / fmt::format("experiments/strict-batch-{}-v1.toml", env));
     const std::vector<Cell> sb_cells = expand_grid(sb);
-    EXPECT_EQ(sb_cells.size(), 5u * (2 * 2 + 2 + 2 + 1) * 10u) << env;
+    EXPECT_EQ(sb_cells.size(), 5u * (2 * 2 + 2 + 2 + 1 + 1) * 10u) << env;
     EXPECT_EQ(sb.variants_of("avril"), std::vector<std::string>{""}) << env;
     EXPECT_EQ(sb.variants_of("iq-learn"), (std::vector<std::string>{"raw", "zscore"})) << env;
     // TRIL+DSFN on 5 of the trials, into the same directory: the same shared settings.

@@ -81,7 +81,13 @@ TEST(ValueDiceObjective, TermsMatchTheirDefinitions) {
   const DiceBatch b = dice_batch();
   ValueDiceObjective<double> obj(s);
   const auto t = obj.evaluate(pi, nu, b.x, b.actions, b.next, b.not_done, b.starts, false);
-  const MatD v = nu.predict(0, b.x), vn = nu.predict(0, b.next), v0 = nu.predict(0, b.starts);
+  auto nu_of = [&](const MatD& x) {
+    MatD in;
+    nu_inputs<double>(x, 3, in);
+    const MatD out = nu.predict(0, in);
+    return MatD(out.reshaped<Eigen::RowMajor>(x.rows(), 3));
+  };
+  const MatD v = nu_of(b.x), vn = nu_of(b.next), v0 = nu_of(b.starts);
   const MatD ln = pi.predict(0, b.next), l0 = pi.predict(0, b.starts);
   auto value = [](const MatD& logits, const MatD& nu_row, int r) {
     const Eigen::ArrayXd p = logits.row(r).array().exp() / logits.row(r).array().exp().sum();
@@ -110,18 +116,30 @@ ValueDiceSettings dice_chain_settings() {
   return s;
 }
 
-TEST(ValueDiceChain, LearnsTheExpertsAction) {
+// The expert moves right everywhere. With the penalty, ν stays bounded and close to 1-Lipschitz
+// in its one-hot action too (the two actions' ν within 2 of each other at every state), and
+// the policy takes the expert's action. Without it (the ablation), ν at the action the expert
+// never takes runs away.
+TEST(ValueDiceChain, LearnsTheExpertsActionWithNuHeldByThePenalty) {
   const Split split = split_episodes(chain_demos(9), {0.7, 1});
-  const ValueDiceModel m = train_valuedice(split, dice_chain_settings(), 4);
   const RowMatrixF states = RowMatrixF::Identity(4, 4).topRows(3);
+  const ValueDiceModel m = train_valuedice(split, dice_chain_settings(), 4);
   RowMatrixF greedy;
   m.greedy_policy()->probabilities(states, greedy);
-  const RowMatrixF logits = m.logits(states);
-  for (int s = 0; s < 3; ++s)
-    EXPECT_EQ(greedy(s, 1), 1.0f) << "state " << s << ": logits " << logits.row(s) << " nu "
-                                  << m.nu.predict(0, normalised_observations(m.normalizer, states, 4, "t")).row(s);
+  const RowMatrixF logits = m.logits(states), nu = m.nu_values(states);
+  for (int s = 0; s < 3; ++s) {
+    EXPECT_EQ(greedy(s, 1), 1.0f) << "state " << s << ": logits " << logits.row(s) << ", ν "
+                                  << nu.row(s);
+    EXPECT_LT(std::abs(nu(s, 0) - nu(s, 1)), 2.0) << "state " << s << ": ν " << nu.row(s);
+  }
+  EXPECT_LT(nu.cwiseAbs().maxCoeff(), 100.0);
   EXPECT_GT(m.history.val_top1.back(), 0.99);
   EXPECT_EQ(m.history.steps.back(), 3000);
+
+  ValueDiceSettings unpenalised = dice_chain_settings();
+  unpenalised.nu_gradient_penalty = 0;
+  const ValueDiceModel loose = train_valuedice(split, unpenalised, 4);
+  EXPECT_GT(loose.nu_values(states).cwiseAbs().maxCoeff(), 1e4);
 }
 
 TEST(ValueDiceChain, SameSeedSameNetworksAndTheFilesRoundTrip) {

@@ -7,16 +7,18 @@ namespace fs = std::filesystem;
 
 MethodResult run_valuedice(const MethodContext& ctx) {
   const auto s = settings_from_json<il::ValueDiceSettings>(ctx.own_table(), "valuedice");
-  const fs::path policy_file = ctx.out_dir / kValueDiceFile, nu_file = ctx.out_dir / kValueDiceNuFile;
+  const fs::path policy_file = ctx.out_dir / kValueDiceFile,
+                 nu_file = ctx.out_dir / kValueDiceNuFile;
   il::ValueDiceModel model;
   if (ctx.resume && fs::exists(policy_file) && fs::exists(nu_file)) {
     model = il::load_valuedice(policy_file, nu_file);
     ctx.log("valuedice: reusing {} and {} ({} steps)", kValueDiceFile, kValueDiceNuFile,
             model.history.steps_run);
   } else {
-    ctx.log("valuedice: {} train transitions ({} episodes), {} steps of batch {}, alpha {}, gamma {}",
-            ctx.split.train.num_transitions(), ctx.split.train.num_episodes(), s.steps,
-            s.batch_size, s.alpha, s.gamma);
+    ctx.log(
+        "valuedice: {} train transitions ({} episodes), {} steps of batch {}, alpha {}, gamma {}",
+        ctx.split.train.num_transitions(), ctx.split.train.num_episodes(), s.steps, s.batch_size,
+        s.alpha, s.gamma);
     auto progress = [&](const il::QTrainingHistory& h) {
       ctx.log("valuedice: step {}/{}: train J {:.4f}, validation J {:.4f}, top-1 {:.3f}, {:.1f}s",
               h.steps.back(), s.steps, h.train_loss.back(), h.val_loss.back(), h.val_top1.back(),
