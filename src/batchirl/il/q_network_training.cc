@@ -47,12 +47,13 @@ std::vector<double> numbers_from(const json& j) {
   return out;
 }
 
-void check_q_training_data(const Dataset& d, const std::string& who, const char* which) {
+void check_q_training_data(const Dataset& d, const std::string& who, const char* which,
+                           bool needs_next) {
   require(d.action_kind == ActionKind::kDiscrete && d.num_actions > 0,
           "{}: the {} split must have discrete actions", who, which);
   require(d.num_transitions() > 0, "{}: the {} split is empty", who, which);
-  require(d.next_observations.rows() == d.observations.rows() &&
-              d.next_observations.cols() == d.observations.cols(),
+  require(!needs_next || (d.next_observations.rows() == d.observations.rows() &&
+                          d.next_observations.cols() == d.observations.cols()),
           "{}: the {} split needs next observations", who, which);
 }
 
@@ -142,8 +143,8 @@ TrainedQNetwork train_q_network(const Split& split, const QTrainingSpec& spec,
   const std::string& who = spec.who;
   const Dataset& train = split.train;
   const Dataset& val = split.validation;
-  check_q_training_data(train, who, "train");
-  check_q_training_data(val, who, "validation");
+  check_q_training_data(train, who, "train", spec.needs_next);
+  check_q_training_data(val, who, "validation", spec.needs_next);
   require(val.obs_dim() == train.obs_dim() && val.num_actions == train.num_actions,
           "{}: train and validation splits disagree on dimensions", who);
   const int obs_dim = train.obs_dim();
@@ -155,10 +156,13 @@ TrainedQNetwork train_q_network(const Split& split, const QTrainingSpec& spec,
   auto norm = [&](const RowMatrixF& obs) {
     return normalised_observations(m.normalizer, obs, obs_dim, who);
   };
-  const RowMatrixF x = norm(train.observations), xn = norm(train.next_observations);
+  const RowMatrixF none(0, obs_dim);
+  const RowMatrixF x = norm(train.observations),
+                   xn = spec.needs_next ? norm(train.next_observations) : none;
   const RowMatrixF x0 = spec.needs_starts ? norm(starts_of(train)) : RowMatrixF(0, obs_dim);
   const std::vector<float> nd = not_done_of(train);
-  const RowMatrixF vx = norm(val.observations), vxn = norm(val.next_observations);
+  const RowMatrixF vx = norm(val.observations),
+                   vxn = spec.needs_next ? norm(val.next_observations) : none;
   const RowMatrixF vx0 = spec.needs_starts ? norm(starts_of(val)) : RowMatrixF(0, obs_dim);
   const std::vector<float> vnd = not_done_of(val);
   const std::vector<int> vact(val.actions.begin(), val.actions.end());
@@ -177,7 +181,7 @@ TrainedQNetwork train_q_network(const Split& split, const QTrainingSpec& spec,
   std::vector<int64_t> idx(n), idx0(n0);
   std::iota(idx.begin(), idx.end(), 0);
   std::iota(idx0.begin(), idx0.end(), 0);
-  RowMatrixF xb(bsz, obs_dim), xnb(bsz, obs_dim), x0b(b0, obs_dim);
+  RowMatrixF xb(bsz, obs_dim), xnb(spec.needs_next ? bsz : 0, obs_dim), x0b(b0, obs_dim);
   std::vector<int> ab(bsz);
   std::vector<float> ndb(bsz);
 
@@ -207,7 +211,7 @@ TrainedQNetwork train_q_network(const Split& split, const QTrainingSpec& spec,
     for (std::size_t k = 0; k < bsz; ++k) {
       const auto i = static_cast<Eigen::Index>(idx[k]);
       xb.row(static_cast<Eigen::Index>(k)) = x.row(i);
-      xnb.row(static_cast<Eigen::Index>(k)) = xn.row(i);
+      if (spec.needs_next) xnb.row(static_cast<Eigen::Index>(k)) = xn.row(i);
       ab[k] = train.actions[static_cast<std::size_t>(i)];
       ndb[k] = nd[static_cast<std::size_t>(i)];
     }

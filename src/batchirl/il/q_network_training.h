@@ -1,9 +1,10 @@
-// The training loop the Q-network imitation learners share (offline IQ-Learn, RCAL): one network
-// Q(s,·) fitted to the train split's expert transitions (s, a, s′, terminated) by minibatch Adam on
-// a method's own loss, for a fixed number of steps, with the loss and greedy top-1 on the
-// validation split every eval_every steps (reported, never used to stop or select). Observations
-// are z-scored on the train split (clipped) or fed raw. What differs between the methods is only
-// the loss, passed in as a function of a normalised batch.
+// The training loop the Q-network imitation learners share (offline IQ-Learn, RCAL, AVRIL,
+// ValueDICE, EDM): one network Q(s,·) fitted to the train split's expert transitions
+// (s, a, s′, terminated; s′ only where the method reads it) by minibatch Adam on a method's own
+// loss, for a fixed number of steps, with the loss and greedy top-1 on the validation split every
+// eval_every steps (reported, never used to stop or select). Observations are z-scored on the
+// train split (clipped) or fed raw. What differs between the methods is only the loss, passed in
+// as a function of a normalised batch.
 #pragma once
 
 #include <cstdint>
@@ -46,6 +47,7 @@ struct QTrainingSpec {
   double normalizer_clip = 5.0;
   int64_t target_update_every = 0;  // > 0: a target copy, hard-updated, passed to the loss
   bool needs_starts = false;        // the loss reads the batch's episode starts
+  bool needs_next = true;  // false: s′ is neither required nor passed (QBatch::next empty)
 };
 
 // The loop's own settings checks, each Error naming the key as the method's table spells it
