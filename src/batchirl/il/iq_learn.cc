@@ -10,6 +10,7 @@
 #include "batchirl/core/json_read.h"
 #include "batchirl/core/rng.h"
 #include "batchirl/data/normalizer.h"
+#include "batchirl/nn/gradient_penalty.h"
 #include "batchirl/nn/losses.h"
 
 namespace batchirl::il {
@@ -38,6 +39,10 @@ void validate(const IqLearnSettings& s) {
           s.gamma);
   require(std::isfinite(s.chi2_alpha) && s.chi2_alpha > 0, "chi2_alpha: must be > 0, got {}",
           s.chi2_alpha);
+  require(std::isfinite(s.gradient_penalty) && s.gradient_penalty >= 0,
+          "gradient_penalty: must be >= 0, got {}", s.gradient_penalty);
+  require(std::isfinite(s.penalty_step) && s.penalty_step > 0, "penalty_step: must be > 0, got {}",
+          s.penalty_step);
   validate(iq_learn_spec(s));
 }
 
@@ -149,10 +154,25 @@ IqLearnModel train_iq_learn(const Split& split, const IqLearnSettings& s, uint64
   validate(s);
   const QTrainingSpec spec = iq_learn_spec(s);
   IqObjective<float> objective(s);
+  nn::GradientPenalty<float> penalty(s.penalty_step);
+  Pcg64 penalty_rng(seed + kIqLearnPenaltySeedOffset);
+  RowMatrixF interpolates;
+  // The loop's loss is the objective alone; the penalty only adds its gradient.
   const QLoss loss = [&](nn::Network<float>& net, const QBatch& b, const nn::Network<float>* target,
                          bool grads) {
-    return objective.evaluate(net, b.x, b.actions, b.next, b.not_done, b.starts, target, grads)
-        .total;
+    const double l =
+        objective.evaluate(net, b.x, b.actions, b.next, b.not_done, b.starts, target, grads).total;
+    if (grads && s.gradient_penalty > 0) {
+      const Eigen::Index B = b.x.rows();
+      interpolates.resize(B, b.x.cols());
+      for (Eigen::Index r = 0; r < B; ++r) {
+        const auto p = static_cast<Eigen::Index>(penalty_rng.below(static_cast<uint64_t>(B)));
+        const auto u = static_cast<float>(penalty_rng.uniform());
+        interpolates.row(r) = u * b.x.row(r) + (1 - u) * b.x.row(p);
+      }
+      penalty.evaluate(net, 0, interpolates, s.gradient_penalty, true);
+    }
+    return l;
   };
   const int obs_dim = split.train.obs_dim(), num_actions = split.train.num_actions;
   return q_model_from<IqLearnModel>(

@@ -12,10 +12,14 @@
 //     expert states; here s0 are the train split's episode starts, what the formula (eq. 10) means;
 //   divergence "chi2" (default; run_offline.sh method.chi=True): φ(r) = r and the regulariser
 //     1/(4·chi2_alpha)·E[r²] on the expert transitions (the χ² divergence in its offline form);
-//   divergence "tv": φ(r) = r and no regulariser (total variation; W1 is TV with a Lipschitz
-//     constraint, which the reference enforces by a gradient penalty between expert and policy
-//     states: offline there are no policy states, and batchirl's nn has no input double backprop,
-//     so the penalty is not implemented).
+//   divergence "tv": φ(r) = r and no regulariser (total variation);
+//   W1 is TV with a Lipschitz constraint, which the reference enforces by its gradient penalty
+//     (method.grad_pen, lambda_gp 10; SoftQNetwork.grad_pen): λ·mean over rows and actions of
+//     (‖∂Q(·,a)/∂s‖ − 1)² at random interpolates between an expert and a policy batch. Offline both
+//     are draws of the expert batch; here the partner of row r is another uniform draw from the
+//     minibatch. gradient_penalty = λ turns it on (0, the reference's default, is off); its
+//     parameter gradient is a central difference of parameter gradients (nn/gradient_penalty.h).
+//     divergence = "tv" with gradient_penalty = 10 is W1.
 // Terminal handling: d = terminated only; a truncated transition (time limit) bootstraps V(s′).
 // As the reference (config.yaml train.use_target False), y takes the gradient through V(s′) of the
 // online network; target_update_every > 0 uses a target copy (hard update, softq.yaml's
@@ -71,6 +75,8 @@ struct IqLearnSettings {
   IqDivergence divergence = IqDivergence::kChi2;
   double chi2_alpha = 0.5;  // iq.yaml method.alpha: weight 1/(4·chi2_alpha) of E[r²]
   IqValueLoss value_loss = IqValueLoss::kValueExpert;
+  double gradient_penalty = 0.0;    // λ of the gradient penalty (lambda_gp); 0 = none
+  double penalty_step = 1e-3;       // its gradient's difference step (normalised units)
   int64_t target_update_every = 0;  // 0: no target network (config.yaml train.use_target False)
   nn::AdamSettings adam = iq_learn_adam();
   int batch_size = 32;
@@ -84,8 +90,8 @@ struct IqLearnSettings {
 // "temperature: must be > 0, got 0": the caller adds the table path in front.
 void validate(const IqLearnSettings& s);
 BATCHIRL_SETTINGS(IqLearnSettings, hidden, temperature, gamma, divergence, chi2_alpha, value_loss,
-                  target_update_every, adam, batch_size, steps, eval_every, normalize,
-                  normalizer_clip)
+                  gradient_penalty, penalty_step, target_update_every, adam, batch_size, steps,
+                  eval_every, normalize, normalizer_clip)
 
 using IqLearnHistory = QTrainingHistory;
 
@@ -141,8 +147,10 @@ nn::Architecture iq_learn_architecture(const IqLearnSettings& s, int obs_dim, in
 using IqProgress = std::function<void(const IqLearnHistory&)>;
 
 // Trains on split.train (expert transitions; raw observations, normalised here), evaluates on
-// split.validation; initialisation and minibatches from Pcg64(seed). Error for bad settings or a
+// split.validation; initialisation and minibatches from Pcg64(seed), the gradient penalty's
+// interpolates from Pcg64(seed + kIqLearnPenaltySeedOffset). Error for bad settings or a
 // dataset that is empty, continuous or lacks next observations.
+inline constexpr uint64_t kIqLearnPenaltySeedOffset = 0x5eed'91e4;
 IqLearnModel train_iq_learn(const Split& split, const IqLearnSettings& s, uint64_t seed,
                             const IqProgress& progress = {});
 

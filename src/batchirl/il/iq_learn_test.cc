@@ -17,6 +17,7 @@
 #include "batchirl/il/test_util.h"
 #include "batchirl/methods/method.h"
 #include "batchirl/nn/gradcheck.h"
+#include "batchirl/nn/gradient_penalty.h"
 #include "batchirl/rl/rollout.h"
 
 namespace batchirl::il {
@@ -145,6 +146,32 @@ TEST(IqLearnChain, LearnsTheExpertsActionAndItsRewardRanksItFirst) {
   EXPECT_EQ(all.size(), static_cast<std::size_t>(d.num_transitions()));
   EXPECT_EQ(m.history.steps.back(), 2000);
   EXPECT_GT(m.history.val_top1.back(), 0.99);
+}
+
+// W1 (TV with the gradient penalty): the expert's action is still learned, and Q(·, a) is held
+// near 1-Lipschitz in the state on the data (the penalty's value there, measured after training,
+// is far below TV's without it, where nothing bounds Q's slope).
+TEST(IqLearnChain, W1HoldsQNearOneLipschitzAndLearnsTheExpertsAction) {
+  const Split split = split_episodes(chain_demos(9), {0.7, 1});
+  IqLearnSettings tv = chain_settings();
+  tv.divergence = IqDivergence::kTotalVariation;
+  IqLearnSettings w1 = tv;
+  w1.gradient_penalty = 10;
+  const IqLearnModel with = train_iq_learn(split, w1, 4), without = train_iq_learn(split, tv, 4);
+  const RowMatrixF states = RowMatrixF::Identity(4, 4).topRows(3);
+  RowMatrixF greedy;
+  with.greedy_policy()->probabilities(states, greedy);
+  for (int st = 0; st < 3; ++st) EXPECT_EQ(greedy(st, 1), 1.0f) << "state " << st;
+  auto penalty_on_data = [&](const IqLearnModel& m) {
+    nn::Network<float> net = m.network;
+    nn::GradientPenalty<float> gp;
+    return gp.evaluate(
+        net, 0, normalised_observations(m.normalizer, split.train.observations, m.obs_dim, "test"),
+        1.0, false);
+  };
+  const double p_with = penalty_on_data(with), p_without = penalty_on_data(without);
+  EXPECT_LT(p_with, 0.1) << "without the penalty: " << p_without;
+  EXPECT_GT(p_without, 10 * p_with);
 }
 
 TEST(IqLearnChain, TerminalTransitionsDoNotBootstrapAndTruncatedOnesDo) {
