@@ -31,17 +31,18 @@ std::string shown(const MeanSe& m) {
 }
 
 void print_table(const std::vector<ReportRow>& rows) {
-  fmt::print("{:<16} {:>6} {:<10} {:>5} {:>17} {:>19} {:>10} {:>7}\n", "env", "n", "method",
+  // The method column is the series: method@variant where a grid has variants.
+  fmt::print("{:<16} {:>6} {:<18} {:>5} {:>17} {:>19} {:>10} {:>7}\n", "env", "n", "method",
              "cells", "normalised ± se", "return ± se", "test top-1", "top-3");
   for (const ReportRow& r : rows) {
     if (r.normalized.count == 0 && r.mean_return.count == 0) {
       // A patient cell (no rollouts): the returns are n/a, the values are in table.md.
-      fmt::print("{:<16} {:>6} {:<10} {:>5} {:>17} {:>19} {:>10} {:>7}\n", r.env, r.n, r.series(),
+      fmt::print("{:<16} {:>6} {:<18} {:>5} {:>17} {:>19} {:>10} {:>7}\n", r.env, r.n, r.series(),
                  r.cells, "n/a", "n/a", shown(r.top1), shown(r.top3));
       continue;
     }
-    fmt::print("{:<16} {:>6} {:<10} {:>5} {:>8.3f} ± {:<6.3f} {:>9.2f} ± {:<7.2f} {:>10} {:>7}\n",
-               r.env, r.n, r.method, r.cells, r.normalized.mean, r.normalized.se,
+    fmt::print("{:<16} {:>6} {:<18} {:>5} {:>8.3f} ± {:<6.3f} {:>9.2f} ± {:<7.2f} {:>10} {:>7}\n",
+               r.env, r.n, r.series(), r.cells, r.normalized.mean, r.normalized.se,
                r.mean_return.mean, r.mean_return.se, shown(r.top1), shown(r.top3));
   }
 }
