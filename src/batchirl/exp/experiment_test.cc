@@ -106,15 +106,18 @@ TEST(ExperimentGrid, CommittedGridsParse) {
   EXPECT_TRUE(smoke.transfer.rewards.empty());
   EXPECT_FALSE(smoke.shared_settings().contains("transfer"));  // old output dirs stay reusable
 
-  // The strict-batch grids: BC and TRIL × 2 stopping rules, IQ-Learn × 2 inputs, RCAL × 2 λ, AVRIL,
-  // ValueDICE.
+  // The strict-batch grids: BC and TRIL × 2 stopping rules, IQ-Learn χ² × 2 inputs and W1,
+  // RCAL × 2 λ, AVRIL, ValueDICE, EDM × 2 inputs and without its occupancy term.
   for (const char* env : {"cartpole", "acrobot"}) {
     const ExperimentConfig sb =
         load_experiment(kRepo / fmt::format("experiments/strict-batch-{}-v1.toml", env));
     const std::vector<Cell> sb_cells = expand_grid(sb);
-    EXPECT_EQ(sb_cells.size(), 5u * (2 * 2 + 2 + 2 + 1 + 1) * 10u) << env;
+    EXPECT_EQ(sb_cells.size(), 5u * (2 * 2 + 3 + 2 + 1 + 1 + 3) * 10u) << env;
+    EXPECT_EQ(sb.variants_of("edm"),
+              (std::vector<std::string>{"classifier-only", "raw", "zscore"}))
+        << env;
     EXPECT_EQ(sb.variants_of("avril"), std::vector<std::string>{""}) << env;
-    EXPECT_EQ(sb.variants_of("iq-learn"), (std::vector<std::string>{"raw", "zscore"})) << env;
+    EXPECT_EQ(sb.variants_of("iq-learn"), (std::vector<std::string>{"raw", "w1", "zscore"})) << env;
     // TRIL+DSFN on 5 of the trials, into the same directory: the same shared settings.
     const ExperimentConfig td =
         load_experiment(kRepo / fmt::format("experiments/strict-batch-{}-v1-tril-dsfn.toml", env));
