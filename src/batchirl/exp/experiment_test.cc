@@ -114,7 +114,7 @@ TEST(ExperimentGrid, CommittedGridsParse) {
     const std::vector<Cell> sb_cells = expand_grid(sb);
     EXPECT_EQ(sb_cells.size(), 5u * (2 * 2 + 3 + 2 + 1 + 1 + 3) * 10u) << env;
     EXPECT_EQ(sb.variants_of("edm"),
-              (std::vector<std::string>{"classifier-only", "raw", "zscore"}))
+              (std::vector<std::string>{"classifier-only", "ebm", "ebm-raw"}))
         << env;
     EXPECT_EQ(sb.variants_of("avril"), std::vector<std::string>{""}) << env;
     EXPECT_EQ(sb.variants_of("iq-learn"), (std::vector<std::string>{"raw", "w1", "zscore"})) << env;
