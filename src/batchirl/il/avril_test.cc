@@ -194,20 +194,8 @@ TEST(AvrilSettingsTest, BadValuesAreOneLineErrorsNamingTheKey) {
 // CartPole-v1 from the committed expert (CartPole-v0's Q-network, greedy): 3 demonstration
 // episodes and the defaults. The greedy policy's return must be near the expert's.
 TEST(AvrilCartPole, GreedyPolicyReturnIsNearTheExperts) {
-  const auto expert = load_policy_file(std::filesystem::path(BATCHIRL_TEST_DATA) /
-                                       "../../models/experts/CartPole-v0/model.h5");
-  auto env = make_env("CartPole-v1");
-  RolloutSettings demo;
-  demo.episodes = 3;
-  demo.seed = 100;
-  const Dataset d = collect_episodes(*env, *expert, demo);
-  const AvrilModel m = train_avril(split_episodes(d, {0.7, 3}), AvrilSettings{}, 0);
-  RolloutSettings eval;
-  eval.episodes = 10;
-  eval.seed = 1000;
-  const double expert_return = rollout_returns(*env, *expert, eval).mean;
-  const double avril_return = rollout_returns(*env, *m.greedy_policy(), eval).mean;
-  EXPECT_GT(avril_return, 0.8 * expert_return) << "expert " << expert_return;
+  const AvrilModel m = train_avril(fixtures::cartpole_expert_split(), AvrilSettings{}, 0);
+  fixtures::expect_near_cartpole_expert(*m.greedy_policy());
   EXPECT_GT(m.history.val_top1.back(), 0.8);
 }
 

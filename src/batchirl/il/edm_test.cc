@@ -242,20 +242,8 @@ TEST(EdmChain, NeedsNoNextStates) {
 // CartPole-v1 from the committed expert (CartPole-v0's Q-network, greedy): 3 demonstration
 // episodes, the defaults. The greedy policy's return must be near the expert's.
 TEST(EdmCartPole, GreedyPolicyReturnIsNearTheExperts) {
-  const auto expert = load_policy_file(std::filesystem::path(BATCHIRL_TEST_DATA) /
-                                       "../../models/experts/CartPole-v0/model.h5");
-  auto env = make_env("CartPole-v1");
-  RolloutSettings demo;
-  demo.episodes = 3;
-  demo.seed = 100;
-  const Dataset d = collect_episodes(*env, *expert, demo);
-  const EdmModel m = train_edm(split_episodes(d, {0.7, 3}), EdmSettings{}, 0);
-  RolloutSettings eval;
-  eval.episodes = 10;
-  eval.seed = 1000;
-  const double expert_return = rollout_returns(*env, *expert, eval).mean;
-  const double edm_return = rollout_returns(*env, *m.greedy_policy(), eval).mean;
-  EXPECT_GT(edm_return, 0.8 * expert_return) << "expert " << expert_return;
+  const EdmModel m = train_edm(fixtures::cartpole_expert_split(), EdmSettings{}, 0);
+  fixtures::expect_near_cartpole_expert(*m.greedy_policy());
   EXPECT_GT(m.history.val_top1.back(), 0.8);
 }
 

@@ -249,24 +249,11 @@ TEST(IqLearnSettingsTest, BadValuesAreOneLineErrorsNamingTheKey) {
 // episodes, 20 000 steps with run_offline.sh's CartPole temperature 0.001. The greedy policy's
 // simulator return must be near the expert's on the same start states.
 TEST(IqLearnCartPole, GreedyPolicyReturnIsNearTheExperts) {
-  const std::filesystem::path expert_file =
-      std::filesystem::path(BATCHIRL_TEST_DATA) / "../../models/experts/CartPole-v0/model.h5";
-  const auto expert = load_policy_file(expert_file);
-  auto env = make_env("CartPole-v1");
-  RolloutSettings demo;
-  demo.episodes = 3;
-  demo.seed = 100;
-  const Dataset d = collect_episodes(*env, *expert, demo);
   IqLearnSettings s;
   s.temperature = 0.001;
   s.steps = 20000;
-  const IqLearnModel m = train_iq_learn(split_episodes(d, {0.7, 3}), s, 0);
-  RolloutSettings eval;
-  eval.episodes = 10;
-  eval.seed = 1000;
-  const double expert_return = rollout_returns(*env, *expert, eval).mean;
-  const double iq_return = rollout_returns(*env, *m.greedy_policy(), eval).mean;
-  EXPECT_GT(iq_return, 0.8 * expert_return) << "expert " << expert_return;
+  const IqLearnModel m = train_iq_learn(fixtures::cartpole_expert_split(), s, 0);
+  fixtures::expect_near_cartpole_expert(*m.greedy_policy());
   EXPECT_GT(m.history.val_top1.back(), 0.8);
 }
 

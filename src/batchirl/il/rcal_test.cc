@@ -211,20 +211,8 @@ TEST(RcalSettingsTest, BadValuesAreOneLineErrorsNamingTheKey) {
 // episodes and the defaults. The greedy policy's return must be near the expert's on the same
 // start states.
 TEST(RcalCartPole, GreedyPolicyReturnIsNearTheExperts) {
-  const auto expert = load_policy_file(std::filesystem::path(BATCHIRL_TEST_DATA) /
-                                       "../../models/experts/CartPole-v0/model.h5");
-  auto env = make_env("CartPole-v1");
-  RolloutSettings demo;
-  demo.episodes = 3;
-  demo.seed = 100;
-  const Dataset d = collect_episodes(*env, *expert, demo);
-  const RcalModel m = train_rcal(split_episodes(d, {0.7, 3}), RcalSettings{}, 0);
-  RolloutSettings eval;
-  eval.episodes = 10;
-  eval.seed = 1000;
-  const double expert_return = rollout_returns(*env, *expert, eval).mean;
-  const double rcal_return = rollout_returns(*env, *m.greedy_policy(), eval).mean;
-  EXPECT_GT(rcal_return, 0.8 * expert_return) << "expert " << expert_return;
+  const RcalModel m = train_rcal(fixtures::cartpole_expert_split(), RcalSettings{}, 0);
+  fixtures::expect_near_cartpole_expert(*m.greedy_policy());
   EXPECT_GT(m.history.val_top1.back(), 0.8);
 }
 

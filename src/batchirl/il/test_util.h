@@ -1,12 +1,20 @@
 // Shared fixtures of the il tests (header-only; not part of the library).
 #pragma once
 
+#include <gtest/gtest.h>
+
 #include <Eigen/Core>
 #include <cmath>
 #include <cstdint>
+#include <filesystem>
 
 #include "batchirl/core/rng.h"
 #include "batchirl/data/dataset.h"
+#include "batchirl/data/split.h"
+#include "batchirl/env/env.h"
+#include "batchirl/eval/collect.h"
+#include "batchirl/methods/method.h"
+#include "batchirl/rl/rollout.h"
 
 namespace batchirl::il::fixtures {
 
@@ -102,6 +110,31 @@ inline Dataset chain_demos(int episodes) {
     d.append_episode(ep);
   }
   return d;
+}
+
+// The Q-network learners' CartPole check. The data: 3 episodes of the committed expert
+// (CartPole-v0's Q-network, greedy) on CartPole-v1 from reset seed 100, split 70/30 with seed 3.
+// The check: the learner's mean return over 10 episodes from reset seed 1000 exceeds 0.8 of the
+// expert's on the same starts.
+inline std::shared_ptr<const Policy> cartpole_expert() {
+  return load_policy_file(std::filesystem::path(BATCHIRL_TEST_DATA) /
+                          "../../models/experts/CartPole-v0/model.h5");
+}
+inline Split cartpole_expert_split() {
+  auto env = make_env("CartPole-v1");
+  RolloutSettings demo;
+  demo.episodes = 3;
+  demo.seed = 100;
+  return split_episodes(collect_episodes(*env, *cartpole_expert(), demo), {0.7, 3});
+}
+inline void expect_near_cartpole_expert(const Policy& learner) {
+  auto env = make_env("CartPole-v1");
+  RolloutSettings eval;
+  eval.episodes = 10;
+  eval.seed = 1000;
+  const double expert_return = rollout_returns(*env, *cartpole_expert(), eval).mean;
+  EXPECT_GT(rollout_returns(*env, learner, eval).mean, 0.8 * expert_return)
+      << "expert " << expert_return;
 }
 
 }  // namespace batchirl::il::fixtures

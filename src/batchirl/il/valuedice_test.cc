@@ -185,24 +185,14 @@ TEST(ValueDiceSettingsTest, BadValuesAreOneLineErrorsNamingTheKey) {
 }
 
 // CartPole-v1 from the committed expert (CartPole-v0's Q-network, greedy): 3 demonstration
-// episodes, the defaults but 6000 steps. The greedy policy's return must be near the expert's.
+// episodes, the defaults but 2000 steps of batch 64 (a unit test's budget). The greedy policy's
+// return must be near the expert's.
 TEST(ValueDiceCartPole, GreedyPolicyReturnIsNearTheExperts) {
-  const auto expert = load_policy_file(std::filesystem::path(BATCHIRL_TEST_DATA) /
-                                       "../../models/experts/CartPole-v0/model.h5");
-  auto env = make_env("CartPole-v1");
-  RolloutSettings demo;
-  demo.episodes = 3;
-  demo.seed = 100;
-  const Dataset d = collect_episodes(*env, *expert, demo);
   ValueDiceSettings s;
-  s.steps = 6000;
-  const ValueDiceModel m = train_valuedice(split_episodes(d, {0.7, 3}), s, 0);
-  RolloutSettings eval;
-  eval.episodes = 10;
-  eval.seed = 1000;
-  const double expert_return = rollout_returns(*env, *expert, eval).mean;
-  const double dice_return = rollout_returns(*env, *m.greedy_policy(), eval).mean;
-  EXPECT_GT(dice_return, 0.8 * expert_return) << "expert " << expert_return;
+  s.steps = 2000;
+  s.batch_size = 64;
+  const ValueDiceModel m = train_valuedice(fixtures::cartpole_expert_split(), s, 0);
+  fixtures::expect_near_cartpole_expert(*m.greedy_policy());
   EXPECT_GT(m.history.val_top1.back(), 0.8);
 }
 
