@@ -118,10 +118,10 @@ TEST(ExperimentGrid, CommittedGridsParse) {
         << env;
     EXPECT_EQ(sb.variants_of("avril"), std::vector<std::string>{""}) << env;
     EXPECT_EQ(sb.variants_of("iq-learn"), (std::vector<std::string>{"raw", "w1", "zscore"})) << env;
-    // TRIL+DSFN on 5 of the trials, into the same directory: the same shared settings.
+    // TRIL+DSFN on the 10 trials, into the same directory: the same shared settings.
     const ExperimentConfig td =
         load_experiment(kRepo / fmt::format("experiments/strict-batch-{}-v1-tril-dsfn.toml", env));
-    EXPECT_EQ(expand_grid(td).size(), 5u * 5u) << env;
+    EXPECT_EQ(expand_grid(td).size(), 5u * 10u) << env;
     EXPECT_EQ(td.shared_settings(), sb.shared_settings()) << env;
     EXPECT_EQ(td.out, sb.out) << env;
   }
