@@ -77,6 +77,17 @@ if(NOT BATCHIRL_WITH_MUJOCO)
   list(FILTER BATCHIRL_SOURCES EXCLUDE REGEX "src/batchirl/env/reacher\\.cc$")
 endif()
 message(STATUS "MuJoCo environments: ${BATCHIRL_WITH_MUJOCO}")
+# Box2D (Debian's libbox2d-dev 2.4.1) for LunarLander-v3 (env/lunar_lander.h); without it the env
+# is not built or registered, and its tests skip.
+find_package(box2d QUIET CONFIG)
+option(BATCHIRL_WITH_BOX2D "Build LunarLander-v3 (on when libbox2d-dev is found)" ${box2d_FOUND})
+if(BATCHIRL_WITH_BOX2D AND NOT box2d_FOUND)
+  message(FATAL_ERROR "BATCHIRL_WITH_BOX2D is on but Box2D was not found (apt-get install libbox2d-dev)")
+endif()
+if(NOT BATCHIRL_WITH_BOX2D)
+  list(FILTER BATCHIRL_SOURCES EXCLUDE REGEX "src/batchirl/env/lunar_lander\\.cc$")
+endif()
+message(STATUS "Box2D environments: ${BATCHIRL_WITH_BOX2D}")
 add_library(batchirl STATIC ${BATCHIRL_SOURCES})
 # Position-independent so that the Python module (python/) can link the same archive; without
 # semantic interposition GCC inlines across the library as it does for a PIE build.
@@ -110,6 +121,11 @@ if(BATCHIRL_WITH_MUJOCO)
   set_source_files_properties(src/batchirl/env/registry.cc src/batchirl/env/registry_test.cc
     src/batchirl/env/reacher_test.cc src/batchirl/il/gmmil_reacher_test.cc
     PROPERTIES COMPILE_DEFINITIONS BATCHIRL_WITH_MUJOCO=1)
+endif()
+if(BATCHIRL_WITH_BOX2D)
+  target_link_libraries(batchirl PUBLIC box2d::box2d)
+  set_property(SOURCE src/batchirl/env/registry.cc src/batchirl/env/registry_test.cc
+    src/batchirl/env/lunar_lander_test.cc APPEND PROPERTY COMPILE_DEFINITIONS BATCHIRL_WITH_BOX2D=1)
 endif()
 
 # Environment code must be bit-exact with Gymnasium: besides no contraction (above), no SLP

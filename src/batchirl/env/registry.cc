@@ -1,7 +1,8 @@
 // The registered Gymnasium ids (gymnasium/envs/__init__.py at 3f0476a8): entry point, TimeLimit
 // and reward threshold, plus each env's observation Box and action space; and Sepsis-Sim-v2
 // (env/sepsis_sim.h) and the HypercubeNav variants (env/hypercube_nav.h), which are not
-// Gymnasium envs; Reacher-v5 (env/reacher.h, MuJoCo) in builds with BATCHIRL_WITH_MUJOCO.
+// Gymnasium envs; Reacher-v5 (env/reacher.h, MuJoCo) in builds with BATCHIRL_WITH_MUJOCO;
+// LunarLander-v3 (env/lunar_lander.h, Box2D) in builds with BATCHIRL_WITH_BOX2D.
 #include <fmt/ranges.h>
 
 #include <cmath>
@@ -14,6 +15,9 @@
 #include "batchirl/env/env.h"
 #include "batchirl/env/hypercube_nav.h"
 #include "batchirl/env/mountain_car.h"
+#if BATCHIRL_WITH_BOX2D
+#include "batchirl/env/lunar_lander.h"
+#endif
 #if BATCHIRL_WITH_MUJOCO
 #include "batchirl/env/reacher.h"
 #endif
@@ -100,6 +104,12 @@ const std::vector<Registration>& registry() {
         hypercube("HypercubeNav-d50-Noise1-v0", HypercubeNavConfig{.dim = 50, .obs_noise = 1.0}));
     r.push_back(
         hypercube("HypercubeNav-d5-Nuisance-v0", HypercubeNavConfig{.dim = 5, .nuisance_dim = 5}));
+#if BATCHIRL_WITH_BOX2D
+    // Box2D 2.4.1 (lunar_lander.h says what is matched).
+    r.push_back(Registration{LunarLander::make_spec(), [](EnvSpec sp) {
+                               return std::make_unique<LunarLander>(std::move(sp));
+                             }});
+#endif
 #if BATCHIRL_WITH_MUJOCO
     // Box(-1, 1, (2,)) actions; MuJoCo 2.2.2 (reacher.h says what is matched).
     r.push_back(Registration{Reacher::make_spec(),

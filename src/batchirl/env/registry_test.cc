@@ -16,6 +16,9 @@
 #ifndef BATCHIRL_WITH_MUJOCO
 #define BATCHIRL_WITH_MUJOCO 0  // CMake defines it to 1 here when the MuJoCo envs are built
 #endif
+#ifndef BATCHIRL_WITH_BOX2D
+#define BATCHIRL_WITH_BOX2D 0  // likewise for the Box2D envs
+#endif
 
 namespace batchirl {
 namespace {
@@ -32,6 +35,7 @@ TEST(EnvRegistryTest, IdsAndSpecs) {
                                   "HypercubeNav-d50-Noise0.01-v0",
                                   "HypercubeNav-d50-Noise1-v0",
                                   "HypercubeNav-d5-Nuisance-v0"};
+  if (BATCHIRL_WITH_BOX2D) ids.push_back("LunarLander-v3");
   if (BATCHIRL_WITH_MUJOCO) ids.push_back("Reacher-v5");
   EXPECT_EQ(env_ids(), ids);
   struct Want {
@@ -163,6 +167,7 @@ TEST(EnvRegistryTest, UnknownIdListsKnownIds) {
               "MountainCar-v0, Acrobot-v1, Sepsis-Sim-v2, HypercubeNav-d5-v0, "
               "HypercubeNav-d50-v0, HypercubeNav-d500-v0, HypercubeNav-d50-Noise0.01-v0, "
               "HypercubeNav-d50-Noise1-v0, HypercubeNav-d5-Nuisance-v0" +
+                  std::string(BATCHIRL_WITH_BOX2D ? ", LunarLander-v3" : "") +
                   std::string(BATCHIRL_WITH_MUJOCO ? ", Reacher-v5)" : ")"));
   }
   EXPECT_THROW(env_spec("cartpole-v1"), Error);
