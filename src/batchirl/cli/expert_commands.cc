@@ -202,16 +202,24 @@ void run_train(const TrainOptions& opt) {
         {"mean_return", final_eval.mean},
         {"std_return", final_eval.std}}},
       {"passed", final_eval.mean >= dqn->target_return()},
+      // The target may be above Gymnasium's threshold (CartPole-v1, LunarLander-v3): whether the
+      // held-out evaluation solves the env is recorded apart from whether it met the target.
+      {"reward_threshold", env->spec().reward_threshold},
+      {"solved", final_eval.mean >= env->spec().reward_threshold},
       {"settings", settings_to_json(s)},
       {"training_evaluations", evals},
   };
   best->save(dir / "model.h5", summary.dump());
   write_text_atomically(dir / "summary.json", summary.dump(2) + "\n");
   std::filesystem::remove(s.checkpoint_path, ec);
-  fmt::print("{}: {} steps, {:.1f} s; eval over {} episodes: {:.2f} ± {:.2f} (threshold {}{})\n",
-             opt.env_id, dqn->steps(), dqn->wall_seconds(), rs.episodes, final_eval.mean,
-             final_eval.std, dqn->target_return(),
-             final_eval.mean >= dqn->target_return() ? ", passed" : ", NOT reached");
+  fmt::print(
+      "{}: {} steps, {:.1f} s; eval over {} episodes: {:.2f} ± {:.2f} (threshold {}{}{})\n",
+      opt.env_id, dqn->steps(), dqn->wall_seconds(), rs.episodes, final_eval.mean, final_eval.std,
+      dqn->target_return(), final_eval.mean >= dqn->target_return() ? ", passed" : ", NOT reached",
+      dqn->target_return() == env->spec().reward_threshold
+          ? ""
+          : fmt::format("; Gymnasium's {}: {}", env->spec().reward_threshold,
+                        final_eval.mean >= env->spec().reward_threshold ? "solved" : "not solved"));
 }
 
 struct EvalOptions {
