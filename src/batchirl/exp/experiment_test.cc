@@ -125,6 +125,18 @@ TEST(ExperimentGrid, CommittedGridsParse) {
     EXPECT_EQ(td.shared_settings(), sb.shared_settings()) << env;
     EXPECT_EQ(td.out, sb.out) << env;
   }
+  // LunarLander-v3's: fewer variants (BC and TRIL × 2, EDM raw and its ablation, one each of the
+  // rest), and its TRIL+DSFN grid into the same directory.
+  const ExperimentConfig ll =
+      load_experiment(kRepo / "experiments/strict-batch-lunarlander-v3.toml");
+  EXPECT_EQ(expand_grid(ll).size(), 5u * (2 * 2 + 2 + 4) * 10u);
+  EXPECT_EQ(ll.variants_of("edm"), (std::vector<std::string>{"classifier-only-raw", "ebm-raw"}));
+  EXPECT_EQ(ll.demos.min_return, 200.0);
+  const ExperimentConfig ll_td =
+      load_experiment(kRepo / "experiments/strict-batch-lunarlander-v3-tril-dsfn.toml");
+  EXPECT_EQ(expand_grid(ll_td).size(), 5u * 10u);
+  EXPECT_EQ(ll_td.shared_settings(), ll.shared_settings());
+  EXPECT_EQ(ll_td.out, ll.out);
   const ExperimentConfig rt = load_experiment(kRepo / "experiments/reward-transfer.toml");
   EXPECT_EQ(expand_grid(rt).size(), 3u * 3u * 3u * 3u);
   EXPECT_EQ(rt.transfer.rewards, (std::vector<std::string>{"learned", "random", "zero"}));

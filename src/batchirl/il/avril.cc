@@ -38,11 +38,7 @@ void validate(const AvrilSettings& s) {
 }
 
 nn::Architecture avril_q_architecture(const AvrilSettings& s, int obs_dim, int num_actions) {
-  nn::Architecture arch;
-  arch.input_dim = obs_dim;
-  arch.parts.push_back(nn::mlp_part("q", s.hidden, num_actions, nn::Activation::kElu, 1.0));
-  arch.validate("avril q network");
-  return arch;
+  return elu_q_architecture(s.hidden, obs_dim, num_actions, "avril q network");
 }
 
 nn::Architecture avril_encoder_architecture(const AvrilSettings& s, int obs_dim, int num_actions) {

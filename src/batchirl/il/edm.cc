@@ -57,11 +57,7 @@ void validate(const EdmSettings& s) {
 }
 
 nn::Architecture edm_architecture(const EdmSettings& s, int obs_dim, int num_actions) {
-  nn::Architecture arch;
-  arch.input_dim = obs_dim;
-  arch.parts.push_back(nn::mlp_part("q", s.hidden, num_actions, nn::Activation::kElu, 1.0));
-  arch.validate("edm network");
-  return arch;
+  return elu_q_architecture(s.hidden, obs_dim, num_actions, "edm network");
 }
 
 template <typename T>

@@ -47,12 +47,7 @@ void validate(const IqLearnSettings& s) {
 }
 
 nn::Architecture iq_learn_architecture(const IqLearnSettings& s, int obs_dim, int num_actions) {
-  nn::Architecture arch;
-  arch.input_dim = obs_dim;
-  // Head gain 1, as rl::q_architecture: Q-values must be free to reach their scale quickly.
-  arch.parts.push_back(nn::mlp_part("q", s.hidden, num_actions, nn::Activation::kElu, 1.0));
-  arch.validate("iq-learn q network");
-  return arch;
+  return elu_q_architecture(s.hidden, obs_dim, num_actions, "iq-learn q network");
 }
 
 namespace {

@@ -59,6 +59,15 @@ void check_q_training_data(const Dataset& d, const std::string& who, const char*
 
 }  // namespace
 
+nn::Architecture elu_q_architecture(const std::vector<int>& hidden, int obs_dim, int num_actions,
+                                    const std::string& who) {
+  nn::Architecture arch;
+  arch.input_dim = obs_dim;
+  arch.parts.push_back(nn::mlp_part("q", hidden, num_actions, nn::Activation::kElu, 1.0));
+  arch.validate(who);
+  return arch;
+}
+
 void validate(const QTrainingSpec& s) {
   require(!s.hidden.empty(), "hidden: needs at least one layer");
   for (int h : s.hidden) require(h > 0, "hidden: widths must be > 0, got {}", h);

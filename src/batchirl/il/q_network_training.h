@@ -54,6 +54,12 @@ struct QTrainingSpec {
 // ("adam.lr: must be > 0, got 0"; the caller adds the table path in front).
 void validate(const QTrainingSpec& spec);
 
+// The network these learners share: obs_dim inputs, ELU hidden layers, num_actions linear outputs
+// of gain 1 (Q-values, logits or scores must be free to reach their scale quickly), one part
+// named "q". `who` names the network in the validation error.
+nn::Architecture elu_q_architecture(const std::vector<int>& hidden, int obs_dim, int num_actions,
+                                    const std::string& who);
+
 // One normalised minibatch (or the whole validation split).
 struct QBatch {
   nn::ConstMatrixRef<float> x;       // s

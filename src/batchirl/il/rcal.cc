@@ -32,11 +32,7 @@ void validate(const RcalSettings& s) {
 }
 
 nn::Architecture rcal_architecture(const RcalSettings& s, int obs_dim, int num_actions) {
-  nn::Architecture arch;
-  arch.input_dim = obs_dim;
-  arch.parts.push_back(nn::mlp_part("q", s.hidden, num_actions, nn::Activation::kElu, 1.0));
-  arch.validate("rcal score network");
-  return arch;
+  return elu_q_architecture(s.hidden, obs_dim, num_actions, "rcal score network");
 }
 
 template <typename T>

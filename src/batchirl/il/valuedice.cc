@@ -48,11 +48,7 @@ void validate(const ValueDiceSettings& s) {
 
 nn::Architecture valuedice_policy_architecture(const ValueDiceSettings& s, int obs_dim,
                                                int num_actions) {
-  nn::Architecture arch;
-  arch.input_dim = obs_dim;
-  arch.parts.push_back(nn::mlp_part("q", s.hidden, num_actions, nn::Activation::kElu, 1.0));
-  arch.validate("valuedice policy network");
-  return arch;
+  return elu_q_architecture(s.hidden, obs_dim, num_actions, "valuedice policy network");
 }
 
 nn::Architecture valuedice_nu_architecture(const ValueDiceSettings& s, int obs_dim,
