@@ -1,6 +1,6 @@
-set terminal pngcairo size 1400,900 font ",10"
+set terminal pngcairo size 1400,1300 font ",10"
 set output "results/strict-batch/strict-batch-figure.png"
-set multiplot layout 2,2
+set multiplot layout 3,2
 set logscale x
 set xtics (1, 3, 7, 10, 15)
 set xrange [0.8:18]
@@ -81,7 +81,7 @@ set yrange [0:520]
 set title "CartPole-v1: batchirl (mean ± 1 s.e. over trials)"
 plot $m_cartpole_v1_0 using 1:2:3 with yerrorlines lc rgb "#1f77b4" title "BC", \
   $m_cartpole_v1_1 using 1:2:3 with yerrorlines lc rgb "#2ca02c" title "TRIL", \
-  $m_cartpole_v1_2 using 1:2:3 with yerrorlines lc rgb "#8c564b" title "TRIL+DSFN (5 trials)", \
+  $m_cartpole_v1_2 using 1:2:3 with yerrorlines lc rgb "#8c564b" title "TRIL+DSFN", \
   $m_cartpole_v1_3 using 1:2:3 with yerrorlines lc rgb "#d62728" title "IQ-Learn χ²", \
   $m_cartpole_v1_4 using 1:2:3 with yerrorlines lc rgb "#ff9896" title "IQ-Learn W1", \
   $m_cartpole_v1_5 using 1:2:3 with yerrorlines lc rgb "#7f7f7f" title "RCAL", \
@@ -204,7 +204,7 @@ set yrange [-350:-50]
 set title "Acrobot-v1: batchirl (mean ± 1 s.e. over trials)"
 plot $m_acrobot_v1_0 using 1:2:3 with yerrorlines lc rgb "#1f77b4" title "BC", \
   $m_acrobot_v1_1 using 1:2:3 with yerrorlines lc rgb "#2ca02c" title "TRIL", \
-  $m_acrobot_v1_2 using 1:2:3 with yerrorlines lc rgb "#8c564b" title "TRIL+DSFN (5 trials)", \
+  $m_acrobot_v1_2 using 1:2:3 with yerrorlines lc rgb "#8c564b" title "TRIL+DSFN", \
   $m_acrobot_v1_3 using 1:2:3 with yerrorlines lc rgb "#d62728" title "IQ-Learn χ²", \
   $m_acrobot_v1_4 using 1:2:3 with yerrorlines lc rgb "#ff9896" title "IQ-Learn W1", \
   $m_acrobot_v1_5 using 1:2:3 with yerrorlines lc rgb "#7f7f7f" title "RCAL", \
@@ -245,4 +245,111 @@ plot $p_acrobot_v1_0 using 1:2 with linespoints dashtype 2 lc rgb "#d62728" titl
   $p_acrobot_v1_2 using 1:2 with linespoints dashtype 2 lc rgb "#ff7f0e" title "AVRIL", \
   $p_acrobot_v1_3 using 1:2 with linespoints dashtype 2 lc rgb "#1f77b4" title "BC", \
   $p_acrobot_v1_4 using 1:2 with linespoints dashtype 2 lc rgb "#9467bd" title "ValueDICE"
+$m_lunarlander_v3_0 << EOD
+0.946 -133.2564593618484 55.04466893570104
+2.838 -64.6594449611853 55.49381406030364
+6.622 80.39815768903273 43.311520832094196
+9.459999999999999 126.87974698560474 32.145278785525186
+14.19 153.93730928642313 22.444095513982283
+EOD
+$m_lunarlander_v3_1 << EOD
+0.958 -145.4882360096217 52.619039990075905
+2.8739999999999997 -79.19785443768356 40.490712376451796
+6.7059999999999995 87.1977822354298 45.30206588345782
+9.58 107.00153798033757 40.24830950574591
+14.37 162.85262991109997 24.11008982401514
+EOD
+$m_lunarlander_v3_3 << EOD
+0.982 -322.005027936912 48.73197421845593
+2.9459999999999997 -193.6535065670379 46.97519013142446
+6.874 -55.2419893830884 58.75056856295776
+9.82 -12.002468540835277 33.890851871342726
+14.73 32.942502133608095 48.108514406156154
+EOD
+$m_lunarlander_v3_5 << EOD
+1.006 -181.56306767612483 50.28510359800325
+3.018 -27.97878528861048 57.436964737029335
+7.042 95.80946116325873 43.00587647512746
+10.06 130.8962601734898 45.04423662544147
+15.09 143.15508496757883 35.18959241893623
+EOD
+$m_lunarlander_v3_6 << EOD
+1.018 -153.3764911135152 36.947180698651735
+3.0540000000000003 -55.749448905968656 51.89818547039562
+7.126 -92.14947827383271 43.19190471399282
+10.18 -61.76244275292754 56.116468451774054
+15.27 -49.816498088998614 24.20194937192548
+EOD
+$m_lunarlander_v3_7 << EOD
+1.03 -432.4388848904802 65.94627962026664
+3.09 -285.5379933784523 94.38918118581135
+7.21 -133.29718914227774 56.0968029280684
+10.3 -28.781434983149104 38.325657048997776
+15.450000000000001 -66.39732688920355 41.65654950760542
+EOD
+$m_lunarlander_v3_9 << EOD
+1.054 -201.77541573673943 55.546218156693435
+3.162 -90.34672621300288 68.24603417026698
+7.378 -39.25002435117186 80.40868286686214
+10.540000000000001 38.69164815475856 57.23923753240536
+15.81 -67.2816927647597 77.01482695449474
+EOD
+$m_lunarlander_v3_10 << EOD
+1.066 -102.5148038166346 64.90242643191317
+3.1980000000000004 119.94356882053009 27.29095259009927
+7.462000000000001 44.990326206534554 52.77931400136691
+10.66 126.95349610388728 32.37405901416779
+15.99 131.3999706395943 40.10690756358297
+EOD
+set yrange [-450:300]
+set title "LunarLander-v3: batchirl (mean ± 1 s.e. over trials)"
+plot $m_lunarlander_v3_0 using 1:2:3 with yerrorlines lc rgb "#1f77b4" title "BC", \
+  $m_lunarlander_v3_1 using 1:2:3 with yerrorlines lc rgb "#2ca02c" title "TRIL", \
+  $m_lunarlander_v3_3 using 1:2:3 with yerrorlines lc rgb "#d62728" title "IQ-Learn χ²", \
+  $m_lunarlander_v3_5 using 1:2:3 with yerrorlines lc rgb "#7f7f7f" title "RCAL", \
+  $m_lunarlander_v3_6 using 1:2:3 with yerrorlines lc rgb "#ff7f0e" title "AVRIL", \
+  $m_lunarlander_v3_7 using 1:2:3 with yerrorlines lc rgb "#9467bd" title "ValueDICE", \
+  $m_lunarlander_v3_9 using 1:2:3 with yerrorlines lc rgb "#000000" title "EDM (raw obs.)", \
+  $m_lunarlander_v3_10 using 1:2:3 with yerrorlines lc rgb "#bcbd22" title "EDM classifier only (raw obs.)"
+$p_lunarlander_v3_0 << EOD
+1 127
+3 239
+7 285
+10 285
+15 285
+EOD
+$p_lunarlander_v3_1 << EOD
+1 0
+3 195
+7 240
+10 245
+15 250
+EOD
+$p_lunarlander_v3_2 << EOD
+1 -120
+3 105
+7 200
+10 220
+15 230
+EOD
+$p_lunarlander_v3_3 << EOD
+1 -50
+3 69
+7 243
+10 252
+15 260
+EOD
+$p_lunarlander_v3_4 << EOD
+1 -200
+3 135
+7 210
+10 230
+15 250
+EOD
+set title "LunarLander-v3: published (IQ-Learn Fig. 2)"
+plot $p_lunarlander_v3_0 using 1:2 with linespoints dashtype 2 lc rgb "#d62728" title "IQ-Learn χ²", \
+  $p_lunarlander_v3_1 using 1:2 with linespoints dashtype 2 lc rgb "#17becf" title "EDM", \
+  $p_lunarlander_v3_2 using 1:2 with linespoints dashtype 2 lc rgb "#ff7f0e" title "AVRIL", \
+  $p_lunarlander_v3_3 using 1:2 with linespoints dashtype 2 lc rgb "#1f77b4" title "BC", \
+  $p_lunarlander_v3_4 using 1:2 with linespoints dashtype 2 lc rgb "#9467bd" title "ValueDICE"
 unset multiplot
