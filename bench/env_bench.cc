@@ -4,6 +4,7 @@
 // (what evaluation does each step), so "env step / policy decision" is a ratio from one run.
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <string>
 #include <vector>
 
@@ -13,7 +14,16 @@
 
 namespace {
 
+bool registered(const std::string& id) {
+  const std::vector<std::string> ids = batchirl::env_ids();
+  return std::find(ids.begin(), ids.end(), id) != ids.end();
+}
+
 void BM_EnvStep(benchmark::State& state, const std::string& id) {
+  if (!registered(id)) {  // LunarLander-v3 needs Box2D (BATCHIRL_WITH_BOX2D)
+    state.SkipWithError((id + " is not built").c_str());
+    return;
+  }
   auto env = batchirl::make_env(id);
   const int n_actions = env->spec().num_actions;
   batchirl::Pcg64 rng(123);
@@ -31,6 +41,10 @@ void BM_EnvStep(benchmark::State& state, const std::string& id) {
 }
 
 void BM_PolicyDecision(benchmark::State& state, const std::string& id) {
+  if (!registered(id)) {
+    state.SkipWithError((id + " is not built").c_str());
+    return;
+  }
   auto env = batchirl::make_env(id);
   const batchirl::EnvSpec& spec = env->spec();
   batchirl::rl::QPolicy policy(
@@ -52,5 +66,8 @@ BENCHMARK_CAPTURE(BM_PolicyDecision, Acrobot_v1, std::string("Acrobot-v1"));
 BENCHMARK_CAPTURE(BM_EnvStep, CartPole_v1, std::string("CartPole-v1"));
 BENCHMARK_CAPTURE(BM_EnvStep, MountainCar_v0, std::string("MountainCar-v0"));
 BENCHMARK_CAPTURE(BM_EnvStep, Acrobot_v1, std::string("Acrobot-v1"));
+BENCHMARK_CAPTURE(BM_PolicyDecision, LunarLander_v3, std::string("LunarLander-v3"));
+// Box2D: a new world at every reset, 6 bodies' worth of solver work per step.
+BENCHMARK_CAPTURE(BM_EnvStep, LunarLander_v3, std::string("LunarLander-v3"));
 
 }  // namespace
