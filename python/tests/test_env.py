@@ -72,3 +72,20 @@ def test_env_ids_and_large_seeds():
     a, _ = env.reset(seed=2**70)  # Gymnasium accepts seeds beyond 64 bits
     b, _ = env.reset(seed=2**70)
     np.testing.assert_array_equal(a, b)
+
+
+@pytest.mark.skipif("LunarLander-v3" not in batchirl.env_ids(), reason="built without Box2D")
+def test_lunar_lander_through_the_gymnasium_api():
+    env = batchirl.make("LunarLander-v3")
+    assert env.spec.max_episode_steps == 1000 and env.action_space.n == 4
+    assert env.observation_space.shape == (8,)
+    a, _ = env.reset(seed=3)
+    b, _ = env.reset(seed=3)
+    np.testing.assert_array_equal(a, b)
+    assert a in env.observation_space
+    # Doing nothing ends in a crash: reward −100, terminated.
+    while True:
+        obs, r, terminated, truncated, _ = env.step(0)
+        if terminated or truncated:
+            break
+    assert terminated and r == -100.0
