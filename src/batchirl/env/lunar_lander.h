@@ -112,8 +112,10 @@ class LunarLander final : public ClassicControlEnv {
   // state_ and obs_ from the bodies; returns the observation in float64 (the reward's input).
   std::array<double, kObsDim> observe();
 
-  std::unique_ptr<b2World> world_;
+  // The listener is declared first so that it outlives the world (members are destroyed in
+  // reverse order), whatever the world's destructor calls.
   std::unique_ptr<Listener> listener_;
+  std::unique_ptr<b2World> world_;
   b2Body* lander_ = nullptr;
   std::array<b2Body*, 2> legs_{};
   std::array<bool, 2> contact_{};
