@@ -259,6 +259,13 @@ $m_lunarlander_v3_1 << EOD
 9.58 107.00153798033757 40.24830950574591
 14.37 162.85262991109997 24.11008982401514
 EOD
+$m_lunarlander_v3_2 << EOD
+0.97 -178.6968014341261 74.64902739362078
+2.91 -136.63759899302707 83.79736091362138
+6.79 146.12322347034979 38.299365794406484
+9.7 24.054853509759507 116.87071194217108
+14.549999999999999 85.13904854960009 29.2313497528501
+EOD
 $m_lunarlander_v3_3 << EOD
 0.982 -322.005027936912 48.73197421845593
 2.9459999999999997 -193.6535065670379 46.97519013142446
@@ -305,6 +312,7 @@ set yrange [-450:300]
 set title "LunarLander-v3: batchirl (mean ± 1 s.e. over trials)"
 plot $m_lunarlander_v3_0 using 1:2:3 with yerrorlines lc rgb "#1f77b4" title "BC", \
   $m_lunarlander_v3_1 using 1:2:3 with yerrorlines lc rgb "#2ca02c" title "TRIL", \
+  $m_lunarlander_v3_2 using 1:2:3 with yerrorlines lc rgb "#8c564b" title "TRIL+DSFN", \
   $m_lunarlander_v3_3 using 1:2:3 with yerrorlines lc rgb "#d62728" title "IQ-Learn χ²", \
   $m_lunarlander_v3_5 using 1:2:3 with yerrorlines lc rgb "#7f7f7f" title "RCAL", \
   $m_lunarlander_v3_6 using 1:2:3 with yerrorlines lc rgb "#ff7f0e" title "AVRIL", \
