@@ -72,7 +72,7 @@ void LunarLander::build_world(const std::array<double, kChunks>& smooth_y) {
   listener_ = std::make_unique<Listener>(*this);
   world_ = std::make_unique<b2World>(vec(0, kGravity));
   world_->SetContactListener(listener_.get());
-  smooth_y_ = smooth_y;
+  for (int i = 0; i < kChunks; ++i) state_[i] = smooth_y[i];  // fixed until the next reset
   game_over_ = false;
   contact_ = {false, false};
   has_prev_shaping_ = false;
@@ -234,7 +234,6 @@ StepResult LunarLander::physics_step(int action) {
 }
 
 std::array<double, LunarLander::kObsDim> LunarLander::observe() {
-  for (int i = 0; i < kChunks; ++i) state_[i] = smooth_y_[i];
   int k = kChunks;
   for (b2Body* body : {lander_, legs_[0], legs_[1]}) {
     const b2Vec2 p = body->GetPosition();

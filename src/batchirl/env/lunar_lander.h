@@ -122,7 +122,6 @@ class LunarLander final : public ClassicControlEnv {
   bool game_over_ = false;
   double prev_shaping_ = 0.0;
   bool has_prev_shaping_ = false;
-  std::array<double, kChunks> smooth_y_{};
   std::array<double, kStateDim> state_{};
   std::array<float, kObsDim> obs_{};
 };
