@@ -59,9 +59,14 @@ Dataset from_arrays(const py::object& observations, const py::object& actions,
   d.observations = to_rows_f(observations, "observations");
   const int64_t n = d.observations.rows();
   require(n > 0, "observations: the dataset is empty");
-  d.next_observations = to_rows_f(next_observations, "next_observations", d.obs_dim());
-  require(d.next_observations.rows() == n, "next_observations: expected {} rows, got {}", n,
-          d.next_observations.rows());
+  // None: an (s, a)-only dataset (Dataset::has_next_observations).
+  if (next_observations.is_none()) {
+    d.next_observations.resize(0, d.obs_dim());
+  } else {
+    d.next_observations = to_rows_f(next_observations, "next_observations", d.obs_dim());
+    require(d.next_observations.rows() == n, "next_observations: expected {} rows, got {}", n,
+            d.next_observations.rows());
+  }
   const py::array acts = as_array(actions);
   if (acts.ndim() <= 1 && (acts.dtype().kind() == 'i' || acts.dtype().kind() == 'u' ||
                            (num_actions > 0 && acts.dtype().kind() != 'f'))) {
@@ -105,14 +110,15 @@ void bind_data(py::module_& m) {
                       "Demonstrations stored flat: transition i is (s_i, a_i, r_i, s'_i) with "
                       "Gymnasium's terminated/truncated kept apart.")
       .def_static("from_arrays", &from_arrays, py::arg("observations"), py::arg("actions"),
-                  py::arg("next_observations"), py::arg("rewards") = py::none(),
+                  py::arg("next_observations") = py::none(), py::arg("rewards") = py::none(),
                   py::arg("terminated") = py::none(), py::arg("truncated") = py::none(),
                   py::arg("episode_starts") = py::none(), py::arg("num_actions") = 0,
                   py::arg("env_id") = "",
                   "Copies the arrays into a validated dataset. Integer actions are Discrete "
                   "(num_actions defaults to the largest + 1), float ones a Box. Episodes end "
                   "where terminated or truncated is set, or as episode_starts says; an episode "
-                  "ending with neither flag is stored as truncated.")
+                  "ending with neither flag is stored as truncated. next_observations None (the "
+                  "default) makes an (s, a)-only dataset, which only bc, edm and random accept.")
       .def_readonly("env_id", &Dataset::env_id)
       .def_readonly("num_actions", &Dataset::num_actions)
       .def_property_readonly("obs_dim", &Dataset::obs_dim)
@@ -126,9 +132,11 @@ void bind_data(py::module_& m) {
                                return view(d.observations.data(),
                                            {d.observations.rows(), d.observations.cols()}, self);
                              })
+      .def_property_readonly("has_next_observations", &Dataset::has_next_observations)
       .def_property_readonly("next_observations",
-                             [](py::object self) {
+                             [](py::object self) -> py::object {
                                const auto& d = self.cast<const Dataset&>();
+                               if (!d.has_next_observations()) return py::none();
                                return view(d.next_observations.data(),
                                            {d.next_observations.rows(), d.next_observations.cols()},
                                            self);

@@ -94,3 +94,22 @@ def test_split_is_by_whole_episodes_and_disjoint(demos):
     assert sorted(ids) == [0, 1, 2, 3]
     assert len(s["test_episodes"]) == 1
     assert s["test"].num_transitions == 200
+
+
+def test_sa_only_datasets(demo_arrays, tmp_path, quick_settings):
+    arrays = {k: v for k, v in demo_arrays.items() if k != "next_observations"}
+    d = batchirl.Dataset.from_arrays(**arrays, env_id="CartPole-v0", num_actions=2)
+    assert not d.has_next_observations and d.next_observations is None
+    for name in ["sa.h5", "sa.csv"]:
+        d.save(str(tmp_path / name))
+        back = batchirl.load_dataset(str(tmp_path / name))
+        assert not back.has_next_observations
+        np.testing.assert_array_equal(back.observations, d.observations)
+    with pytest.raises(batchirl.Error, match="no next observations"):
+        d.save(str(tmp_path / "minari-sa"))
+    # bc runs on it; tril's transition head needs s'.
+    run = batchirl.run_irl(d, tmp_path / "bc", method="bc", seed=1, settings=quick_settings,
+                           quiet=True)
+    assert run.policy.probabilities(np.asarray(d.observations)).shape == (d.num_transitions, 2)
+    with pytest.raises(batchirl.Error, match="method tril needs next observations"):
+        batchirl.run_irl(d, tmp_path / "tril", method="tril", settings=quick_settings, quiet=True)

@@ -112,6 +112,7 @@ void add_data_commands(CLI::App& app) {
     std::string in, out;
     ReadArgs read;
     int subsample = 1;
+    bool no_next_obs = false;
   };
   auto convert_args = std::make_shared<ConvertArgs>();
   CLI::App* convert = data->add_subcommand(
@@ -125,12 +126,15 @@ void add_data_commands(CLI::App& app) {
   convert->add_option("--subsample", convert_args->subsample,
                       "keep the transitions at positions 0, K, 2K, ... of each episode, each "
                       "with its own time step (default 1: all)");
+  convert->add_flag("--no-next-obs", convert_args->no_next_obs,
+                    "drop the next observations: an (s, a)-only dataset (not for Minari)");
   convert->callback([convert_args] {
     require(convert_args->subsample >= 1, "data convert: --subsample must be >= 1, got {}",
             convert_args->subsample);
     Loaded in = load(convert_args->in, convert_args->read);
     if (convert_args->subsample > 1)
       in.dataset = subsample_episodes(in.dataset, convert_args->subsample);
+    if (convert_args->no_next_obs) in.dataset = without_next_observations(std::move(in.dataset));
     save_dataset(convert_args->out, in.dataset);
     std::printf("wrote %s (%s): %d episodes, %lld transitions\n", convert_args->out.c_str(),
                 format_name(detect_format_for_writing(convert_args->out)),

@@ -275,6 +275,7 @@ struct DemosOptions {
   uint64_t seed = 0;
   double tau = 0.0, min_return = 0.0;
   int subsample = 1;
+  bool no_next_obs = false;
   const CLI::Option* tau_opt = nullptr;         // given?
   const CLI::Option* min_return_opt = nullptr;  // given?
 };
@@ -379,7 +380,9 @@ void run_demos(const DemosOptions& opt) {
     const Dataset whole = all.first_n_episodes(n);
     // Returns are of the whole episodes: a subsampled file holds only the kept steps' rewards.
     const double mean_return = summarize_returns(whole.episode_returns(), {}).mean;
-    const Dataset d = subsample_episodes(whole, opt.subsample);
+    const Dataset d = opt.no_next_obs
+                          ? without_next_observations(subsample_episodes(whole, opt.subsample))
+                          : subsample_episodes(whole, opt.subsample);
     const std::filesystem::path path = dir / fmt::format("{}-{}.h5", opt.env_id, n);
     save_dataset(path, d);
     files.push_back({{"file", path.filename().string()},
@@ -408,6 +411,7 @@ void run_demos(const DemosOptions& opt) {
       {"episodes_run", collected.attempts},
       {"reset_seeds", collected.reset_seeds},
       {"subsample", opt.subsample},
+      {"next_observations", !opt.no_next_obs},
       {"files", files},
   };
   write_text_atomically(dir / "demos.json", record.dump(2) + "\n");
@@ -469,6 +473,9 @@ void add_demos_command(CLI::App& app) {
       "keep only episodes with return >= R, running further start seeds (at most 20x the count)");
   demos->add_option("--subsample", d->subsample,
                     "keep steps t = 0, K, 2K, ... of each episode (the original t is recorded)");
+  demos->add_flag("--no-next-obs", d->no_next_obs,
+                  "write (s, a)-only datasets (no s'), as EDM's protocol keeps; only bc, edm and "
+                  "random run on them");
   demos->add_option("--episodes", d->episodes, "comma-separated dataset sizes, e.g. 1,10,100");
   demos->add_option("--seed", d->seed, "episode k starts from reset(seed + k)")->check(kSeedCheck);
   demos->add_option("--out", d->out, "output directory (one <env>-<n>.h5 per size)")->required();

@@ -208,6 +208,41 @@ TEST_F(ExpertCliTest, SubsampledDemosKeepEveryKthStepWithItsTime) {
   EXPECT_NE(output_.find("--subsample must be >= 1, got 0"), std::string::npos) << output_;
 }
 
+// --no-next-obs: (s, a)-only files, from demos or from data convert, and the same bytes either way;
+// bc runs on one, tril refuses it, Minari cannot hold it.
+TEST_F(ExpertCliTest, NoNextObsWritesSaOnlyDatasets) {
+  const std::string base = "demos --env CartPole-v0 --model " + cart_model_ +
+                           " --policy softmax --tau 1 --episodes 3 --seed 8 --subsample 5 ";
+  ASSERT_EQ(run(base + "--out " + (dir_ / "w").string()), 0) << output_;
+  ASSERT_EQ(run(base + "--no-next-obs --out " + (dir_ / "s").string()), 0) << output_;
+  const Dataset with = load_dataset(dir_ / "w" / "CartPole-v0-3.h5");
+  const Dataset sa = load_dataset(dir_ / "s" / "CartPole-v0-3.h5");
+  EXPECT_TRUE(with.has_next_observations());
+  EXPECT_FALSE(sa.has_next_observations());
+  EXPECT_TRUE(sa.observations == with.observations);
+  EXPECT_EQ(sa.actions, with.actions);
+  EXPECT_EQ(sa.time_index, with.time_index);
+  EXPECT_EQ(nlohmann::json::parse(read_text_file(dir_ / "s" / "demos.json"))["next_observations"],
+            false);
+  ASSERT_EQ(run("data convert " + (dir_ / "w" / "CartPole-v0-3.h5").string() + " " +
+                (dir_ / "c.h5").string() + " --no-next-obs"),
+            0)
+      << output_;
+  EXPECT_EQ(read_text_file(dir_ / "c.h5"), read_text_file(dir_ / "s" / "CartPole-v0-3.h5"));
+  ASSERT_EQ(run("data convert " + (dir_ / "c.h5").string() + " " + (dir_ / "c.csv").string()), 0);
+  EXPECT_FALSE(load_dataset(dir_ / "c.csv").has_next_observations());
+  EXPECT_EQ(run("data convert " + (dir_ / "w" / "CartPole-v0-3.h5").string() + " " +
+                (dir_ / "m").string() + " --no-next-obs"),
+            2);
+  EXPECT_NE(output_.find("the dataset has no next observations"), std::string::npos) << output_;
+  const std::string sa_file = (dir_ / "c.h5").string();
+  EXPECT_EQ(run("irl --method tril --data " + sa_file + " --out " + (dir_ / "t").string()), 2);
+  EXPECT_NE(output_.find("method tril needs next observations (s'), the dataset has none"),
+            std::string::npos)
+      << output_;
+  EXPECT_FALSE(std::filesystem::exists(dir_ / "t" / "config.toml"));
+}
+
 TEST_F(ExpertCliTest, BadDemosOptionsAreOneLineErrors) {
   const std::string base = "demos --env CartPole-v0 --episodes 2 --out " + (dir_ / "o").string();
   struct Case {

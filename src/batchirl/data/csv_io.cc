@@ -195,8 +195,11 @@ Dataset read_csv(const std::filesystem::path& path) {
               src, header_line, name, prefix, found->size());
     }
   }
-  require(c_next.size() == c_obs.size(), "{}: line {}: {} obs_ columns but {} next_obs_ columns",
-          src, header_line, c_obs.size(), c_next.size());
+  // No next_obs_ column at all: an (s, a)-only dataset.
+  const bool has_next = !c_next.empty();
+  require(!has_next || c_next.size() == c_obs.size(),
+          "{}: line {}: {} obs_ columns but {} next_obs_ columns", src, header_line, c_obs.size(),
+          c_next.size());
   std::vector<int> c_act;
   if (find_column(cols, "action") >= 0) {
     c_act = {find_column(cols, "action")};
@@ -250,7 +253,8 @@ Dataset read_csv(const std::filesystem::path& path) {
     prev_t = t;
     steps.push_back(t);
     for (int j = 0; j < d; ++j) obs.push_back(parse_float(f[c_obs[j]], c_obs[j], at));
-    for (int j = 0; j < d; ++j) next_obs.push_back(parse_float(f[c_next[j]], c_next[j], at));
+    if (has_next)
+      for (int j = 0; j < d; ++j) next_obs.push_back(parse_float(f[c_next[j]], c_next[j], at));
     if (ds.action_kind == ActionKind::kDiscrete) {
       const double a = parse_double(f[c_act[0]], c_act[0], at);
       if (a != std::floor(a) || a < 0 || a >= 2147483647.0 ||
@@ -279,7 +283,8 @@ Dataset read_csv(const std::filesystem::path& path) {
     if (!ds.terminated[last] && !ds.truncated[last]) ds.truncated[last] = 1;
   }
   ds.observations = Eigen::Map<RowMatrixF>(obs.data(), n, d);
-  ds.next_observations = Eigen::Map<RowMatrixF>(next_obs.data(), n, d);
+  ds.next_observations =
+      has_next ? RowMatrixF(Eigen::Map<RowMatrixF>(next_obs.data(), n, d)) : RowMatrixF(0, d);
   if (ds.action_kind == ActionKind::kDiscrete) {
     ds.actions = discrete_actions_from_floats(disc, static_cast<int>(num_actions), src, "action");
     ds.num_actions = resolve_num_actions(static_cast<int>(num_actions), ds.actions);
@@ -315,7 +320,9 @@ std::string to_csv(const Dataset& ds) {
     for (int j = 0; j < ds.act_dim(); ++j) put(",action_{}", j);
   }
   put(",reward,terminated,truncated");
-  for (int j = 0; j < d; ++j) put(",next_obs_{}", j);
+  const bool next = ds.has_next_observations();
+  if (next)
+    for (int j = 0; j < d; ++j) put(",next_obs_{}", j);
   put("\n");
   const std::vector<int64_t> steps = ds.time_steps();
   for (int e = 0; e < ds.num_episodes(); ++e) {
@@ -328,7 +335,8 @@ std::string to_csv(const Dataset& ds) {
         for (int j = 0; j < ds.act_dim(); ++j) put(",{}", ds.continuous_actions(i, j));
       }
       put(",{},{},{}", ds.rewards[i], ds.terminated[i], ds.truncated[i]);
-      for (int j = 0; j < d; ++j) put(",{}", ds.next_observations(i, j));
+      if (next)
+        for (int j = 0; j < d; ++j) put(",{}", ds.next_observations(i, j));
       put("\n");
     }
   }

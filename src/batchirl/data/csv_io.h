@@ -2,7 +2,9 @@
 // tool and to read by eye. Format (documented in the README):
 //   # key=value lines (optional): env_id, action_kind (discrete|continuous), num_actions
 //   episode,t,obs_0..obs_{d-1},action,reward,terminated,truncated,next_obs_0..next_obs_{d-1}
-// Continuous datasets use action_0..action_{k-1} in place of action. Box action bounds are not
+// Continuous datasets use action_0..action_{k-1} in place of action. Without any next_obs_
+// column the file is an (s, a)-only dataset (Dataset::has_next_observations), and one is
+// written so. Box action bounds are not
 // part of the format: they read back as unbounded.
 #pragma once
 

@@ -154,5 +154,21 @@ TEST(DataCsv, BadLinesNameFileLineAndColumn) {
   EXPECT_NE(error_of(tmp / "garbage.csv").find("header has no column"), std::string::npos);
 }
 
+TEST(DataCsv, SaOnlyDatasetsHaveNoNextObsColumnsAndRoundTrip) {
+  TempDir tmp;
+  for (ActionKind kind : {ActionKind::kDiscrete, ActionKind::kContinuous}) {
+    for (int every : {1, 3}) {
+      const Dataset sa =
+          without_next_observations(subsample_episodes(testing::toy_dataset(kind, 4), every));
+      const std::string text = to_csv(sa);
+      EXPECT_EQ(text.find("next_obs_"), std::string::npos) << text;
+      write_csv(tmp / "sa.csv", sa);
+      const Dataset back = read_csv(tmp / "sa.csv");
+      EXPECT_FALSE(back.has_next_observations());
+      testing::expect_same_dataset(back, sa);
+    }
+  }
+}
+
 }  // namespace
 }  // namespace batchirl

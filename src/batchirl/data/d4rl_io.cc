@@ -109,17 +109,15 @@ Dataset read_d4rl_file(const std::filesystem::path& path) {
 
   // batchirl's optional per-transition time step (Dataset::time_index): the original t of each
   // row where steps are missing (subsampled demonstrations). Gaps leave s' = observations[i+1]
-  // wrong, so the index needs next_observations.
+  // wrong, so timesteps without next_observations is an (s, a)-only dataset: every row kept, no
+  // s' (batchirl writes one so).
   std::vector<int64_t> timesteps;
+  const bool sa_only = !has_next && h5::exists(file, "timesteps");
   if (h5::exists(file, "timesteps")) {
     const h5::Array<double> ts = h5::read_numeric<double>(file, "timesteps", src);
     require(ts.dims.size() == 1 && static_cast<int64_t>(ts.dims[0]) == n,
             "{}: timesteps must have shape ({},), got rank {} with {} rows", src, n, ts.dims.size(),
             ts.rows());
-    require(has_next,
-            "{}: timesteps needs next_observations (s' of a row is unknown where steps "
-            "are missing)",
-            src);
     timesteps.resize(n);
     for (int64_t i = 0; i < n; ++i) {
       const double v = ts.values[i];
@@ -174,7 +172,8 @@ Dataset read_d4rl_file(const std::filesystem::path& path) {
     if (cut_at_file_end) e = n - 1;  // last row of the file ends the fragment
     // Episode rows [b, e].
     int64_t last = e;
-    if (!has_next && !terminals[e]) --last;  // s' of a timeout/file-end row was never recorded
+    if (!has_next && !sa_only && !terminals[e])
+      --last;  // s' of a timeout/file-end row was never recorded
     if (last >= b) {
       for (int64_t i = b; i <= last; ++i) {
         keep.push_back(i);
@@ -199,7 +198,7 @@ Dataset read_d4rl_file(const std::filesystem::path& path) {
           src);
 
   ds.observations.resize(m, d);
-  ds.next_observations.resize(m, d);
+  ds.next_observations.resize(sa_only ? 0 : m, d);
   if (ds.action_kind == ActionKind::kContinuous) ds.continuous_actions.resize(m, cont.cols());
   ds.rewards.resize(m);
   if (ds.action_kind == ActionKind::kDiscrete) ds.actions.resize(m);
@@ -208,7 +207,7 @@ Dataset read_d4rl_file(const std::filesystem::path& path) {
     ds.observations.row(j) = observations.row(i);
     if (has_next) {
       ds.next_observations.row(j) = next_observations.row(i);
-    } else {
+    } else if (!sa_only) {
       ds.next_observations.row(j) = observations.row(next_row[i] < 0 ? i : next_row[i]);
     }
     if (ds.action_kind == ActionKind::kDiscrete) {
@@ -221,7 +220,7 @@ Dataset read_d4rl_file(const std::filesystem::path& path) {
   ds.terminated = std::move(term_out);
   ds.truncated = std::move(trunc_out);
   ds.episode_starts = std::move(starts);
-  if (!timesteps.empty()) {  // has_next: every row is kept
+  if (!timesteps.empty()) {  // has_next or sa_only: every row is kept
     for (int e = 0; e < ds.num_episodes(); ++e)
       for (int64_t i = ds.episode_begin(e) + 1; i < ds.episode_end(e); ++i)
         if (timesteps[i] <= timesteps[i - 1])
@@ -253,7 +252,9 @@ void write_d4rl(const std::filesystem::path& path, const Dataset& ds) {
       H5::H5File file = h5::create_file(tmp);
       const h5::WriteOptions gz{.gzip = true};
       h5::write_floats(file, "observations", ds.observations.data(), {n, d}, gz);
-      h5::write_floats(file, "next_observations", ds.next_observations.data(), {n, d}, gz);
+      const bool next = ds.has_next_observations();
+      if (next)
+        h5::write_floats(file, "next_observations", ds.next_observations.data(), {n, d}, gz);
       if (ds.action_kind == ActionKind::kDiscrete) {
         // D4RL stores even discrete actions as float32 (exact below 2^24).
         std::vector<float> a(ds.actions.begin(), ds.actions.end());
@@ -273,9 +274,13 @@ void write_d4rl(const std::filesystem::path& path, const Dataset& ds) {
       }
       h5::write_bools(file, "terminals", ds.terminated, gz);
       h5::write_bools(file, "timeouts", ds.truncated, gz);
-      // Only where steps are missing: whole recordings stay byte-identical to older versions.
-      if (!ds.time_steps_are_consecutive())
-        h5::write_int64s(file, "timesteps", ds.time_index.data(), {n}, gz);
+      // Only where steps are missing, or where there is no s' (timesteps without
+      // next_observations reads back as (s, a)-only): whole recordings stay byte-identical to
+      // older versions.
+      if (!next || !ds.time_steps_are_consecutive()) {
+        const std::vector<int64_t> steps = ds.time_steps();
+        h5::write_int64s(file, "timesteps", steps.data(), {n}, gz);
+      }
       H5::Group meta = h5::create_group(file, "metadata");
       h5::write_string(meta, "env_id", ds.env_id);
       h5::write_string(meta, "action_kind", action_kind_name(ds.action_kind));

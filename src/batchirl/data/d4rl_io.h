@@ -20,13 +20,15 @@ namespace batchirl {
 // max_episode_steps-1 of each episode as a timeout, as D4RL's loader does. The result is
 // validated; every problem is an Error naming the file and field/row. D4RL has no action
 // bounds: continuous actions read back as an unbounded Box. batchirl's optional timesteps (N,)
-// integers is Dataset::time_index (it needs next_observations); absent, or 0, 1, ... in every
-// episode, the index is empty.
+// integers is Dataset::time_index; absent, or 0, 1, ... in every episode, the index is empty.
+// timesteps without next_observations is an (s, a)-only dataset (Dataset::has_next_observations):
+// every row kept, no s' derived.
 Dataset read_d4rl(const std::filesystem::path& path);
 
-// Writes every field above (next_observations always, bools as h5py's enum, gzip-compressed),
-// rewards as float32 when every reward is exactly a float32, else float64, and timesteps (int64)
-// only when the time index is not 0, 1, ... in every episode. Atomic.
+// Writes every field above (next_observations when the dataset has them, bools as h5py's enum,
+// gzip-compressed), rewards as float32 when every reward is exactly a float32, else float64, and
+// timesteps (int64) when the time index is not 0, 1, ... in every episode or the dataset is
+// (s, a)-only (so it reads back as one). Atomic.
 void write_d4rl(const std::filesystem::path& path, const Dataset& dataset);
 
 }  // namespace batchirl

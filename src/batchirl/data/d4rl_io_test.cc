@@ -401,7 +401,6 @@ TEST(DataD4rl, BadTimestepsNameTheFileAndRow) {
       {"negative", {0, 4, -2, 3, 4, 9, 10}, true, "timesteps row 2: -2 is not a non-negative"},
       {"fraction", {0, 4, 0, 1.5, 2, 9, 10}, true, "timesteps row 3: 1.5 is not"},
       {"short", {0, 4, 0}, true, "timesteps must have shape (7,)"},
-      {"no_next", {0, 4, 0, 1, 5, 9, 10}, false, "timesteps needs next_observations"},
   };
   for (const Case& c : cases) {
     RawD4rl r = raw;
@@ -412,6 +411,28 @@ TEST(DataD4rl, BadTimestepsNameTheFileAndRow) {
     const std::string msg = d4rl_error_of(path);
     EXPECT_EQ(msg.rfind(path.string() + ": ", 0), 0u) << c.name << ": " << msg;
     EXPECT_NE(msg.find(c.needle), std::string::npos) << c.name << ": " << msg;
+  }
+}
+
+// An (s, a)-only dataset is written without next_observations and with timesteps (even 0, 1,
+// ...), which reads back as (s, a)-only: every row, no s' derived from the next row.
+TEST(DataD4rl, SaOnlyDatasetsRoundTripThroughTimesteps) {
+  TempDir tmp;
+  for (ActionKind kind : {ActionKind::kDiscrete, ActionKind::kContinuous}) {
+    for (int every : {1, 2}) {
+      const Dataset sa =
+          without_next_observations(subsample_episodes(testing::toy_dataset(kind, 5), every));
+      write_d4rl(tmp / "sa.hdf5", sa);
+      {
+        H5::H5File f((tmp / "sa.hdf5").string(), H5F_ACC_RDONLY);
+        EXPECT_FALSE(h5::exists(f, "next_observations"));
+        EXPECT_TRUE(h5::exists(f, "timesteps"));
+      }
+      const Dataset back = read_d4rl(tmp / "sa.hdf5");
+      EXPECT_FALSE(back.has_next_observations());
+      EXPECT_EQ(back.num_transitions(), sa.num_transitions());  // the timeout rows stay
+      testing::expect_same_dataset(back, sa);
+    }
   }
 }
 

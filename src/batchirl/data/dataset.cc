@@ -86,9 +86,15 @@ void append_rows(RowMatrixF& dst, const RowMatrixF& src) {
 void Dataset::append_episode(const Episode& ep) {
   const Eigen::Index t = ep.observations.rows();
   require(t > 0, "append_episode: empty episode");
-  require(ep.next_observations.rows() == t && ep.next_observations.cols() == ep.observations.cols(),
+  // 0 rows: an (s, a)-only episode.
+  const bool ep_next = ep.next_observations.rows() > 0;
+  require(!ep_next || (ep.next_observations.rows() == t &&
+                       ep.next_observations.cols() == ep.observations.cols()),
           "append_episode: next_observations is {}x{}, observations {}x{}",
           ep.next_observations.rows(), ep.next_observations.cols(), t, ep.observations.cols());
+  require(num_transitions() == 0 || ep_next == has_next_observations(),
+          "append_episode: the episode {} next observations and the dataset {}",
+          ep_next ? "has" : "has no", has_next_observations() ? "has" : "has none");
   require(static_cast<Eigen::Index>(ep.rewards.size()) == t,
           "append_episode: {} rewards for {} observations", ep.rewards.size(), t);
   if (num_transitions() > 0 || observations.cols() > 0) {
@@ -126,7 +132,7 @@ void Dataset::append_episode(const Episode& ep) {
   if (observations.rows() == 0) observations.resize(0, ep.observations.cols());
   if (next_observations.rows() == 0) next_observations.resize(0, ep.observations.cols());
   append_rows(observations, ep.observations);
-  append_rows(next_observations, ep.next_observations);
+  if (ep_next) append_rows(next_observations, ep.next_observations);
   if (action_kind == ActionKind::kDiscrete) {
     actions.insert(actions.end(), ep.actions.begin(), ep.actions.end());
   } else {
@@ -147,7 +153,11 @@ Episode Dataset::episode(int e) const {
   const int64_t b = episode_begin(e), t = episode_length(e);
   Episode ep;
   ep.observations = observations.middleRows(b, t);
-  ep.next_observations = next_observations.middleRows(b, t);
+  if (has_next_observations()) {
+    ep.next_observations = next_observations.middleRows(b, t);
+  } else {
+    ep.next_observations.resize(0, observations.cols());
+  }
   if (action_kind == ActionKind::kDiscrete) {
     ep.actions.assign(actions.begin() + b, actions.begin() + b + t);
   } else {
@@ -184,8 +194,9 @@ Dataset Dataset::subset(std::span<const int> episode_ids) const {
   // Copy row blocks straight into preallocated storage: subsets are taken once per split/fold
   // and can be large.
   const int d = obs_dim();
+  const bool next = has_next_observations();
   out.observations.resize(total, d);
-  out.next_observations.resize(total, d);
+  out.next_observations.resize(next ? total : 0, d);
   if (action_kind == ActionKind::kContinuous) out.continuous_actions.resize(total, act_dim());
   out.actions.reserve(action_kind == ActionKind::kDiscrete ? total : 0);
   out.rewards.reserve(total);
@@ -197,7 +208,7 @@ Dataset Dataset::subset(std::span<const int> episode_ids) const {
   for (int e : episode_ids) {
     const int64_t b = episode_begin(e), t = episode_length(e);
     out.observations.middleRows(row, t) = observations.middleRows(b, t);
-    out.next_observations.middleRows(row, t) = next_observations.middleRows(b, t);
+    if (next) out.next_observations.middleRows(row, t) = next_observations.middleRows(b, t);
     if (action_kind == ActionKind::kDiscrete) {
       out.actions.insert(out.actions.end(), actions.begin() + b, actions.begin() + b + t);
     } else {
@@ -225,6 +236,7 @@ Dataset subsample_episodes(const Dataset& data, int every) {
   require(every >= 1, "subsample: every must be >= 1, got {}", every);
   if (every == 1) return data;
   const std::vector<int64_t> t_all = data.time_steps();
+  const bool next = data.has_next_observations();
   Dataset out = data.empty_like();
   for (int e = 0; e < data.num_episodes(); ++e) {
     const int64_t b = data.episode_begin(e), end = data.episode_end(e);
@@ -233,13 +245,13 @@ Dataset subsample_episodes(const Dataset& data, int every) {
     const Eigen::Index k = static_cast<Eigen::Index>(rows.size());
     Episode ep;
     ep.observations.resize(k, data.obs_dim());
-    ep.next_observations.resize(k, data.obs_dim());
+    ep.next_observations.resize(next ? k : 0, data.obs_dim());
     if (data.action_kind == ActionKind::kContinuous)
       ep.continuous_actions.resize(k, data.act_dim());
     for (Eigen::Index j = 0; j < k; ++j) {
       const int64_t i = rows[j];
       ep.observations.row(j) = data.observations.row(i);
-      ep.next_observations.row(j) = data.next_observations.row(i);
+      if (next) ep.next_observations.row(j) = data.next_observations.row(i);
       if (data.action_kind == ActionKind::kDiscrete) {
         ep.actions.push_back(data.actions[i]);
       } else {
@@ -257,6 +269,16 @@ Dataset subsample_episodes(const Dataset& data, int every) {
   }
   if (out.time_steps_are_consecutive()) out.time_index.clear();  // nothing was left out
   return out;
+}
+
+Dataset without_next_observations(Dataset data) {
+  data.next_observations.resize(0, data.obs_dim());
+  return data;
+}
+
+void require_next_observations(const Dataset& data, std::string_view who) {
+  require(data.has_next_observations(),
+          "{} needs next observations (s'); the dataset has none (an (s, a)-only dataset)", who);
 }
 
 }  // namespace batchirl

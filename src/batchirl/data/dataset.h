@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <span>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "batchirl/core/action_space.h"
@@ -23,7 +24,7 @@ ActionKind parse_action_kind(const std::string& name);
 // One episode as a value, for building datasets and for reading one back.
 struct Episode {
   RowMatrixF observations;        // T x obs_dim
-  RowMatrixF next_observations;   // T x obs_dim
+  RowMatrixF next_observations;   // T x obs_dim, or 0 rows for an (s, a)-only episode
   std::vector<int32_t> actions;   // discrete: T entries
   RowMatrixF continuous_actions;  // continuous: T x act_dim
   std::vector<double> rewards;    // T
@@ -43,12 +44,14 @@ struct Episode {
 //   terminated wins for bootstrapping.
 // * time_index, when not empty, has N entries, each >= 0 and strictly increasing within an
 //   episode.
+// * next_observations has N rows, or 0 rows: an (s, a)-only dataset (EDM's protocol keeps no s′;
+//   a D4RL file with timesteps but no next_observations reads as one). Every episode agrees.
 struct Dataset {
   std::string env_id;  // Gymnasium id if known, else ""
   ActionKind action_kind = ActionKind::kDiscrete;
   int num_actions = 0;                     // discrete: |A|; continuous: 0
   RowMatrixF observations;                 // N x obs_dim   (s)
-  RowMatrixF next_observations;            // N x obs_dim   (s')
+  RowMatrixF next_observations;            // N x obs_dim   (s'), or 0 x obs_dim: none
   std::vector<int32_t> actions;            // discrete: N entries in [0, num_actions)
   RowMatrixF continuous_actions;           // continuous: N x act_dim (0 x 0 when discrete)
   std::vector<double> rewards;             // N
@@ -68,6 +71,9 @@ struct Dataset {
   std::vector<float> action_low, action_high;
 
   int obs_dim() const { return static_cast<int>(observations.cols()); }
+  // False for an (s, a)-only dataset (next_observations has 0 rows while there are transitions).
+  // Learners that read s' call require_next_observations; BC and EDM run without it.
+  bool has_next_observations() const { return next_observations.rows() == observations.rows(); }
   // Discrete: 1; continuous: columns of continuous_actions.
   int act_dim() const;
   // Discrete(num_actions), or Box(action_low, action_high) with ±inf for unknown bounds.
@@ -112,5 +118,13 @@ struct Dataset {
 // fragment that stops before the MDP ends (its s' is recorded, so learners bootstrap there).
 // every = 1 returns the dataset unchanged. Error for every < 1.
 Dataset subsample_episodes(const Dataset& dataset, int every);
+
+// The dataset with its next observations dropped: (s, a, r, flags, t) only, as EDM's protocol
+// keeps (`batchirl demos --no-next-obs`, a grid's [demos] keep_next = false).
+Dataset without_next_observations(Dataset dataset);
+
+// Error "<who> needs next observations (s'); the dataset has none (an (s, a)-only dataset)" for
+// a dataset without them. Every learner that reads s' calls it at its entry.
+void require_next_observations(const Dataset& dataset, std::string_view who);
 
 }  // namespace batchirl

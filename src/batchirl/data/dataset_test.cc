@@ -304,5 +304,57 @@ TEST(DataDataset, ValidateChecksTheTimeIndex) {
             0u);
 }
 
+// (s, a)-only data: no s' anywhere, and every operation keeps it so.
+TEST(DataDataset, SaOnlyDatasetsKeepTheirShapeThroughEveryOperation) {
+  const Dataset full = toy_dataset(ActionKind::kDiscrete, 4);  // lengths 2, 5, 3, 6
+  EXPECT_TRUE(full.has_next_observations());
+  const Dataset sa = without_next_observations(full);
+  EXPECT_FALSE(sa.has_next_observations());
+  EXPECT_EQ(sa.next_observations.rows(), 0);
+  EXPECT_EQ(sa.num_transitions(), 16);
+  EXPECT_TRUE(sa.observations == full.observations);
+  EXPECT_EQ(sa.actions, full.actions);
+  EXPECT_NO_THROW(validate(sa, "sa"));
+  const std::vector<int> ids{3, 1};
+  const Dataset sub = sa.subset(ids);
+  EXPECT_FALSE(sub.has_next_observations());
+  EXPECT_EQ(sub.num_transitions(), 11);
+  EXPECT_NO_THROW(validate(sub, "sub"));
+  EXPECT_FALSE(sa.first_n_episodes(2).has_next_observations());
+  const Episode ep = sa.episode(1);
+  EXPECT_EQ(ep.next_observations.rows(), 0);
+  EXPECT_EQ(ep.observations.rows(), 5);
+  // Rebuilt from its episodes: the same (s, a)-only dataset.
+  Dataset rebuilt = sa.empty_like();
+  for (int e = 0; e < sa.num_episodes(); ++e) rebuilt.append_episode(sa.episode(e));
+  testing::expect_same_dataset(rebuilt, sa);
+  // Subsampling keeps the time steps and no s'.
+  const Dataset every2 = subsample_episodes(sa, 2);
+  EXPECT_FALSE(every2.has_next_observations());
+  EXPECT_EQ(every2.time_index, subsample_episodes(full, 2).time_index);
+  EXPECT_NO_THROW(validate(every2, "every2"));
+  // One dataset holds one kind of episode.
+  Dataset mixed = sa;
+  try {
+    mixed.append_episode(full.episode(0));
+    ADD_FAILURE() << "no error";
+  } catch (const Error& e) {
+    EXPECT_STREQ(e.what(),
+                 "append_episode: the episode has next observations and the dataset has none");
+  }
+  mixed = full;
+  EXPECT_THROW(mixed.append_episode(ep), Error);
+  // Learners that read s' say so in one line.
+  try {
+    require_next_observations(sa, "dsfn");
+    ADD_FAILURE() << "no error";
+  } catch (const Error& e) {
+    EXPECT_STREQ(e.what(),
+                 "dsfn needs next observations (s'); the dataset has none (an (s, a)-only "
+                 "dataset)");
+  }
+  EXPECT_NO_THROW(require_next_observations(full, "dsfn"));
+}
+
 }  // namespace
 }  // namespace batchirl

@@ -473,6 +473,10 @@ void write_minari(const fs::path& dir_in, const Dataset& ds) {
   const fs::path dir = dir_in.has_filename() ? dir_in : dir_in.parent_path();
   const std::string target = dir.string();
   validate(ds, fmt::format("dataset to write to {}", target));
+  require(ds.has_next_observations(),
+          "{}: the dataset has no next observations ((s, a)-only); Minari stores each episode's "
+          "final observation (write D4RL or CSV instead)",
+          target);
   require(ds.time_steps_are_consecutive(),
           "{}: the dataset's time index skips steps (subsampled episodes); Minari stores whole "
           "episodes and has no per-step time index (write D4RL or CSV instead)",

@@ -25,7 +25,8 @@ Dataset read_minari(const std::filesystem::path& path);
 // beside dir and renamed into place; an existing dir is replaced only if it is empty or holds
 // a Minari dataset. Minari keeps one observation sequence per episode, so next_observations
 // must equal the following row's observations inside every episode, and the time index must be
-// 0, 1, ... in every episode (Error otherwise: Minari holds whole episodes only). A Box
+// 0, 1, ... in every episode (Error otherwise: Minari holds whole episodes only); an (s, a)-only
+// dataset has no final observations to store (Error). A Box
 // action_space carries the dataset's bounds (±Infinity where it has none).
 // dataset_id is dir's name (with "-v0" appended unless it already ends in -v<N>).
 void write_minari(const std::filesystem::path& dir, const Dataset& dataset);

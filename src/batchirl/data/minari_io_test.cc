@@ -324,5 +324,20 @@ TEST(DataMinari, DiscreteStartIsSubtractedAndMetadataIsOptional) {
   EXPECT_EQ(bare.env_id, "");
 }
 
+TEST(DataMinari, WriterRefusesSaOnlyDatasets) {
+  TempDir tmp;
+  const Dataset sa = without_next_observations(testing::toy_dataset(ActionKind::kDiscrete, 2));
+  try {
+    write_minari(tmp / "set", sa);
+    ADD_FAILURE() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find((tmp / "set").string() +
+                                         ": the dataset has no next observations"),
+              std::string::npos)
+        << e.what();
+  }
+  EXPECT_FALSE(fs::exists(tmp / "set"));
+}
+
 }  // namespace
 }  // namespace batchirl

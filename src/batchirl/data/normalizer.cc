@@ -56,7 +56,7 @@ void Normalizer::unapply(RowMatrixF& rows) const {
 
 void Normalizer::apply(Dataset& ds) const {
   apply(ds.observations);
-  apply(ds.next_observations);
+  if (ds.has_next_observations()) apply(ds.next_observations);
 }
 
 }  // namespace batchirl

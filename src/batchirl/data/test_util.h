@@ -101,6 +101,8 @@ inline void expect_same_dataset(const Dataset& a, const Dataset& b, bool compare
   ASSERT_EQ(a.observations.rows(), b.observations.rows());
   ASSERT_EQ(a.observations.cols(), b.observations.cols());
   EXPECT_TRUE(a.observations == b.observations);
+  EXPECT_EQ(a.has_next_observations(), b.has_next_observations());
+  ASSERT_EQ(a.next_observations.rows(), b.next_observations.rows());
   EXPECT_TRUE(a.next_observations == b.next_observations);
   EXPECT_EQ(a.actions, b.actions);
   ASSERT_EQ(a.continuous_actions.rows(), b.continuous_actions.rows());

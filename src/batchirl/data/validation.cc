@@ -29,7 +29,9 @@ void validate(const Dataset& ds, std::string_view source) {
   require(ds.obs_dim() > 0, "{}: observations have no columns", source);
   require(ds.observations.rows() == n, "{}: observations has {} rows, rewards {}", source,
           ds.observations.rows(), n);
-  require(ds.next_observations.rows() == n && ds.next_observations.cols() == ds.obs_dim(),
+  // 0 rows: an (s, a)-only dataset (Dataset::has_next_observations).
+  require(ds.next_observations.rows() == 0 ||
+              (ds.next_observations.rows() == n && ds.next_observations.cols() == ds.obs_dim()),
           "{}: next_observations is {}x{}, observations {}x{}", source, ds.next_observations.rows(),
           ds.next_observations.cols(), n, ds.obs_dim());
   require(static_cast<int64_t>(ds.terminated.size()) == n,

@@ -187,6 +187,7 @@ OpeResult fqe(const Dataset& data, const Policy& policy, const OpeRewards& rewar
   const auto t0 = std::chrono::steady_clock::now();
   validate(s);
   check_data(data, rewards, "fqe");
+  require_next_observations(data, "fqe");
   check_policy(policy, data, "fqe", "evaluated");
   const Eigen::Index n = data.num_transitions();
   const int na = data.num_actions;

@@ -166,6 +166,18 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
+// Every method listed must run on (s, a)-only data (MethodSpec::needs_next_observations; gmmil
+// compares (s, a) occupancies only).
+void check_methods_without_next(const ExperimentConfig& c, const std::string& why) {
+  for (std::size_t i = 0; i < c.methods.size(); ++i) {
+    if (c.methods[i] == kGmmilMethod) continue;
+    require(!find_method(c.methods[i]).needs_next_observations,
+            "{}: methods[{}]: {} needs next observations (s'), and {} gives the cells none ({} "
+            "run without)",
+            c.source, i, c.methods[i], why, methods_without_next_observations_text());
+  }
+}
+
 }  // namespace
 
 void record_experiment(const ExperimentConfig& c, const fs::path& out) {
@@ -463,6 +475,7 @@ ExperimentConfig experiment_from_json(const json& j, const std::string& source) 
             "without [variants]",
             source);
   }
+  if (!c.demos.keep_next) check_methods_without_next(c, "demos.keep_next = false");
   for (const std::string& env : c.envs) {
     require(c.demos.policy == "greedy" || (c.expert_path(env) != kHandCraftedExpert &&
                                            c.expert_path(env) != kClinicianExpert),
@@ -500,6 +513,9 @@ void use_dataset(ExperimentConfig& config, const fs::path& file) {
       "{}: gmmil learns in a simulator; a grid with --data {} cannot run it", config.source,
       file.string());
   check_test_fraction(config, fmt::format("{} with --data {}", config.source, file.string()));
+  if (!d.has_next_observations())
+    check_methods_without_next(config,
+                               fmt::format("--data {} (an (s, a)-only dataset)", file.string()));
 }
 
 ExperimentConfig load_experiment(const fs::path& toml_path) {
@@ -830,10 +846,13 @@ json run_cell(const ExperimentConfig& config, const fs::path& out, const Cell& c
             all.num_episodes(), cell.n);
     // [demos] subsample: every k-th step of the cell's whole episodes (a prepared --data file is
     // used as it is).
-    const Dataset data =
-        from_file || config.demos.subsample == 1
-            ? all.first_n_episodes(cell.n)
-            : subsample_episodes(all.first_n_episodes(cell.n), config.demos.subsample);
+    Dataset kept = from_file || config.demos.subsample == 1
+                       ? all.first_n_episodes(cell.n)
+                       : subsample_episodes(all.first_n_episodes(cell.n), config.demos.subsample);
+    // [demos] keep_next = false: (s, a)-only cells (the recording keeps its s').
+    const Dataset data = from_file || config.demos.keep_next
+                             ? std::move(kept)
+                             : without_next_observations(std::move(kept));
     const bool gmmil = cell.method == kGmmilMethod;
     IrlRunSummary s;
     json irl_summary;

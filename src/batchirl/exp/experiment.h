@@ -44,6 +44,10 @@ struct GridDemoSettings {
   // at most kMinReturnAttempts per episode needed (`batchirl demos --min-return`). NaN (the
   // default, null in JSON) keeps every episode. The held-out episodes are not filtered.
   double min_return = std::numeric_limits<double>::quiet_NaN();
+  // false: each cell's data is (s, a)-only (no s'), as EDM's protocol keeps (Dataset::
+  // has_next_observations); only methods that read no s' may be listed (bc, edm, random, gmmil).
+  // The recorded demonstrations and the held-out episodes keep theirs.
+  bool keep_next = true;
 };
 // Episodes run per demonstration episode needed under [demos] min_return, at most.
 inline constexpr int kMinReturnAttempts = 20;
@@ -83,7 +87,7 @@ void validate(const GridEvalSettings& s);
 void validate(const GridTransferSettings& s);
 void validate(const GridOpeSettings& s);
 BATCHIRL_SETTINGS(GridDemoSettings, seed, heldout_episodes, heldout_seed, policy, tau, subsample,
-                  min_return)
+                  min_return, keep_next)
 BATCHIRL_SETTINGS(GridEvalSettings, episodes, seed)
 BATCHIRL_SETTINGS(GridTransferSettings, rewards, episodes, steps, seed)
 BATCHIRL_SETTINGS(GridOpeSettings, estimators, iterations, seed)

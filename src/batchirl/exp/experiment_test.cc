@@ -393,6 +393,38 @@ TEST(ExperimentGrid, SoftmaxDemosAndSubsampledCells) {
   fs::remove_all(out);
 }
 
+// [demos] keep_next = false: the cells' data is (s, a)-only (the recording keeps its s'), and a
+// grid that lists a method reading s' is refused before anything runs.
+TEST(ExperimentGrid, KeepNextFalseGivesSaOnlyCells) {
+  const fs::path out = fresh_dir("sa_only_cells");
+  json j = base_grid();
+  j["envs"] = {"CartPole-v0"};
+  j["sizes"] = {2};
+  j["methods"] = {"bc", "tril"};
+  j["seeds"] = {0};
+  j["demos"] = {{"subsample", 4}, {"heldout_episodes", 2}, {"keep_next", false}};
+  j["eval"] = {{"episodes", 2}};
+  j["irl"] = {{"tril", {{"max_iterations", 200}}}};
+  j["experts"] = {{"CartPole-v0", (kRepo / "models/experts/CartPole-v0/model.h5").string()}};
+  EXPECT_EQ(parse_error(j),
+            "grid.toml: methods[1]: tril needs next observations (s'), and demos.keep_next = "
+            "false gives the cells none (bc, edm and random run without)");
+  j["methods"] = {"bc"};
+  const ExperimentConfig c = experiment_from_json(j, "grid.toml");
+  record_experiment(c, out);
+  prepare_demos(c, out, "CartPole-v0", 0);
+  EXPECT_TRUE(load_dataset(demos_path(out, "CartPole-v0", 0)).has_next_observations());
+  const Cell cell = expand_grid(c)[0];
+  const json e = run_cell(c, out, cell);
+  EXPECT_EQ(
+      e.at("demo_transitions").get<int64_t>(),
+      subsample_episodes(load_dataset(demos_path(out, "CartPole-v0", 0)).first_n_episodes(2), 4)
+          .num_transitions());
+  EXPECT_NE(read_text_file(out / cell.relative_dir() / "log.txt").find(", (s, a) only)"),
+            std::string::npos);
+  fs::remove_all(out);
+}
+
 // [demos] min_return keeps the episodes at the expert's level: the first ones of the trial's
 // sequence whose return reaches it (the unfiltered recording's, in order), and says so when too
 // few do.

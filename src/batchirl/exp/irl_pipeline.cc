@@ -106,6 +106,10 @@ IrlRunSummary run_irl(const Dataset& data, const std::string& data_path, const I
   require(!method.discrete_only || data.action_kind == ActionKind::kDiscrete,
           "{}: method {} needs discrete actions, the dataset has continuous ones", data_path,
           method.name);
+  require(!method.needs_next_observations || data.has_next_observations(),
+          "{}: method {} needs next observations (s'), the dataset has none (an (s, a)-only "
+          "dataset; {} run on one)",
+          data_path, method.name, methods_without_next_observations_text());
   // One action leaves nothing to imitate, and top-1 could not tell policies apart.
   require(data.action_kind != ActionKind::kDiscrete || data.num_actions >= 2,
           "{}: the dataset has {} discrete action(s); imitation needs at least 2", data_path,
@@ -152,8 +156,9 @@ IrlRunSummary run_irl(const Dataset& data, const std::string& data_path, const I
   write_text_atomically(dir / "config.toml",
                         fmt::format("# batchirl irl: configuration as run\n# data = {}\n{}",
                                     data_path, json_to_toml(to_json_value(as_run))));
-  log("batchirl irl: method {} on {} ({} episodes, {} transitions), seed {}", method.name,
-      data_path, data.num_episodes(), data.num_transitions(), config.seed);
+  log("batchirl irl: method {} on {} ({} episodes, {} transitions{}), seed {}", method.name,
+      data_path, data.num_episodes(), data.num_transitions(),
+      data.has_next_observations() ? "" : ", (s, a) only", config.seed);
   log("split: {} train / {} validation / {} test episodes{}", split.train.num_episodes(),
       split.validation.num_episodes(), test_episodes.size(),
       split.overlapping ? " (one episode: train and validation overlap)" : "");

@@ -344,5 +344,45 @@ TEST(IrlPipelineTest, IrlDefaultsFileListsEverySettingWithItsDefault) {
   EXPECT_EQ(listed.dump(), defaults.dump());
 }
 
+// (s, a)-only data: the methods that read no s' run on it (bc to the same policy as with s');
+// every other one is a one-line error before anything is written.
+TEST(IrlPipelineTest, SaOnlyDataRunsTheMethodsThatNeedNoNextObservations) {
+  const Dataset full = demos(3);
+  const Dataset sa = without_next_observations(full);
+  const fs::path out = absent_dir("sa_only");
+  for (const std::string m :
+       {"tril+dsfn", "tril", "lstd-mu", "scirl", "iq-learn", "rcal", "avril", "valuedice"}) {
+    IrlConfig c = small_config();
+    c.method = m;
+    try {
+      run_irl(sa, "sa.h5", c, out / m);
+      ADD_FAILURE() << m << ": no error";
+    } catch (const Error& err) {
+      EXPECT_EQ(std::string(err.what()),
+                "sa.h5: method " + m +
+                    " needs next observations (s'), the dataset has none (an (s, a)-only "
+                    "dataset; bc, edm and random run on one)");
+    }
+    EXPECT_FALSE(fs::exists(out / m / "config.toml"));
+  }
+  IrlConfig c = small_config();
+  c.method = "bc";
+  run_irl(sa, "sa.h5", c, out / "bc-sa");
+  run_irl(full, "full.h5", c, out / "bc-full");
+  const auto a = load_run_policy(out / "bc-sa"), b = load_run_policy(out / "bc-full");
+  RowMatrixF pa, pb;
+  a->probabilities(full.observations, pa);
+  b->probabilities(full.observations, pb);
+  EXPECT_TRUE(pa == pb);
+  c.method_tables["edm"]["steps"] = 200;
+  c.method_tables["edm"]["eval_every"] = 100;
+  for (const std::string m : {"edm", "random"}) {
+    c.method = m;
+    EXPECT_NO_THROW(run_irl(sa, "sa.h5", c, out / m)) << m;
+    EXPECT_TRUE(fs::exists(out / m / "result.json")) << m;
+  }
+  fs::remove_all(out);
+}
+
 }  // namespace
 }  // namespace batchirl

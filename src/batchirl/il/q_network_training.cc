@@ -52,9 +52,7 @@ void check_q_training_data(const Dataset& d, const std::string& who, const char*
   require(d.action_kind == ActionKind::kDiscrete && d.num_actions > 0,
           "{}: the {} split must have discrete actions", who, which);
   require(d.num_transitions() > 0, "{}: the {} split is empty", who, which);
-  require(!needs_next || (d.next_observations.rows() == d.observations.rows() &&
-                          d.next_observations.cols() == d.observations.cols()),
-          "{}: the {} split needs next observations", who, which);
+  if (needs_next) require_next_observations(d, fmt::format("{} (its {} split)", who, which));
 }
 
 }  // namespace

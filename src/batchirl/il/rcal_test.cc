@@ -203,7 +203,9 @@ TEST(RcalSettingsTest, BadValuesAreOneLineErrorsNamingTheKey) {
     train_rcal(split, RcalSettings{}, 0);
     ADD_FAILURE() << "no error";
   } catch (const Error& e) {
-    EXPECT_STREQ(e.what(), "rcal: the train split needs next observations");
+    EXPECT_STREQ(e.what(),
+                 "rcal (its train split) needs next observations (s'); the dataset has none (an "
+                 "(s, a)-only dataset)");
   }
 }
 

@@ -22,21 +22,19 @@ using nlohmann::json;
 
 constexpr Eigen::Index kEvalChunk = 8192;  // validation rows per forward pass (bounds memory)
 
-void check_dataset(const Dataset& data) {
+void check_dataset(const Dataset& data, bool needs_next) {
   require(data.num_transitions() > 0, "tril: the dataset is empty");
   require(data.action_kind == ActionKind::kDiscrete,
           "tril: action_kind must be discrete, the dataset has continuous actions");
   require(data.num_actions >= 1, "tril: num_actions must be >= 1, got {}", data.num_actions);
   const auto n = data.num_transitions();
   require(data.obs_dim() > 0, "tril: observations have no columns");
-  require(data.observations.rows() == n && data.next_observations.rows() == n &&
-              static_cast<int64_t>(data.actions.size()) == n,
-          "tril: {} transitions but observations/next_observations/actions have {}/{}/{} rows", n,
-          data.observations.rows(), data.next_observations.rows(), data.actions.size());
-  require(data.next_observations.cols() == data.obs_dim(),
-          "tril: next_observations have {} columns but observations {}",
-          data.next_observations.cols(), data.obs_dim());
+  require(data.observations.rows() == n && static_cast<int64_t>(data.actions.size()) == n,
+          "tril: {} transitions but observations/actions have {}/{} rows", n,
+          data.observations.rows(), data.actions.size());
   batchirl::validate(data, "tril dataset");
+  // The transition head's targets; behaviour cloning (lambda = 0) runs on (s, a)-only data.
+  if (needs_next) require_next_observations(data, "tril (lambda > 0: the transition head)");
 }
 
 RowMatrixF normalised(const nn::Normalizer& norm, const RowMatrixF& obs, int obs_dim,
@@ -172,13 +170,14 @@ template class TrilObjective<double>;
 
 TrilModel train_tril(const Dataset& data, const TrilSettings& s) {
   validate(s);
-  check_dataset(data);
+  check_dataset(data, s.lambda > 0);
   return train_tril(split_episodes(data, {s.train_fraction, s.seed}), s);
 }
 
 TrilModel train_tril(const Split& split, const TrilSettings& s) {
   validate(s);
-  check_dataset(split.train);
+  check_dataset(split.train, s.lambda > 0);
+  if (s.lambda > 0) require_next_observations(split.validation, "tril (its validation split)");
   const int obs_dim = split.train.obs_dim(), num_actions = split.train.num_actions;
   require(split.validation.num_transitions() > 0 && split.validation.obs_dim() == obs_dim &&
               split.validation.num_actions == num_actions,
@@ -198,12 +197,17 @@ TrilModel train_tril(const Split& split, const TrilSettings& s) {
   hist.train_transitions = static_cast<int>(split.train.num_transitions());
   hist.validation_transitions = static_cast<int>(split.validation.num_transitions());
 
-  RowMatrixF x_train = split.train.observations, next_train = split.train.next_observations;
-  RowMatrixF x_val = split.validation.observations, next_val = split.validation.next_observations;
+  RowMatrixF x_train = split.train.observations, x_val = split.validation.observations;
+  // Behaviour cloning reads no s' (the objective ignores it): N x 0 stand-ins, so (s, a)-only
+  // data runs.
+  RowMatrixF next_train = bc ? RowMatrixF(x_train.rows(), 0) : split.train.next_observations;
+  RowMatrixF next_val = bc ? RowMatrixF(x_val.rows(), 0) : split.validation.next_observations;
   norm.apply(x_train);
-  norm.apply(next_train);
   norm.apply(x_val);
-  norm.apply(next_val);
+  if (!bc) {
+    norm.apply(next_train);
+    norm.apply(next_val);
+  }
   const std::vector<int>& a_train = split.train.actions;
   const std::vector<int>& a_val = split.validation.actions;
 
@@ -219,7 +223,7 @@ TrilModel train_tril(const Split& split, const TrilSettings& s) {
 
   const int batch = s.batch_size;
   const Eigen::Index n_train = x_train.rows(), n_val = x_val.rows();
-  RowMatrixF bx(batch, obs_dim), bnext(batch, obs_dim);
+  RowMatrixF bx(batch, obs_dim), bnext(batch, bc ? 0 : obs_dim);
   std::vector<int> ba(batch);
   double train_sum = 0.0;
   int64_t train_count = 0;

@@ -154,6 +154,26 @@ TEST(TrilTest, LambdaZeroHasNoTransitionHeadAndIsBehaviourCloning) {
   EXPECT_EQ(tril_net.grads().tail(tril_net.num_params() - shared).norm(), 0.0);
 }
 
+// Behaviour cloning reads no s': on (s, a)-only data it trains to the very same weights; TRIL's
+// transition head needs s' and says so.
+TEST(TrilTest, BcRunsOnSaOnlyDataAndTrilNeedsNextObservations) {
+  const Dataset data = synthetic(6, 30, 3, 3, 2);
+  const Dataset sa = without_next_observations(data);
+  TrilSettings s = small_tril_settings();
+  s.max_iterations = 200;
+  s.eval_every = 100;
+  EXPECT_EQ(train_bc(sa, s).network.params(), train_bc(data, s).network.params());
+  s.lambda = 1.0;
+  try {
+    train_tril(sa, s);
+    ADD_FAILURE() << "no error";
+  } catch (const Error& e) {
+    EXPECT_STREQ(e.what(),
+                 "tril (lambda > 0: the transition head) needs next observations (s'); the "
+                 "dataset has none (an (s, a)-only dataset)");
+  }
+}
+
 TEST(TrilTest, TransitionLossFallsOnLinearDynamics) {
   const Dataset data = synthetic(10, 50, 3, 2, 3);
   for (auto loss : {TransitionLoss::kMse, TransitionLoss::kGaussianNll}) {

@@ -22,6 +22,7 @@ void check_data(const Dataset& data, const char* which, const FeatureMap& phi, c
   require(data.num_transitions() > 0, "dsfn: {} data is empty", which);
   require(data.action_kind == ActionKind::kDiscrete,
           "dsfn: {} data has continuous actions; DSFN needs discrete actions", which);
+  require_next_observations(data, fmt::format("dsfn ({} data)", which));
   require(data.observations.rows() == data.num_transitions() &&
               data.next_observations.rows() == data.num_transitions() &&
               static_cast<int64_t>(data.actions.size()) == data.num_transitions() &&

@@ -131,6 +131,7 @@ RowMatrixD episode_feature_sums(const Dataset& data, const FeatureMap& phi,
     }
   }
   if (!tails.empty()) {
+    require_next_observations(data, "expert mu (bootstrapping the truncated episodes' tails)");
     RowMatrixF s_T(static_cast<Eigen::Index>(tails.size()), data.obs_dim());
     for (std::size_t j = 0; j < tails.size(); ++j)
       s_T.row(static_cast<Eigen::Index>(j)) =

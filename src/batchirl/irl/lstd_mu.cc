@@ -103,6 +103,7 @@ LstdMu::LstdMu(const Dataset& data, std::shared_ptr<const FeatureMap> phi,
   require(data_.num_transitions() > 0, "lstd-mu: the dataset is empty");
   require(data_.action_kind == ActionKind::kDiscrete,
           "lstd-mu: needs discrete actions, the dataset has continuous ones");
+  require_next_observations(data_, "lstd-mu");
   check_map(*phi_, data_, "phi");
   check_map(*psi_, data_, "psi");
   const bool same = psi_ == phi_;
@@ -199,6 +200,7 @@ LstdMuModel LstdMu::fit_next_probs(const RowMatrixF& next_probs) const {
 RowMatrixF expert_next_action_probs(const Dataset& data, const Policy* fallback) {
   require(data.action_kind == ActionKind::kDiscrete && data.num_actions > 0,
           "expert next actions: needs discrete actions");
+  require_next_observations(data, "expert next actions");
   const int64_t n = data.num_transitions();
   RowMatrixF p = RowMatrixF::Zero(n, data.num_actions);
   // Rows whose next action the data does not show: truncated ends and skipped steps.

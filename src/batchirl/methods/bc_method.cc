@@ -54,6 +54,7 @@ const bool bc_registered = register_method({
     .name = kBcMethod,
     .summary = "behaviour cloning (the TRIL network with λ = 0; squared error for Box actions)",
     .discrete_only = false,
+    .needs_next_observations = false,
     // config.toml records the λ that ran.
     .configure = [](IrlConfig& c) { c.tril.lambda = 0.0; },
     .run = run_bc,

@@ -47,6 +47,7 @@ namespace {
 const bool edm_registered = register_method({
     .name = kEdmMethod,
     .summary = "EDM: a classifier that is also an energy-based model of the expert's occupancy",
+    .needs_next_observations = false,  // EDM's protocol keeps (s, a) only
     .settings = method_settings<il::EdmSettings>("edm"),
     .run = run_edm,
 });

@@ -52,6 +52,19 @@ TEST(EdmMethod, WritesAPolicyTheRunDirectoryReloadsAndRecordsItsTable) {
   fs::remove_all(b);
 }
 
+// EDM's protocol keeps (s, a) only: without s' it learns the very same model.
+TEST(EdmMethod, SaOnlyDataGivesTheSameModel) {
+  const Dataset data = demos(3);
+  const fs::path a = fresh_dir("edm_full"), b = fresh_dir("edm_sa");
+  run_irl(data, "lean-3", edm_config(500), a);
+  run_irl(without_next_observations(data), "lean-3-sa", edm_config(500), b);
+  EXPECT_EQ(read_text_file(a / kEdmFile), read_text_file(b / kEdmFile));
+  EXPECT_EQ(json::parse(read_text_file(a / "result.json"))["edm"],
+            json::parse(read_text_file(b / "result.json"))["edm"]);
+  fs::remove_all(a);
+  fs::remove_all(b);
+}
+
 TEST(EdmMethod, BadSettingsAreOneLineErrorsNamingTheKey) {
   const fs::path dir = fresh_dir("edm_bad");
   fs::create_directories(dir);

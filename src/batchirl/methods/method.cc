@@ -73,14 +73,24 @@ std::vector<std::string> method_names() {
   return names;
 }
 
-std::string method_names_text() {
-  const std::vector<std::string> names = method_names();
+namespace {
+std::string joined(const std::vector<std::string>& names, const char* last) {
   std::string out;
   for (std::size_t i = 0; i < names.size(); ++i) {
-    if (i > 0) out += i + 1 == names.size() ? " or " : ", ";
+    if (i > 0) out += i + 1 == names.size() ? last : ", ";
     out += names[i];
   }
   return out;
+}
+}  // namespace
+
+std::string method_names_text() { return joined(method_names(), " or "); }
+
+std::string methods_without_next_observations_text() {
+  std::vector<std::string> names;
+  for (const std::string& n : method_names())
+    if (!find_method(n).needs_next_observations) names.push_back(n);
+  return joined(names, " and ");
 }
 
 json default_method_tables() {

@@ -35,7 +35,8 @@ namespace batchirl {
 // Appends one line to the run's log.txt and, unless quiet, to stderr.
 class RunLog {
  public:
-  RunLog(const std::filesystem::path& path, bool quiet) : out_(path, std::ios::app), quiet_(quiet) {}
+  RunLog(const std::filesystem::path& path, bool quiet)
+      : out_(path, std::ios::app), quiet_(quiet) {}
   template <typename... Args>
   void operator()(fmt::format_string<Args...> format, Args&&... args) {
     write(fmt::format(format, std::forward<Args>(args)...));
@@ -48,10 +49,10 @@ class RunLog {
 };
 
 struct MethodContext {
-  const Dataset& data;              // the dataset less its test episodes (train ∪ validation)
-  const std::string& data_path;     // as given, for messages only (never to be read)
-  const Split& split;               // train / validation episodes; test is always empty
-  const IrlConfig& config;          // the run's settings, as recorded in config.toml
+  const Dataset& data;           // the dataset less its test episodes (train ∪ validation)
+  const std::string& data_path;  // as given, for messages only (never to be read)
+  const Split& split;            // train / validation episodes; test is always empty
+  const IrlConfig& config;       // the run's settings, as recorded in config.toml
   const std::filesystem::path& out_dir;  // the run directory (policies/ exists)
   RunLog& log;
   bool resume = false;  // reuse what a killed run in out_dir finished (see methods/stages.h)
@@ -101,6 +102,9 @@ struct MethodSpec {
   std::string summary{};  // one line for --help and docs
   // Discrete-action methods reject a Box dataset with a one-line error before any work.
   bool discrete_only = true;
+  // False for a method that reads no s' (bc, edm, random): it runs on an (s, a)-only dataset
+  // (Dataset::has_next_observations); the others reject one with a one-line error before any work.
+  bool needs_next_observations = true;
   std::optional<MethodSettingsTable> settings{};  // the method's own table, if any
   // Adjusts the settings as run (what config.toml records), e.g. bc records λ = 0; may be empty.
   std::function<void(IrlConfig&)> configure{};
@@ -120,6 +124,8 @@ const MethodSpec& find_method(const std::string& name);
 std::vector<std::string> method_names();
 // "a, b or c", for messages and --help.
 std::string method_names_text();
+// The methods that run on (s, a)-only data ("bc, edm and random"), for messages.
+std::string methods_without_next_observations_text();
 
 // Binds table `table` of a run configuration through the method that declared it.
 nlohmann::json bind_method_table(const std::string& table, const nlohmann::json& value,

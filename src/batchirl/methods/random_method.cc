@@ -30,6 +30,7 @@ std::shared_ptr<const Policy> load_random_record(const nlohmann::json& record,
 const bool random_registered = register_method({
     .name = kRandomMethod,
     .summary = "uniform random policy, nothing trained",
+    .needs_next_observations = false,
     .run = run_random,
     .policy_records = {{"random", load_random_record}},
 });

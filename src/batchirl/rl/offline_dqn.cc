@@ -36,6 +36,7 @@ void check_offline_dataset(const Dataset& d, const char* which) {
   require(d.action_kind == ActionKind::kDiscrete, "offline dqn: {} set must have discrete actions",
           which);
   require(d.num_actions > 0, "offline dqn: {} set has no actions (num_actions 0)", which);
+  require_next_observations(d, fmt::format("offline dqn ({} set)", which));
 }
 
 // Copies the transitions idx of d (normalised), with rewards from the callback.
