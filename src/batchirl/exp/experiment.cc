@@ -9,6 +9,7 @@
 #include <chrono>
 #include <cmath>
 #include <optional>
+#include <regex>
 #include <set>
 
 #include "batchirl/core/atomic_file.h"
@@ -104,6 +105,17 @@ int max_size(const ExperimentConfig& c) {
   return *std::max_element(c.sizes.begin(), c.sizes.end());
 }
 
+// FNV-1a of a file's bytes, as 16 hex digits.
+std::string file_fingerprint(const fs::path& path) {
+  const std::string bytes = read_text_file(path);
+  uint64_t h = 1469598103934665603ULL;
+  for (unsigned char c : bytes) {
+    h ^= c;
+    h *= 1099511628211ULL;
+  }
+  return fmt::format("{:016x}", h);
+}
+
 // The cached-demonstration rule of one (env, seed), compared before reusing a cache.
 json demo_rule(const ExperimentConfig& c, const std::string& env, uint64_t seed) {
   json rule = {{"env", env},
@@ -118,6 +130,13 @@ json demo_rule(const ExperimentConfig& c, const std::string& env, uint64_t seed)
     rule["tau"] = c.demos.tau;
   }
   if (!std::isnan(c.demos.min_return)) rule["min_return"] = c.demos.min_return;  // same reason
+  if (!c.demos.files.empty()) {
+    // The copy in <out>/demos/ stands for the file as it was: a changed file must not mix with
+    // cells run on the old one (prepare_demos refuses it).
+    const fs::path file = prepared_demos_path(c.demos, env, seed);
+    rule["files"] = file.string();
+    rule["file_fingerprint"] = fs::exists(file) ? file_fingerprint(file) : std::string();
+  }
   return rule;
 }
 
@@ -269,6 +288,21 @@ void validate(const GridDemoSettings& s) {
   require(s.subsample >= 1, "subsample: must be >= 1, got {}", s.subsample);
   require(std::isnan(s.min_return) || std::isfinite(s.min_return),
           "min_return: must be finite (or absent: no filter), got {}", s.min_return);
+  if (!s.files.empty()) {
+    require(std::isnan(s.min_return),
+            "files: prepared files are used as they are; min_return filters a recording (filter "
+            "the episodes when preparing the files)");
+    // Only {env} and {seed}: anything else in braces is a typo that would name a file no one made.
+    const std::string rest = std::regex_replace(s.files, std::regex(R"(\{(env|seed)\})"), "");
+    require(rest.find_first_of("{}") == std::string::npos,
+            "files: \"{}\": only {{env}} and {{seed}} may stand in braces", s.files);
+  }
+}
+
+fs::path prepared_demos_path(const GridDemoSettings& demos, const std::string& env, uint64_t seed) {
+  std::string p = std::regex_replace(demos.files, std::regex(R"(\{env\})"), env);
+  p = std::regex_replace(p, std::regex(R"(\{seed\})"), std::to_string(seed));
+  return fs::path(p);
 }
 
 void validate(const GridTransferSettings& s) {
@@ -492,6 +526,10 @@ ExperimentConfig experiment_from_json(const json& j, const std::string& source) 
               source, env);
     }
     if (c.expert_path(env) != kClinicianExpert) continue;
+    require(c.demos.files.empty(),
+            "{}: demos.files: {}'s demonstrations are the clinician's cohort (use --data for a "
+            "prepared cohort)",
+            source, env);
     require(env == "Sepsis-Sim-v2", "{}: experts.\"{}\": the clinician is Sepsis-Sim-v2's", source,
             env);
     check_test_fraction(c, fmt::format("{} (the clinician cohort of {})", source, env));
@@ -513,6 +551,10 @@ void use_dataset(ExperimentConfig& config, const fs::path& file) {
       "{}: gmmil learns in a simulator; a grid with --data {} cannot run it", config.source,
       file.string());
   check_test_fraction(config, fmt::format("{} with --data {}", config.source, file.string()));
+  require(config.demos.files.empty(),
+          "{}: demos.files names prepared demonstrations per trial; --data {} replaces them all "
+          "(give one or the other)",
+          config.source, file.string());
   if (!d.has_next_observations())
     check_methods_without_next(config,
                                fmt::format("--data {} (an (s, a)-only dataset)", file.string()));
@@ -619,6 +661,13 @@ void prepare_demos(const ExperimentConfig& config, const fs::path& out, const st
       (clinician || fs::exists(heldout_path(out, env, seed)))) {
     try {
       json m = json::parse(read_text_file(meta));
+      const json was = m.value("rule", json());
+      require(!rule.contains("files") || !was.is_object() ||
+                  was.value("files", std::string()) != rule["files"].get<std::string>() ||
+                  was.value("file_fingerprint", std::string()) == rule["file_fingerprint"],
+              "{}: demos.files: {} changed since this grid directory copied it (cells may have "
+              "run on the old episodes); use another --out",
+              config.source, rule["files"].get<std::string>());
       // Episode k always starts from the same seed, so a longer cache holds the shorter one.
       if (m.value("rule", json()) == rule && m.value("episodes", 0) >= needed) return;
     } catch (const json::exception&) {
@@ -626,6 +675,24 @@ void prepare_demos(const ExperimentConfig& config, const fs::path& out, const st
     }
   }
   auto sim = make_env(env);
+  // [demos] files: the trial's prepared episodes instead of a recording (checked against the env).
+  auto prepared = [&]() {
+    const fs::path file = prepared_demos_path(config.demos, env, seed);
+    require(fs::exists(file), "{}: demos.files: {} (for {}, trial {}) not found", config.source,
+            file.string(), env, seed);
+    Dataset d = load_dataset(file);
+    const EnvSpec& spec = sim->spec();
+    require(d.env_id.empty() || d.env_id == env, "{}: demos.files: {} holds {} episodes, not {}",
+            config.source, file.string(), d.env_id, env);
+    require(d.obs_dim() == spec.obs_dim && d.action_space() == spec.action_space,
+            "{}: demos.files: {} has {} observations and actions {}; {} has {} and {}",
+            config.source, file.string(), d.obs_dim(), d.action_space().describe(), env,
+            spec.obs_dim, spec.action_space.describe());
+    require(d.num_episodes() >= needed,
+            "{}: demos.files: {} has {} episodes; the grid's largest size needs {}", config.source,
+            file.string(), d.num_episodes(), needed);
+    return d;
+  };
   RolloutSettings rs;  // greedy expert
   rs.episodes = needed;
   rs.seed = rule["demo_start_seed"].get<uint64_t>();
@@ -651,7 +718,8 @@ void prepare_demos(const ExperimentConfig& config, const fs::path& out, const st
   if (uses_hand_crafted_expert(config, env)) {
     // As `batchirl demos --policy expert`: the expert acts on the true state; episode k starts
     // from reset(start seed + k), as every recording does.
-    const Dataset demos = il::hypercube_expert_demos(env, needed, rs.seed);
+    const Dataset demos =
+        config.demos.files.empty() ? il::hypercube_expert_demos(env, needed, rs.seed) : prepared();
     const Dataset heldout = il::hypercube_expert_demos(env, config.demos.heldout_episodes,
                                                        rule["heldout_start_seed"].get<uint64_t>());
     save_dataset(demos_path(out, env, seed), demos);
@@ -671,7 +739,9 @@ void prepare_demos(const ExperimentConfig& config, const fs::path& out, const st
   }
   Dataset demos;
   int attempts = needed;
-  if (std::isnan(config.demos.min_return)) {
+  if (!config.demos.files.empty()) {
+    demos = prepared();
+  } else if (std::isnan(config.demos.min_return)) {
     demos = collect_episodes(*sim, *expert, rs);
   } else {
     attempts = needed * kMinReturnAttempts;
@@ -850,9 +920,8 @@ json run_cell(const ExperimentConfig& config, const fs::path& out, const Cell& c
                        ? all.first_n_episodes(cell.n)
                        : subsample_episodes(all.first_n_episodes(cell.n), config.demos.subsample);
     // [demos] keep_next = false: (s, a)-only cells (the recording keeps its s').
-    const Dataset data = from_file || config.demos.keep_next
-                             ? std::move(kept)
-                             : without_next_observations(std::move(kept));
+    const Dataset data =
+        config.demos.keep_next ? std::move(kept) : without_next_observations(std::move(kept));
     const bool gmmil = cell.method == kGmmilMethod;
     IrlRunSummary s;
     json irl_summary;

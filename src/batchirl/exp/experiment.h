@@ -48,7 +48,18 @@ struct GridDemoSettings {
   // has_next_observations); only methods that read no s' may be listed (bc, edm, random, gmmil).
   // The recorded demonstrations and the held-out episodes keep theirs.
   bool keep_next = true;
+  // Prepared demonstrations in place of recording them: a path template in which {env} and {seed}
+  // stand for the env id and the trial, e.g. "prepared/{env}/trial-{seed}.h5" (any format
+  // load_dataset reads; relative to the working directory, as out and experts_dir). Trial s's
+  // cells take the first n episodes of its file (a template without {seed} gives every trial the
+  // same episodes), copied into <out>/demos/ with the file's fingerprint; subsample and keep_next
+  // apply as to a recording. The held-out episodes are still recorded from the expert. Empty
+  // (the default): record. Not with min_return (filter when preparing the files).
+  std::string files;
 };
+// [demos] files with {env} and {seed} filled in.
+std::filesystem::path prepared_demos_path(const GridDemoSettings& demos, const std::string& env,
+                                          uint64_t seed);
 // Episodes run per demonstration episode needed under [demos] min_return, at most.
 inline constexpr int kMinReturnAttempts = 20;
 
@@ -87,7 +98,7 @@ void validate(const GridEvalSettings& s);
 void validate(const GridTransferSettings& s);
 void validate(const GridOpeSettings& s);
 BATCHIRL_SETTINGS(GridDemoSettings, seed, heldout_episodes, heldout_seed, policy, tau, subsample,
-                  min_return, keep_next)
+                  min_return, keep_next, files)
 BATCHIRL_SETTINGS(GridEvalSettings, episodes, seed)
 BATCHIRL_SETTINGS(GridTransferSettings, rewards, episodes, steps, seed)
 BATCHIRL_SETTINGS(GridOpeSettings, estimators, iterations, seed)

@@ -18,6 +18,9 @@
 #include "batchirl/core/error.h"
 #include "batchirl/core/toml_json.h"
 #include "batchirl/data/io.h"
+#include "batchirl/data/test_util.h"
+#include "batchirl/env/env.h"
+#include "batchirl/eval/collect.h"
 #include "batchirl/exp/cluster.h"
 #include "batchirl/exp/irl_pipeline.h"
 #include "batchirl/exp/process_pool.h"
@@ -423,6 +426,121 @@ TEST(ExperimentGrid, KeepNextFalseGivesSaOnlyCells) {
   EXPECT_NE(read_text_file(out / cell.relative_dir() / "log.txt").find(", (s, a) only)"),
             std::string::npos);
   fs::remove_all(out);
+}
+
+// [demos] files: each trial's cells take the first n episodes of its own prepared file (copied
+// into the grid directory with its fingerprint); a file that changes later, or does not fit the
+// env, is an error naming it.
+TEST(ExperimentGrid, PreparedFilesPerTrial) {
+  const fs::path out = fresh_dir("prepared_files"), prep = fresh_dir("prepared_files_src");
+  const auto expert = load_policy_file(kRepo / "models/experts/CartPole-v0/model.h5");
+  auto record = [&](uint64_t seed, int episodes, const std::string& env) {
+    auto sim = make_env(env);
+    RolloutSettings rs;
+    rs.episodes = episodes;
+    rs.seed = seed;
+    return collect_episodes(*sim, *expert, rs);
+  };
+  fs::create_directories(prep / "CartPole-v0");
+  const Dataset trial0 = record(11, 3, "CartPole-v0"), trial1 = record(77, 3, "CartPole-v0");
+  save_dataset(prep / "CartPole-v0" / "trial-0.h5", trial0);
+  save_dataset(prep / "CartPole-v0" / "trial-1.h5", trial1);
+  json j = base_grid();
+  j["envs"] = {"CartPole-v0"};
+  j["sizes"] = {2};
+  j["methods"] = {"bc"};
+  j["seeds"] = {0, 1};
+  j["demos"] = {{"heldout_episodes", 2},
+                {"subsample", 2},
+                {"files", (prep / "{env}" / "trial-{seed}.h5").string()}};
+  j["eval"] = {{"episodes", 2}};
+  j["irl"] = {{"tril", {{"max_iterations", 200}}}};
+  j["experts"] = {{"CartPole-v0", (kRepo / "models/experts/CartPole-v0/model.h5").string()}};
+  const ExperimentConfig c = experiment_from_json(j, "grid.toml");
+  EXPECT_EQ(prepared_demos_path(c.demos, "CartPole-v0", 1), prep / "CartPole-v0" / "trial-1.h5");
+  record_experiment(c, out);
+  prepare_demos(c, out, "CartPole-v0", 0);
+  prepare_demos(c, out, "CartPole-v0", 1);
+  testing::expect_same_dataset(load_dataset(demos_path(out, "CartPole-v0", 1)), trial1);
+  EXPECT_TRUE(fs::exists(heldout_path(out, "CartPole-v0", 1)));  // still the expert's
+  const std::vector<Cell> cells = expand_grid(c);
+  ASSERT_EQ(cells.size(), 2u);
+  ASSERT_EQ(cells[1].seed, 1u);
+  const json e = run_cell(c, out, cells[1]);
+  EXPECT_EQ(e.at("demo_transitions").get<int64_t>(),
+            subsample_episodes(trial1.first_n_episodes(2), 2).num_transitions());
+  // Prepared again unchanged: reused. Changed: refused.
+  EXPECT_NO_THROW(prepare_demos(c, out, "CartPole-v0", 0));
+  save_dataset(prep / "CartPole-v0" / "trial-0.h5", record(12, 3, "CartPole-v0"));
+  try {
+    prepare_demos(c, out, "CartPole-v0", 0);
+    ADD_FAILURE() << "no error";
+  } catch (const Error& err) {
+    EXPECT_NE(std::string(err.what()).find("trial-0.h5 changed since this grid directory copied"),
+              std::string::npos)
+        << err.what();
+  }
+  // Files that do not fit: each a one-line error naming the file.
+  auto prepare_error = [&](json demos) {
+    json g = j;
+    g["demos"] = std::move(demos);
+    const ExperimentConfig bad = experiment_from_json(g, "grid.toml");
+    const fs::path o = fresh_dir("prepared_files_bad");
+    record_experiment(bad, o);
+    try {
+      prepare_demos(bad, o, "CartPole-v0", 0);
+    } catch (const Error& err) {
+      fs::remove_all(o);
+      return std::string(err.what());
+    }
+    fs::remove_all(o);
+    return std::string("(no error)");
+  };
+  EXPECT_NE(prepare_error({{"files", (prep / "none-{seed}.h5").string()}})
+                .find("none-0.h5 (for "
+                      "CartPole-v0, "
+                      "trial 0) not "
+                      "found"),
+            std::string::npos);
+  Dataset acro = trial0;
+  acro.env_id = "Acrobot-v1";
+  save_dataset(prep / "acro.h5", acro);
+  EXPECT_NE(prepare_error({{"files", (prep / "acro.h5").string()}}).find("holds Acrobot-v1"),
+            std::string::npos);
+  Dataset wide = trial0;
+  wide.env_id.clear();
+  wide.observations.conservativeResize(Eigen::NoChange, 5);
+  wide.next_observations.conservativeResize(Eigen::NoChange, 5);
+  save_dataset(prep / "wide.h5", wide);
+  EXPECT_NE(prepare_error({{"files", (prep / "wide.h5").string()}}).find("has 5 observations"),
+            std::string::npos);
+  json big = j;
+  big["sizes"] = {5};
+  big["demos"] = {{"files", (prep / "CartPole-v0" / "trial-{seed}.h5").string()}};
+  {
+    const ExperimentConfig bad = experiment_from_json(big, "grid.toml");
+    const fs::path o = fresh_dir("prepared_files_few");
+    record_experiment(bad, o);
+    try {
+      prepare_demos(bad, o, "CartPole-v0", 1);
+      ADD_FAILURE() << "no error";
+    } catch (const Error& err) {
+      EXPECT_NE(std::string(err.what()).find("has 3 episodes; the grid's largest size needs 5"),
+                std::string::npos)
+          << err.what();
+    }
+    fs::remove_all(o);
+  }
+  // Settings that cannot go with it: when the grid is read.
+  json typo = j;
+  typo["demos"] = {{"files", "p/{env}/trial-{trial}.h5"}};
+  EXPECT_NE(parse_error(typo).find("only {env} and {seed} may stand in braces"), std::string::npos)
+      << parse_error(typo);
+  json filtered = j;
+  filtered["demos"] = {{"files", "p/{env}.h5"}, {"min_return", 100.0}};
+  EXPECT_NE(parse_error(filtered).find("min_return filters a recording"), std::string::npos);
+  fs::remove_all(out);
+  fs::remove_all(prep);
 }
 
 // [demos] min_return keeps the episodes at the expert's level: the first ones of the trial's
