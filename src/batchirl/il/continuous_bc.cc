@@ -106,6 +106,9 @@ nn::Architecture continuous_bc_architecture(const TrilSettings& s, int obs_dim, 
 
 ContinuousBcModel train_continuous_bc(const Split& split, const TrilSettings& s) {
   validate(s);
+  require(s.stopping != TrilStopping::kKFold,
+          "bc: tril.stopping = \"kfold\" is for discrete actions; a Box dataset uses validation or "
+          "fixed");
   check_box_dataset(split.train, "train");
   check_box_dataset(split.validation, "validation");
   const int obs_dim = split.train.obs_dim(), act_dim = split.train.act_dim();

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numeric>
 
 #include "batchirl/core/error.h"
 #include "batchirl/core/json_read.h"
@@ -80,6 +81,8 @@ void validate(const TrilSettings& s) {
           "tril settings: train_fraction must be in (0, 1], got {}", s.train_fraction);
   require(std::isfinite(s.normalizer_clip) && s.normalizer_clip >= 0,
           "tril settings: normalizer_clip must be >= 0, got {}", s.normalizer_clip);
+  require(s.folds >= 2 && s.folds <= 100, "tril settings: folds must be in [2, 100], got {}",
+          s.folds);
 }
 
 // --- early stopping -----------------------------------------------------------------------------
@@ -171,11 +174,19 @@ template class TrilObjective<double>;
 TrilModel train_tril(const Dataset& data, const TrilSettings& s) {
   validate(s);
   check_dataset(data, s.lambda > 0);
+  if (s.stopping == TrilStopping::kKFold) return train_tril_kfold(data, s);
   return train_tril(split_episodes(data, {s.train_fraction, s.seed}), s);
 }
 
 TrilModel train_tril(const Split& split, const TrilSettings& s) {
   validate(s);
+  if (s.stopping == TrilStopping::kKFold) {
+    if (split.overlapping) return train_tril_kfold(split.train, s);
+    Dataset all = split.train;
+    for (int e = 0; e < split.validation.num_episodes(); ++e)
+      all.append_episode(split.validation.episode(e));
+    return train_tril_kfold(all, s);
+  }
   check_dataset(split.train, s.lambda > 0);
   if (s.lambda > 0) require_next_observations(split.validation, "tril (its validation split)");
   const int obs_dim = split.train.obs_dim(), num_actions = split.train.num_actions;
@@ -287,6 +298,117 @@ TrilModel train_tril(const Split& split, const TrilSettings& s) {
   net.params() = best_params;
   progress.finish(
       fmt::format("best val loss {:.4f} at iteration {}", hist.best_val_loss, hist.best_iteration));
+  return model;
+}
+
+namespace {
+
+// Rows [b, e) of a one-episode dataset as an episode of its own: a block that stops before the
+// episode's end is truncated (its s' is recorded; learners bootstrap there).
+Episode block_of(const Dataset& d, const std::vector<int64_t>& t, int64_t b, int64_t e) {
+  Episode ep;
+  ep.observations = d.observations.middleRows(b, e - b);
+  if (d.has_next_observations()) {
+    ep.next_observations = d.next_observations.middleRows(b, e - b);
+  } else {
+    ep.next_observations.resize(0, d.obs_dim());
+  }
+  ep.actions.assign(d.actions.begin() + b, d.actions.begin() + e);
+  ep.rewards.assign(d.rewards.begin() + b, d.rewards.begin() + e);
+  ep.time_steps.assign(t.begin() + b, t.begin() + e);
+  const bool last = e == d.num_transitions();
+  ep.terminated = last && d.terminated[e - 1];
+  ep.truncated = !last || d.truncated[e - 1];
+  return ep;
+}
+
+// The (train, validation) pairs of train_tril_kfold (see tril.h).
+std::vector<Split> kfold_splits(const Dataset& data, int folds, uint64_t seed, std::string& unit) {
+  std::vector<Split> out;
+  const int num_episodes = data.num_episodes();
+  if (num_episodes >= 2) {
+    unit = "episodes";
+    const int k = std::min(folds, num_episodes);
+    std::vector<int> ids(static_cast<std::size_t>(num_episodes));
+    std::iota(ids.begin(), ids.end(), 0);
+    Pcg64 rng = seeded_stream(seed, 3);  // 1, 2: initialisation and batches
+    rng.shuffle(ids.begin(), ids.end());
+    for (int j = 0; j < k; ++j) {
+      Split s;
+      for (std::size_t i = 0; i < ids.size(); ++i)
+        (static_cast<int>(i % static_cast<std::size_t>(k)) == j ? s.validation_episodes
+                                                                : s.train_episodes)
+            .push_back(ids[i]);
+      std::sort(s.train_episodes.begin(), s.train_episodes.end());
+      std::sort(s.validation_episodes.begin(), s.validation_episodes.end());
+      s.train = data.subset(s.train_episodes);
+      s.validation = data.subset(s.validation_episodes);
+      s.test = data.empty_like();
+      out.push_back(std::move(s));
+    }
+    return out;
+  }
+  unit = "blocks";
+  const int64_t n = data.num_transitions();
+  require(n >= 2, "tril: stopping = \"kfold\" needs at least 2 transitions, got {}", n);
+  const int k = static_cast<int>(std::min<int64_t>(folds, n));
+  const std::vector<int64_t> t = data.time_steps();
+  std::vector<int64_t> edge(static_cast<std::size_t>(k) + 1);
+  for (int j = 0; j <= k; ++j) edge[j] = n * j / k;
+  for (int j = 0; j < k; ++j) {
+    Split s;
+    s.train = data.empty_like();
+    s.validation = data.empty_like();
+    s.test = data.empty_like();
+    for (int i = 0; i < k; ++i)
+      (i == j ? s.validation : s.train).append_episode(block_of(data, t, edge[i], edge[i + 1]));
+    out.push_back(std::move(s));
+  }
+  return out;
+}
+
+}  // namespace
+
+TrilModel train_tril_kfold(const Dataset& data, const TrilSettings& s) {
+  validate(s);
+  check_dataset(data, s.lambda > 0);
+  require(data.action_kind == ActionKind::kDiscrete,
+          "tril: stopping = \"kfold\" is for discrete actions");
+  TrilSettings fold = s;
+  fold.stopping = TrilStopping::kFixed;  // every fold runs max_iterations, validated throughout
+  std::string unit;
+  const std::vector<Split> splits = kfold_splits(data, s.folds, s.seed, unit);
+  std::vector<int64_t> iterations;
+  std::vector<double> sum;
+  for (std::size_t j = 0; j < splits.size(); ++j) {
+    const TrilHistory h = train_tril(splits[j], fold).history;
+    if (j == 0) {
+      iterations = h.iterations;
+      sum.assign(h.val_loss.size(), 0.0);
+    }
+    require(h.iterations == iterations, "tril: kfold: fold {} evaluated at other iterations", j);
+    for (std::size_t i = 0; i < sum.size(); ++i) sum[i] += h.val_loss[i];
+  }
+  for (double& v : sum) v /= static_cast<double>(splits.size());
+  std::size_t best = 0;
+  for (std::size_t i = 1; i < sum.size(); ++i)
+    if (sum[i] < sum[best]) best = i;  // strict: the earliest on ties
+  // Every episode, the chosen count of steps (the same streams as every fold's: seed).
+  TrilSettings final_settings = fold;
+  final_settings.max_iterations = iterations[best];
+  Split all;
+  all.train = data;
+  all.validation = data;
+  all.test = data.empty_like();
+  all.overlapping = true;
+  TrilModel model = train_tril(all, final_settings);
+  model.settings = s;
+  TrilHistory& h = model.history;
+  h.kfold_unit = unit;
+  h.kfold_folds = static_cast<int>(splits.size());
+  h.kfold_iterations = std::move(iterations);
+  h.kfold_mean_val_loss = std::move(sum);
+  h.best_val_loss = h.kfold_mean_val_loss[best];
   return model;
 }
 
@@ -408,19 +530,26 @@ json history_to_json(const TrilHistory& h) {
     for (double x : v) a.push_back(finite_or_null(x));
     return a;
   };
-  return json{{"iterations", h.iterations},
-              {"train_loss", numbers(h.train_loss)},
-              {"val_loss", numbers(h.val_loss)},
-              {"val_ce", numbers(h.val_ce)},
-              {"val_transition", numbers(h.val_transition)},
-              {"val_accuracy", numbers(h.val_accuracy)},
-              {"iterations_run", h.iterations_run},
-              {"best_iteration", h.best_iteration},
-              {"best_val_loss", finite_or_null(h.best_val_loss)},
-              {"stopped_early", h.stopped_early},
-              {"overlapping_split", h.overlapping_split},
-              {"train_transitions", h.train_transitions},
-              {"validation_transitions", h.validation_transitions}};
+  json out{{"iterations", h.iterations},
+           {"train_loss", numbers(h.train_loss)},
+           {"val_loss", numbers(h.val_loss)},
+           {"val_ce", numbers(h.val_ce)},
+           {"val_transition", numbers(h.val_transition)},
+           {"val_accuracy", numbers(h.val_accuracy)},
+           {"iterations_run", h.iterations_run},
+           {"best_iteration", h.best_iteration},
+           {"best_val_loss", finite_or_null(h.best_val_loss)},
+           {"stopped_early", h.stopped_early},
+           {"overlapping_split", h.overlapping_split},
+           {"train_transitions", h.train_transitions},
+           {"validation_transitions", h.validation_transitions}};
+  if (!h.kfold_unit.empty()) {
+    out["kfold"] = {{"unit", h.kfold_unit},
+                    {"folds", h.kfold_folds},
+                    {"iterations", h.kfold_iterations},
+                    {"mean_val_loss", numbers(h.kfold_mean_val_loss)}};
+  }
+  return out;
 }
 
 TrilHistory history_from_json(const json& j) {
@@ -444,6 +573,13 @@ TrilHistory history_from_json(const json& j) {
   h.overlapping_split = j.at("overlapping_split").get<bool>();
   h.train_transitions = j.at("train_transitions").get<int>();
   h.validation_transitions = j.at("validation_transitions").get<int>();
+  if (j.contains("kfold")) {  // files from before kfold have none
+    const json& k = j.at("kfold");
+    h.kfold_unit = k.at("unit").get<std::string>();
+    h.kfold_folds = k.at("folds").get<int>();
+    h.kfold_iterations = k.at("iterations").get<std::vector<int64_t>>();
+    for (const auto& x : k.at("mean_val_loss")) h.kfold_mean_val_loss.push_back(number_or(x, nan));
+  }
   return h;
 }
 

@@ -33,10 +33,10 @@
 #include "batchirl/core/settings.h"
 #include "batchirl/data/dataset.h"
 #include "batchirl/data/split.h"
-#include "batchirl/rl/feature_map.h"
 #include "batchirl/nn/adam.h"
 #include "batchirl/nn/model_io.h"
 #include "batchirl/nn/network.h"
+#include "batchirl/rl/feature_map.h"
 #include "batchirl/rl/policy.h"
 
 namespace batchirl::il {
@@ -51,13 +51,17 @@ BATCHIRL_ENUM(TransitionLoss, {TransitionLoss::kMse, "mse"},
 
 // How training ends and which weights it keeps.
 enum class TrilStopping {
-  kValidation,  // early stopping on the validation episodes, best weights kept (the thesis; default)
+  kValidation,  // early stopping on the validation episodes, best weights kept (the thesis;
+                // default)
   kFixed,       // exactly max_iterations steps, the last weights kept: nothing is selected on the
                 // validation episodes, so the pipeline's π0 stages train on all of them too
                 // (methods/stages.h fit_split); small data, where one validation episode decides
+  kKFold,       // k-fold cross-validation of the step count (train_tril_kfold): `folds` networks of
+                // max_iterations steps, each validated on its held-out fold at every evaluation;
+                // the count with the lowest mean loss is then trained on every episode (discrete)
 };
 BATCHIRL_ENUM(TrilStopping, {TrilStopping::kValidation, "validation"},
-              {TrilStopping::kFixed, "fixed"})
+              {TrilStopping::kFixed, "fixed"}, {TrilStopping::kKFold, "kfold"})
 
 struct TrilSettings {
   // Architecture (thesis Table 4.5.3: 2 hidden layers of 128, tanh; authors' dim_phi = 64).
@@ -77,10 +81,11 @@ struct TrilSettings {
   int patience = 10;              // evaluations without improvement before stopping
   double stop_below = 0.0;        // stop once L_val < this (0 = off)
   TrilStopping stopping = TrilStopping::kValidation;  // kFixed: no early stopping, last weights
-  double train_fraction = 0.7;    // episodes in train (thesis 70/30), split by data/split
-  double normalizer_clip = 5.0;   // z-scores clipped to ±clip (authors: 5); 0 = no clipping
-  uint64_t seed = 0;              // split, initialisation and batch sampling
-  bool quiet = true;              // false: progress line on stderr
+  double train_fraction = 0.7;   // episodes in train (thesis 70/30), split by data/split
+  double normalizer_clip = 5.0;  // z-scores clipped to ±clip (authors: 5); 0 = no clipping
+  int folds = 5;                 // k of stopping = "kfold" (>= 2)
+  uint64_t seed = 0;             // split, initialisation and batch sampling
+  bool quiet = true;             // false: progress line on stderr
 };
 
 // Throws Error naming the field (e.g. "tril settings: lambda must be >= 0, got -1").
@@ -88,7 +93,7 @@ void validate(const TrilSettings& settings);
 // quiet is recorded too: it is part of a run's configuration file (it changes no number).
 BATCHIRL_SETTINGS(TrilSettings, hidden, feature_dim, head_gain, lambda, transition_loss, adam,
                   batch_size, max_iterations, eval_every, min_improvement, patience, stop_below,
-                  stopping, train_fraction, normalizer_clip, seed, quiet)
+                  stopping, train_fraction, normalizer_clip, seed, quiet, folds)
 
 struct TrilHistory {
   std::vector<int64_t> iterations;  // iteration of each evaluation (0 = before training)
@@ -101,6 +106,13 @@ struct TrilHistory {
   bool stopped_early = false;      // by patience or stop_below, before max_iterations
   bool overlapping_split = false;  // one episode: validation = train
   int train_transitions = 0, validation_transitions = 0;
+  // stopping = "kfold" only: what was folded ("episodes", or "blocks": contiguous blocks of the
+  // one episode there is), how many folds, and their mean validation loss at each evaluation
+  // (kfold_iterations); best_iteration is the count chosen and then trained on every episode.
+  std::string kfold_unit;
+  int kfold_folds = 0;
+  std::vector<int64_t> kfold_iterations;
+  std::vector<double> kfold_mean_val_loss;
 };
 
 // The early-stopping rule on its own (so that it can be tested on a scripted loss sequence).
@@ -149,8 +161,20 @@ TrilModel train_tril(const Dataset& data, const TrilSettings& settings = {});
 TrilModel train_bc(const Dataset& data, TrilSettings settings = {});
 // The same on a given train/validation split (the pipeline's: every stage of a run sees the same
 // episodes); settings.train_fraction is then not used.
+// With stopping = "kfold" both run train_tril_kfold on every episode of the split (train ∪
+// validation).
 TrilModel train_tril(const Split& split, const TrilSettings& settings = {});
 TrilModel train_bc(const Split& split, TrilSettings settings = {});
+
+// stopping = "kfold": chooses the number of steps by k-fold cross-validation and trains on every
+// episode of `data` for that many. Folds are whole episodes, shuffled with the seed, when there
+// are >= 2 (k = min(folds, E): leave-one-episode-out below `folds`); a single episode is cut
+// into `folds` contiguous blocks (neighbouring blocks are correlated: the estimate is optimistic,
+// but it is the only split one episode allows). Each fold trains max_iterations steps on the
+// others (no early stopping), validated on it every eval_every; the count with the lowest mean
+// validation loss (the earliest on ties; 0 = the untrained network) is trained on all of data.
+// Cost: folds · max_iterations + the chosen count. The history records the folds' mean curve.
+TrilModel train_tril_kfold(const Dataset& data, const TrilSettings& settings);
 
 // The loss of eq. 4.3 on one batch of normalised inputs, with its gradient: used by training and,
 // in double precision, by the gradient test. Buffers are reused between calls.

@@ -4,8 +4,10 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <functional>
 #include <string>
 #include <vector>
@@ -354,6 +356,63 @@ TEST(TrilTest, ReproducibleWithASeed) {
   s.seed = 1;
   const TrilModel c = train_tril(data, s);
   EXPECT_NE(a.network.params(), c.network.params());
+}
+
+// stopping = "kfold": the step count with the lowest mean held-out-fold loss, then that many steps
+// on every episode (the same network as a fixed run of that length on all of them).
+TEST(TrilTest, KFoldChoosesTheStepCountAndTrainsOnEveryEpisode) {
+  const Dataset data = synthetic(6, 30, 3, 2, 7);
+  TrilSettings s = small_tril_settings();
+  s.max_iterations = 600;
+  s.eval_every = 100;
+  s.stopping = TrilStopping::kKFold;
+  s.folds = 3;
+  const TrilModel m = train_tril(data, s);
+  const TrilHistory& h = m.history;
+  EXPECT_EQ(h.kfold_unit, "episodes");
+  EXPECT_EQ(h.kfold_folds, 3);
+  EXPECT_EQ(h.kfold_iterations, (std::vector<int64_t>{0, 100, 200, 300, 400, 500, 600}));
+  ASSERT_EQ(h.kfold_mean_val_loss.size(), 7u);
+  const auto best = std::min_element(h.kfold_mean_val_loss.begin(), h.kfold_mean_val_loss.end()) -
+                    h.kfold_mean_val_loss.begin();
+  EXPECT_EQ(h.best_iteration, h.kfold_iterations[static_cast<std::size_t>(best)]);
+  EXPECT_GT(h.best_iteration, 0);  // the task is learnable: training beats the initialisation
+  EXPECT_EQ(h.iterations_run, h.best_iteration);
+  EXPECT_TRUE(h.overlapping_split);
+  EXPECT_EQ(h.train_transitions, data.num_transitions());
+  EXPECT_DOUBLE_EQ(h.best_val_loss, h.kfold_mean_val_loss[static_cast<std::size_t>(best)]);
+  EXPECT_LT(h.kfold_mean_val_loss[static_cast<std::size_t>(best)], h.kfold_mean_val_loss[0]);
+  Split all;
+  all.train = data;
+  all.validation = data;
+  all.test = data.empty_like();
+  all.overlapping = true;
+  TrilSettings fixed = s;
+  fixed.stopping = TrilStopping::kFixed;
+  fixed.max_iterations = h.best_iteration;
+  EXPECT_EQ(train_tril(all, fixed).network.params(), m.network.params());
+  EXPECT_EQ(m.settings.stopping, TrilStopping::kKFold);
+  // The pipeline's split form folds train ∪ validation: the same folds of the same episodes.
+  const Split own = split_episodes(data, {s.train_fraction, s.seed});
+  const TrilModel from_split = train_tril(own, s);
+  EXPECT_EQ(from_split.history.kfold_folds, 3);
+  EXPECT_EQ(from_split.history.train_transitions, data.num_transitions());
+  // Fewer episodes than folds: leave one episode out. One episode: contiguous blocks of it.
+  s.folds = 10;
+  EXPECT_EQ(train_tril(data, s).history.kfold_folds, 6);
+  const TrilModel one = train_tril(data.first_n_episodes(1), s);
+  EXPECT_EQ(one.history.kfold_unit, "blocks");
+  EXPECT_EQ(one.history.kfold_folds, 10);
+  // The record survives the model file.
+  const auto path = std::filesystem::temp_directory_path() / "batchirl_tril_kfold.h5";
+  save_tril(path, m);
+  const TrilModel back = load_tril(path);
+  EXPECT_EQ(back.history.kfold_unit, "episodes");
+  EXPECT_EQ(back.history.kfold_iterations, h.kfold_iterations);
+  EXPECT_EQ(back.history.kfold_mean_val_loss, h.kfold_mean_val_loss);
+  std::filesystem::remove(path);
+  s.folds = 1;
+  EXPECT_THROW(train_tril(data, s), Error);
 }
 
 // The pipeline hands TRIL its own split: training on it is training on those episodes (the same

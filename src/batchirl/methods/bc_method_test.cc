@@ -133,5 +133,41 @@ TEST(BcMethod, FixedStoppingTrainsOnEveryEpisodeForEveryStep) {
   }
 }
 
+
+// [tril] stopping = "kfold" through the pipeline: the folds are the non-test episodes, the chosen
+// count is recorded in result.json and is what π0 trained; Box actions refuse it in one line.
+TEST(BcMethod, KFoldStoppingRecordsItsChoice) {
+  IrlConfig c = small_config();
+  c.method = "bc";
+  c.tril.max_iterations = 400;
+  c.tril.eval_every = 100;
+  c.tril.folds = 3;
+  c.test_fraction = 0.25;
+  c.tril.stopping = il::TrilStopping::kKFold;
+  const Dataset data = demos(4);
+  fs::path b = fresh_dir("bc_kfold");
+  run_irl(data, "x", c, b);
+  const json result = json::parse(read_text_file(b / "result.json"));
+  EXPECT_EQ(result["kfold"]["unit"], "episodes");
+  EXPECT_EQ(result["kfold"]["folds"], 3);  // the 3 non-test episodes, one out at a time
+  const il::TrilModel m = il::load_tril(b / "tril.h5");
+  EXPECT_EQ(result["kfold"]["chosen_iterations"], m.history.best_iteration);
+  EXPECT_EQ(result["bc"]["iterations_run"], m.history.best_iteration);
+  const auto test_ids = result["test_episodes"].get<std::vector<int>>();
+  EXPECT_EQ(m.history.train_transitions,
+            data.num_transitions() - data.subset(test_ids).num_transitions());
+  fs::remove_all(b);
+  const Dataset box = il::fixtures::smooth_box(4, 50, 4, 0.05, 3);
+  b = fresh_dir("bc_kfold_box");
+  try {
+    run_irl(box, "box", c, b);
+    ADD_FAILURE() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("\"kfold\" is for discrete actions"), std::string::npos)
+        << e.what();
+  }
+  fs::remove_all(b);
+}
+
 }  // namespace
 }  // namespace batchirl

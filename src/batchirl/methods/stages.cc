@@ -38,7 +38,7 @@ RewardRanking reward_ranking(const Dataset& d, const RowMatrixF& q,
 }
 
 const Split& fit_split(const MethodContext& ctx, Split& storage) {
-  if (ctx.config.tril.stopping != il::TrilStopping::kFixed) return ctx.split;
+  if (ctx.config.tril.stopping == il::TrilStopping::kValidation) return ctx.split;
   storage.train = ctx.data;
   storage.validation = ctx.data;
   storage.test = ctx.data.empty_like();
@@ -71,6 +71,14 @@ MethodResult pi0_result(const Pi0& pi0) {
   MethodResult r;
   r.final_policy = pi0.policy;
   r.final_policy_record = {{"kind", "file"}, {"path", pi0.file}};
+  const il::TrilHistory& h = pi0.model.history;
+  if (!h.kfold_unit.empty()) {  // [tril] stopping = "kfold": what chose the step count
+    r.extra["kfold"] = {{"unit", h.kfold_unit},
+                        {"folds", h.kfold_folds},
+                        {"chosen_iterations", h.best_iteration},
+                        {"iterations", h.kfold_iterations},
+                        {"mean_val_loss", h.kfold_mean_val_loss}};
+  }
   return r;
 }
 

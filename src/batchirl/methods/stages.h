@@ -21,8 +21,9 @@
 namespace batchirl {
 
 // The episodes a TRIL/BC network trains on: the run's split, or under [tril] stopping = "fixed"
-// (nothing is selected on the validation episodes) every episode the method sees as both train
-// and validation (flagged overlapping), so small data loses none of its episodes to validation.
+// or "kfold" (nothing is selected on the run's validation episodes; kfold folds them itself)
+// every episode the method sees as both train and validation (flagged overlapping), so small data
+// loses none of its episodes to validation.
 // Returns ctx.split itself, or that union built in `storage` (no copy of the run's split).
 const Split& fit_split(const MethodContext& ctx, Split& storage);
 
