@@ -806,7 +806,16 @@ CellStatus cell_status(const ExperimentConfig& config, const fs::path& out, cons
   } catch (const Error& e) {
     return {CellState::kStale, e.what()};
   }
-  const json now = to_json_value(irl_settings_as_run(cell_irl_config(config, cell)));
+  json now = to_json_value(irl_settings_as_run(cell_irl_config(config, cell)));
+  // Of the methods' own tables only this cell's counts: a method reads no other's
+  // (MethodContext::own_table), so another method's default or [irl.<table>] changing leaves
+  // this cell done. The shared tables (tril, dsfn, dqn, al, ...) always count.
+  for (const std::string& name : method_names()) {
+    const MethodSpec& m = find_method(name);
+    if (name == cell.method || !m.settings) continue;
+    recorded.erase(m.settings->table);
+    now.erase(m.settings->table);
+  }
   if (recorded == now) return {CellState::kDone, ""};
   const json patch = json::diff(recorded, now);
   return {CellState::kStale, patch.empty() ? std::string("?") : patch[0].value("path", "?")};

@@ -109,13 +109,16 @@ TEST(ExperimentGrid, CommittedGridsParse) {
   EXPECT_TRUE(smoke.transfer.rewards.empty());
   EXPECT_FALSE(smoke.shared_settings().contains("transfer"));  // old output dirs stay reusable
 
-  // The strict-batch grids: BC and TRIL × 2 stopping rules, IQ-Learn χ² × 2 inputs and W1,
+  // The strict-batch grids: BC and TRIL × 3 stopping rules, IQ-Learn χ² × 2 inputs and W1,
   // RCAL × 2 λ, AVRIL, ValueDICE, EDM × 2 inputs and without its occupancy term.
   for (const char* env : {"cartpole", "acrobot"}) {
     const ExperimentConfig sb =
         load_experiment(kRepo / fmt::format("experiments/strict-batch-{}-v1.toml", env));
     const std::vector<Cell> sb_cells = expand_grid(sb);
-    EXPECT_EQ(sb_cells.size(), 5u * (2 * 2 + 3 + 2 + 1 + 1 + 3) * 10u) << env;
+    EXPECT_EQ(sb_cells.size(), 5u * (2 * 3 + 3 + 2 + 1 + 1 + 3) * 10u) << env;
+    EXPECT_EQ(sb.variants_of("bc"),
+              (std::vector<std::string>{"fixed-10000", "kfold-10000", "validation"}))
+        << env;
     EXPECT_EQ(sb.variants_of("edm"),
               (std::vector<std::string>{"classifier-only", "ebm", "ebm-raw"}))
         << env;
@@ -128,11 +131,11 @@ TEST(ExperimentGrid, CommittedGridsParse) {
     EXPECT_EQ(td.shared_settings(), sb.shared_settings()) << env;
     EXPECT_EQ(td.out, sb.out) << env;
   }
-  // LunarLander-v3's: fewer variants (BC and TRIL × 2, EDM raw and its ablation, one each of the
+  // LunarLander-v3's: fewer variants (BC and TRIL × 3, EDM raw and its ablation, one each of the
   // rest), and its TRIL+DSFN grid into the same directory.
   const ExperimentConfig ll =
       load_experiment(kRepo / "experiments/strict-batch-lunarlander-v3.toml");
-  EXPECT_EQ(expand_grid(ll).size(), 5u * (2 * 2 + 2 + 4) * 10u);
+  EXPECT_EQ(expand_grid(ll).size(), 5u * (2 * 3 + 2 + 4) * 10u);
   EXPECT_EQ(ll.variants_of("edm"), (std::vector<std::string>{"classifier-only-raw", "ebm-raw"}));
   EXPECT_EQ(ll.demos.min_return, 200.0);
   const ExperimentConfig ll_td =
@@ -663,6 +666,31 @@ TEST(ExperimentGrid, CellStatusComparesTheRecordedSettings) {
   EXPECT_EQ(st.differs, "/al/max_iterations");
   write_text_atomically(dir / "config.toml", "method = [");
   EXPECT_EQ(cell_status(c, out, cell).state, CellState::kStale);
+  fs::remove_all(out);
+}
+
+// Another method's own table (a default, or [irl.<table>]) does not stale a cell; its own does.
+TEST(ExperimentGrid, CellStatusComparesOnlyTheCellsOwnMethodTable) {
+  const fs::path out = fresh_dir("cell_status_tables");
+  json j = base_grid();
+  j["methods"] = {"bc", "edm"};
+  const ExperimentConfig c = experiment_from_json(j, "grid.toml");
+  for (const Cell& cell : expand_grid(c)) {
+    if (cell.seed != 3 || cell.n != 1 || cell.env != "CartPole-v0") continue;
+    const fs::path dir = out / cell.relative_dir();
+    fs::create_directories(dir);
+    write_text_atomically(dir / "eval.json", "{}");
+    IrlConfig as_run = irl_settings_as_run(cell_irl_config(c, cell));
+    as_run.method_tables["edm"]["steps"] = 123;  // what an older default would have recorded
+    write_text_atomically(dir / "config.toml", json_to_toml(to_json_value(as_run)));
+    const CellStatus st = cell_status(c, out, cell);
+    if (cell.method == "bc") {
+      EXPECT_EQ(st.state, CellState::kDone) << st.differs;
+    } else {
+      EXPECT_EQ(st.state, CellState::kStale);
+      EXPECT_EQ(st.differs, "/edm/steps");
+    }
+  }
   fs::remove_all(out);
 }
 

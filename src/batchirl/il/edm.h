@@ -14,11 +14,12 @@
 // Defaults, from the reference code (vanderschaarlab/mlforhealthlabpub alg/edm, testing/il.py and
 // student/edm_student.py): 2×64 ELU, Adam 1e-3 (β 0.9, 0.999), batch 32, 10 000 steps, SGLD
 // buffer 10 000, step 0.01, noise 0.01, 20 steps, reinit 0.05, U(−1, 1), w = 1 (the reference's
-// loss is CE + δ + δ²). Difference: observations are z-scored on the train split, as for the
-// other strict-batch learners here (normalize = false feeds them raw, as the reference does);
-// U(−1, 1) is then in units of the data's spread.
-// Published (IQ-Learn Fig. 2, N = 1/3/7/10/15): CartPole 220/450/495/500/500, Acrobot
-// −125/−75/…, LunarLander 0/195/240/245/250.
+// loss is CE + δ + δ²), and raw observations, as the reference feeds them: SGLD's U(−1, 1) start
+// and 0.01 step are in the data's own units. normalize = true z-scores them on the train split
+// instead (U(−1, 1) is then in units of the data's spread): batchirl's default until session 15,
+// changed after results/strict-batch/ measured raw ahead on CartPole from N = 7 by about 100
+// (470–482 against 363–372) and within noise of z-scored on Acrobot. Published (IQ-Learn Fig. 2, N
+// = 1/3/7/10/15): CartPole 220/450/495/500/500, Acrobot −125/−75/…, LunarLander 0/195/240/245/250.
 #pragma once
 
 #include <cstdint>
@@ -51,7 +52,7 @@ struct EdmSettings {
   int batch_size = 32;
   int64_t steps = 10000;
   int64_t eval_every = 1000;
-  bool normalize = true;  // z-score observations on the train split; false = raw
+  bool normalize = false;  // raw observations (the reference's); true = z-scored on the train split
   double normalizer_clip = 5.0;
 };
 void validate(const EdmSettings& s);

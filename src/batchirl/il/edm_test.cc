@@ -240,10 +240,10 @@ TEST(EdmChain, NeedsNoNextStates) {
 }
 
 // CartPole-v1 from the committed expert (CartPole-v0's Q-network, greedy): 3 demonstration
-// episodes, the defaults but 3000 steps. The greedy policy's return must be near the expert's.
+// episodes, the defaults (raw observations, 10 000 steps). The greedy policy's return must be near
+// the expert's.
 TEST(EdmCartPole, GreedyPolicyReturnIsNearTheExperts) {
   EdmSettings s;
-  s.steps = 3000;
   const EdmModel m = train_edm(fixtures::cartpole_expert_split(), s, 0);
   fixtures::expect_near_cartpole_expert(*m.greedy_policy());
   EXPECT_GT(m.history.val_top1.back(), 0.8);
