@@ -484,26 +484,24 @@ TEST(ExperimentGrid, PreparedFilesPerTrial) {
         << err.what();
   }
   // Files that do not fit: each a one-line error naming the file.
-  auto prepare_error = [&](json demos) {
+  auto prepare_error = [&](json demos, json sizes = json::array({2})) {
     json g = j;
     g["demos"] = std::move(demos);
+    g["sizes"] = std::move(sizes);
     const ExperimentConfig bad = experiment_from_json(g, "grid.toml");
     const fs::path o = fresh_dir("prepared_files_bad");
     record_experiment(bad, o);
+    std::string msg = "(no error)";
     try {
-      prepare_demos(bad, o, "CartPole-v0", 0);
+      prepare_demos(bad, o, "CartPole-v0", 1);
     } catch (const Error& err) {
-      fs::remove_all(o);
-      return std::string(err.what());
+      msg = err.what();
     }
     fs::remove_all(o);
-    return std::string("(no error)");
+    return msg;
   };
   EXPECT_NE(prepare_error({{"files", (prep / "none-{seed}.h5").string()}})
-                .find("none-0.h5 (for "
-                      "CartPole-v0, "
-                      "trial 0) not "
-                      "found"),
+                .find("none-1.h5 (for CartPole-v0, trial 1) not found"),
             std::string::npos);
   Dataset acro = trial0;
   acro.env_id = "Acrobot-v1";
@@ -514,26 +512,14 @@ TEST(ExperimentGrid, PreparedFilesPerTrial) {
   wide.env_id.clear();
   wide.observations.conservativeResize(Eigen::NoChange, 5);
   wide.next_observations.conservativeResize(Eigen::NoChange, 5);
+  wide.observations.col(4).setZero();  // conservativeResize leaves the new column unset
+  wide.next_observations.col(4).setZero();
   save_dataset(prep / "wide.h5", wide);
   EXPECT_NE(prepare_error({{"files", (prep / "wide.h5").string()}}).find("has 5 observations"),
             std::string::npos);
-  json big = j;
-  big["sizes"] = {5};
-  big["demos"] = {{"files", (prep / "CartPole-v0" / "trial-{seed}.h5").string()}};
-  {
-    const ExperimentConfig bad = experiment_from_json(big, "grid.toml");
-    const fs::path o = fresh_dir("prepared_files_few");
-    record_experiment(bad, o);
-    try {
-      prepare_demos(bad, o, "CartPole-v0", 1);
-      ADD_FAILURE() << "no error";
-    } catch (const Error& err) {
-      EXPECT_NE(std::string(err.what()).find("has 3 episodes; the grid's largest size needs 5"),
-                std::string::npos)
-          << err.what();
-    }
-    fs::remove_all(o);
-  }
+  EXPECT_NE(prepare_error({{"files", (prep / "CartPole-v0" / "trial-{seed}.h5").string()}}, {5})
+                .find("has 3 episodes; the grid's largest size needs 5"),
+            std::string::npos);
   // Settings that cannot go with it: when the grid is read.
   json typo = j;
   typo["demos"] = {{"files", "p/{env}/trial-{trial}.h5"}};
