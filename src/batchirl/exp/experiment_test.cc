@@ -109,15 +109,15 @@ TEST(ExperimentGrid, CommittedGridsParse) {
   EXPECT_TRUE(smoke.transfer.rewards.empty());
   EXPECT_FALSE(smoke.shared_settings().contains("transfer"));  // old output dirs stay reusable
 
-  // The strict-batch grids: BC and TRIL × 3 stopping rules, IQ-Learn χ² × 2 inputs and W1,
+  // The strict-batch grids: BC and TRIL × 4 ways to stop, IQ-Learn χ² × 2 inputs and W1,
   // RCAL × 2 λ, AVRIL, ValueDICE, EDM × 2 inputs and without its occupancy term.
   for (const char* env : {"cartpole", "acrobot"}) {
     const ExperimentConfig sb =
         load_experiment(kRepo / fmt::format("experiments/strict-batch-{}-v1.toml", env));
     const std::vector<Cell> sb_cells = expand_grid(sb);
-    EXPECT_EQ(sb_cells.size(), 5u * (2 * 3 + 3 + 2 + 1 + 1 + 3) * 10u) << env;
-    EXPECT_EQ(sb.variants_of("bc"),
-              (std::vector<std::string>{"fixed-10000", "kfold-10000", "validation"}))
+    EXPECT_EQ(sb_cells.size(), 5u * (2 * 4 + 3 + 2 + 1 + 1 + 3) * 10u) << env;
+    EXPECT_EQ(sb.variants_of("bc"), (std::vector<std::string>{"fixed-10000", "kfold-10000",
+                                                              "kfold-top1-10000", "validation"}))
         << env;
     EXPECT_EQ(sb.variants_of("edm"),
               (std::vector<std::string>{"classifier-only", "ebm", "ebm-raw"}))
@@ -131,11 +131,11 @@ TEST(ExperimentGrid, CommittedGridsParse) {
     EXPECT_EQ(td.shared_settings(), sb.shared_settings()) << env;
     EXPECT_EQ(td.out, sb.out) << env;
   }
-  // LunarLander-v3's: fewer variants (BC and TRIL × 3, EDM raw and its ablation, one each of the
+  // LunarLander-v3's: fewer variants (BC and TRIL × 4, EDM raw and its ablation, one each of the
   // rest), and its TRIL+DSFN grid into the same directory.
   const ExperimentConfig ll =
       load_experiment(kRepo / "experiments/strict-batch-lunarlander-v3.toml");
-  EXPECT_EQ(expand_grid(ll).size(), 5u * (2 * 3 + 2 + 4) * 10u);
+  EXPECT_EQ(expand_grid(ll).size(), 5u * (2 * 4 + 2 + 4) * 10u);
   EXPECT_EQ(ll.variants_of("edm"), (std::vector<std::string>{"classifier-only-raw", "ebm-raw"}));
   EXPECT_EQ(ll.demos.min_return, 200.0);
   const ExperimentConfig ll_td =

@@ -379,20 +379,29 @@ TrilModel train_tril_kfold(const Dataset& data, const TrilSettings& s) {
   std::string unit;
   const std::vector<Split> splits = kfold_splits(data, s.folds, s.seed, unit);
   std::vector<int64_t> iterations;
-  std::vector<double> sum;
+  std::vector<double> sum, top1;
   for (std::size_t j = 0; j < splits.size(); ++j) {
     const TrilHistory h = train_tril(splits[j], fold).history;
     if (j == 0) {
       iterations = h.iterations;
       sum.assign(h.val_loss.size(), 0.0);
+      top1.assign(h.val_accuracy.size(), 0.0);
     }
     require(h.iterations == iterations, "tril: kfold: fold {} evaluated at other iterations", j);
-    for (std::size_t i = 0; i < sum.size(); ++i) sum[i] += h.val_loss[i];
+    for (std::size_t i = 0; i < sum.size(); ++i) {
+      sum[i] += h.val_loss[i];
+      top1[i] += h.val_accuracy[i];
+    }
   }
   for (double& v : sum) v /= static_cast<double>(splits.size());
+  for (double& v : top1) v /= static_cast<double>(splits.size());
+  // What is minimised: the loss, or the top-1 error 1 − match.
+  auto score = [&](std::size_t i) {
+    return s.kfold_select == KFoldSelect::kLoss ? sum[i] : 1.0 - top1[i];
+  };
   std::size_t best = 0;
   for (std::size_t i = 1; i < sum.size(); ++i)
-    if (sum[i] < sum[best]) best = i;  // strict: the earliest on ties
+    if (score(i) < score(best)) best = i;  // strict: the earliest on ties
   // Every episode, the chosen count of steps (the same streams as every fold's: seed).
   TrilSettings final_settings = fold;
   final_settings.max_iterations = iterations[best];
@@ -408,6 +417,7 @@ TrilModel train_tril_kfold(const Dataset& data, const TrilSettings& s) {
   h.kfold_folds = static_cast<int>(splits.size());
   h.kfold_iterations = std::move(iterations);
   h.kfold_mean_val_loss = std::move(sum);
+  h.kfold_mean_val_top1 = std::move(top1);
   h.best_val_loss = h.kfold_mean_val_loss[best];
   return model;
 }
@@ -547,7 +557,8 @@ json history_to_json(const TrilHistory& h) {
     out["kfold"] = {{"unit", h.kfold_unit},
                     {"folds", h.kfold_folds},
                     {"iterations", h.kfold_iterations},
-                    {"mean_val_loss", numbers(h.kfold_mean_val_loss)}};
+                    {"mean_val_loss", numbers(h.kfold_mean_val_loss)},
+                    {"mean_val_top1", numbers(h.kfold_mean_val_top1)}};
   }
   return out;
 }
@@ -579,6 +590,8 @@ TrilHistory history_from_json(const json& j) {
     h.kfold_folds = k.at("folds").get<int>();
     h.kfold_iterations = k.at("iterations").get<std::vector<int64_t>>();
     for (const auto& x : k.at("mean_val_loss")) h.kfold_mean_val_loss.push_back(number_or(x, nan));
+    for (const auto& x : k.value("mean_val_top1", json::array()))
+      h.kfold_mean_val_top1.push_back(number_or(x, nan));
   }
   return h;
 }

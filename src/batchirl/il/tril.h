@@ -63,6 +63,14 @@ enum class TrilStopping {
 BATCHIRL_ENUM(TrilStopping, {TrilStopping::kValidation, "validation"},
               {TrilStopping::kFixed, "fixed"}, {TrilStopping::kKFold, "kfold"})
 
+// What k-fold cross-validation minimises over the step counts (stopping = "kfold").
+enum class KFoldSelect {
+  kLoss,  // the mean held-out loss L_val = CE + λ·L_transition (default)
+  kTop1,  // the mean held-out top-1 error (1 − action match): the loss can rise while the
+          // greedy actions still improve (measured on LunarLander, results/strict-batch/)
+};
+BATCHIRL_ENUM(KFoldSelect, {KFoldSelect::kLoss, "loss"}, {KFoldSelect::kTop1, "top1"})
+
 struct TrilSettings {
   // Architecture (thesis Table 4.5.3: 2 hidden layers of 128, tanh; authors' dim_phi = 64).
   std::vector<int> hidden = {128, 128};
@@ -84,8 +92,9 @@ struct TrilSettings {
   double train_fraction = 0.7;   // episodes in train (thesis 70/30), split by data/split
   double normalizer_clip = 5.0;  // z-scores clipped to ±clip (authors: 5); 0 = no clipping
   int folds = 5;                 // k of stopping = "kfold" (>= 2)
-  uint64_t seed = 0;             // split, initialisation and batch sampling
-  bool quiet = true;             // false: progress line on stderr
+  KFoldSelect kfold_select = KFoldSelect::kLoss;  // what stopping = "kfold" minimises
+  uint64_t seed = 0;                              // split, initialisation and batch sampling
+  bool quiet = true;                              // false: progress line on stderr
 };
 
 // Throws Error naming the field (e.g. "tril settings: lambda must be >= 0, got -1").
@@ -93,7 +102,7 @@ void validate(const TrilSettings& settings);
 // quiet is recorded too: it is part of a run's configuration file (it changes no number).
 BATCHIRL_SETTINGS(TrilSettings, hidden, feature_dim, head_gain, lambda, transition_loss, adam,
                   batch_size, max_iterations, eval_every, min_improvement, patience, stop_below,
-                  stopping, train_fraction, normalizer_clip, seed, quiet, folds)
+                  stopping, train_fraction, normalizer_clip, seed, quiet, folds, kfold_select)
 
 struct TrilHistory {
   std::vector<int64_t> iterations;  // iteration of each evaluation (0 = before training)
@@ -108,11 +117,13 @@ struct TrilHistory {
   int train_transitions = 0, validation_transitions = 0;
   // stopping = "kfold" only: what was folded ("episodes", or "blocks": contiguous blocks of the
   // one episode there is), how many folds, and their mean validation loss at each evaluation
-  // (kfold_iterations); best_iteration is the count chosen and then trained on every episode.
+  // (kfold_iterations) and their mean held-out top-1 match; best_iteration is the count chosen
+  // (by settings.kfold_select) and then trained on every episode.
   std::string kfold_unit;
   int kfold_folds = 0;
   std::vector<int64_t> kfold_iterations;
   std::vector<double> kfold_mean_val_loss;
+  std::vector<double> kfold_mean_val_top1;
 };
 
 // The early-stopping rule on its own (so that it can be tested on a scripted loss sequence).
@@ -172,7 +183,8 @@ TrilModel train_bc(const Split& split, TrilSettings settings = {});
 // into `folds` contiguous blocks (neighbouring blocks are correlated: the estimate is optimistic,
 // but it is the only split one episode allows). Each fold trains max_iterations steps on the
 // others (no early stopping), validated on it every eval_every; the count with the lowest mean
-// validation loss (the earliest on ties; 0 = the untrained network) is trained on all of data.
+// validation loss (or top-1 error, kfold_select; the earliest on ties; 0 = the untrained network)
+// is trained on all of data.
 // Cost: folds · max_iterations + the chosen count. The history records the folds' mean curve.
 TrilModel train_tril_kfold(const Dataset& data, const TrilSettings& settings);
 

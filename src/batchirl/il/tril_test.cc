@@ -411,6 +411,15 @@ TEST(TrilTest, KFoldChoosesTheStepCountAndTrainsOnEveryEpisode) {
   EXPECT_EQ(back.history.kfold_iterations, h.kfold_iterations);
   EXPECT_EQ(back.history.kfold_mean_val_loss, h.kfold_mean_val_loss);
   std::filesystem::remove(path);
+  // kfold_select = "top1": the count with the best mean held-out action match (the earliest).
+  s.folds = 3;
+  s.kfold_select = KFoldSelect::kTop1;
+  const TrilModel by_top1 = train_tril(data, s);
+  const auto& t1 = by_top1.history.kfold_mean_val_top1;
+  ASSERT_EQ(t1.size(), 7u);
+  EXPECT_EQ(by_top1.history.kfold_mean_val_loss, h.kfold_mean_val_loss);  // the same folds
+  const auto top = std::max_element(t1.begin(), t1.end()) - t1.begin();
+  EXPECT_EQ(by_top1.history.best_iteration, h.kfold_iterations[static_cast<std::size_t>(top)]);
   s.folds = 1;
   EXPECT_THROW(train_tril(data, s), Error);
 }

@@ -73,11 +73,14 @@ MethodResult pi0_result(const Pi0& pi0) {
   r.final_policy_record = {{"kind", "file"}, {"path", pi0.file}};
   const il::TrilHistory& h = pi0.model.history;
   if (!h.kfold_unit.empty()) {  // [tril] stopping = "kfold": what chose the step count
-    r.extra["kfold"] = {{"unit", h.kfold_unit},
-                        {"folds", h.kfold_folds},
-                        {"chosen_iterations", h.best_iteration},
-                        {"iterations", h.kfold_iterations},
-                        {"mean_val_loss", h.kfold_mean_val_loss}};
+    r.extra["kfold"] = {
+        {"unit", h.kfold_unit},
+        {"folds", h.kfold_folds},
+        {"chosen_iterations", h.best_iteration},
+        {"iterations", h.kfold_iterations},
+        {"select", pi0.model.settings.kfold_select == il::KFoldSelect::kLoss ? "loss" : "top1"},
+        {"mean_val_loss", h.kfold_mean_val_loss},
+        {"mean_val_top1", h.kfold_mean_val_top1}};
   }
   return r;
 }
