@@ -231,6 +231,10 @@ TEST_F(ExpertCliTest, NoNextObsWritesSaOnlyDatasets) {
   EXPECT_EQ(read_text_file(dir_ / "c.h5"), read_text_file(dir_ / "s" / "CartPole-v0-3.h5"));
   ASSERT_EQ(run("data convert " + (dir_ / "c.h5").string() + " " + (dir_ / "c.csv").string()), 0);
   EXPECT_FALSE(load_dataset(dir_ / "c.csv").has_next_observations());
+  ASSERT_EQ(run("data info " + (dir_ / "c.csv").string()), 0);
+  EXPECT_NE(output_.find("next obs.:     none ((s, a) only"), std::string::npos) << output_;
+  ASSERT_EQ(run("data info --json " + (dir_ / "c.csv").string()), 0);
+  EXPECT_NE(output_.find("\"next_observations\":false"), std::string::npos) << output_;
   EXPECT_EQ(run("data convert " + (dir_ / "w" / "CartPole-v0-3.h5").string() + " " +
                 (dir_ / "m").string() + " --no-next-obs"),
             2);

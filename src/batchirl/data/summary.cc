@@ -21,6 +21,7 @@ DatasetSummary summarize(const Dataset& ds) {
     s.truncated += ds.truncated[i];
   }
   s.time_index = !ds.time_steps_are_consecutive();
+  s.next_observations = ds.has_next_observations();
   if (s.time_index)
     s.last_time_step = *std::max_element(ds.time_index.begin(), ds.time_index.end());
   if (s.episodes == 0) return s;
@@ -60,6 +61,7 @@ std::string to_text(const DatasetSummary& s) {
   line("terminated:    {} episodes", s.terminated);
   line("truncated:     {} episodes", s.truncated);
   if (s.time_index) line("time steps:    recorded, steps missing (largest t {})", s.last_time_step);
+  if (!s.next_observations) line("next obs.:     none ((s, a) only: bc, edm and random run on it)");
   return out;
 }
 
@@ -82,6 +84,7 @@ nlohmann::ordered_json to_json(const DatasetSummary& s) {
   j["terminated_episodes"] = s.terminated;
   j["truncated_episodes"] = s.truncated;
   j["time_index"] = s.time_index;
+  j["next_observations"] = s.next_observations;
   return j;
 }
 

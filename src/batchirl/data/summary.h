@@ -25,6 +25,7 @@ struct DatasetSummary {
   int64_t terminated = 0, truncated = 0;  // episodes ending so (both may count one episode)
   bool time_index = false;                // the time index skips steps (Dataset::time_index)
   int64_t last_time_step = 0;             // the largest t stored (time_index only)
+  bool next_observations = true;          // false: an (s, a)-only dataset
 };
 
 DatasetSummary summarize(const Dataset& dataset);
