@@ -955,9 +955,11 @@ json run_cell(const ExperimentConfig& config, const fs::path& out, const Cell& c
                      {"validation_top1", or_null(s.validation_top1)},
                      {"validation_top3", or_null(s.validation_top3)}};
       if (s.validation_action_mse) irl_summary["validation_action_mse"] = *s.validation_action_mse;
-      // bc's training record (returned_untrained names a fallback; exp/report.cc counts it).
+      // bc's and tril's training record (returned_untrained names a fallback; exp/report.cc
+      // counts it).
       result = json::parse(read_text_file(tmp / "result.json"));
-      if (result.contains("bc")) irl_summary["bc"] = result["bc"];
+      for (const char* key : {"bc", "tril"})
+        if (cell.method == key && result.contains(key)) irl_summary[key] = result[key];
     }
     const double train_seconds = seconds_since(t0);
 

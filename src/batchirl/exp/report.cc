@@ -65,13 +65,15 @@ void add_irl(const json& e, CellValues& g, const fs::path& path) {
           "{}: irl.stop_reason: missing or not a string", path.string());
   const std::string reason = irl["stop_reason"].get<std::string>();
   ++g.stop_reasons[reason];
-  if (irl.contains("bc")) {
-    const json& bc = irl["bc"];
-    require(bc.is_object() && bc.contains("returned_untrained") &&
-                bc["returned_untrained"].is_boolean(),
-            "{}: irl.bc.returned_untrained: missing or not a boolean", path.string());
+  // BC's and (since session 15) TRIL's training record; cells recorded before have none.
+  for (const char* key : {"bc", "tril"}) {
+    if (!irl.contains(key)) continue;
+    const json& rec = irl[key];
+    require(rec.is_object() && rec.contains("returned_untrained") &&
+                rec["returned_untrained"].is_boolean(),
+            "{}: irl.{}.returned_untrained: missing or not a boolean", path.string(), key);
     ++g.bc_cells;
-    g.bc_untrained += bc["returned_untrained"].get<bool>();
+    g.bc_untrained += rec["returned_untrained"].get<bool>();
   }
   if (reason == "n/a") return;  // no loop: iterations and π0 do not apply
   for (const char* key : {"iterations", "chosen"}) {
@@ -478,8 +480,8 @@ std::string summary_markdown(const std::vector<ReportRow>& rows, const std::stri
       std::any_of(rows.begin(), rows.end(), [](const ReportRow& r) { return r.bc_cells > 0; });
   if (bc_rows) {
     md +=
-        " BC untrained: cells whose BC returned its untrained network (no validation evaluation "
-        "beat the initialisation).";
+        " Untrained: BC or TRIL cells that returned the untrained network (no validation "
+        "evaluation, or k-fold's mean, beat the initialisation), of those that record it.";
   }
   md += "\n\n| env | n | method |";
   std::string rule = "|---|---|---|";
@@ -491,7 +493,7 @@ std::string summary_markdown(const std::vector<ReportRow>& rows, const std::stri
       " cells | normalised return | top-1 | top-3 | stop reasons | mean iterations | returned π0 |";
   rule += "---|---|---|---|---|---|---|";
   if (bc_rows) {
-    md += " BC untrained |";
+    md += " untrained |";
     rule += "---|";
   }
   for (const std::string& k : kinds) {

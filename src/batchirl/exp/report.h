@@ -36,8 +36,9 @@ struct ReportRow {
   int loop_cells = 0;
   MeanSe iterations;
   int returned_pi0 = 0;
-  // bc cells (eval.json irl.bc): how many there are, and how many returned the untrained network
-  // (no validation evaluation beat the initialisation), a fallback the report names.
+  // bc and tril cells with a training record (eval.json irl.bc / irl.tril): how many there are,
+  // and how many returned the untrained network (no validation evaluation, or k-fold's mean, beat
+  // the initialisation), a fallback the report names.
   int bc_cells = 0, bc_untrained = 0;
   // Reward transfer's normalised return per reward kind (eval.json "transfer"); cells without
   // transfer, or with a null value, are left out of that kind's mean.

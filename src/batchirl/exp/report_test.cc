@@ -159,13 +159,27 @@ TEST_F(ReportDir, BcUntrainedColumnCountsTheFallback) {
   EXPECT_EQ(rows[1].bc_untrained, 2);
   EXPECT_EQ(rows[0].bc_cells, 0);
   const std::string md = summary_markdown(rows, "T");
-  EXPECT_NE(md.find("BC untrained: cells whose BC returned its untrained network"),
+  EXPECT_NE(md.find("Untrained: BC or TRIL cells that returned the untrained network"),
             std::string::npos)
       << md;
-  EXPECT_NE(md.find("| returned π0 | BC untrained |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| returned π0 | untrained |"), std::string::npos) << md;
   EXPECT_NE(md.find("| E-v0 | 1 | bc | 3 |"), std::string::npos) << md;
   EXPECT_NE(md.find("| n/a | n/a | 2/3 |\n"), std::string::npos) << md;
   EXPECT_NE(md.find("| n/a | n/a | n/a |\n"), std::string::npos) << md;  // gmmil: no bc record
+  // TRIL's record counts in the same column.
+  write("E-v0/1/tril/seed-0", "tril",
+        json{{"stop_reason", "n/a"},
+             {"iterations", 0},
+             {"chosen", 0},
+             {"tril", {{"best_iteration", 0}, {"returned_untrained", true}}}});
+  write_text_atomically(dir_ / "experiment.json",
+                        json{{"envs", {"E-v0"}}, {"methods", {"gmmil", "bc", "tril"}}}.dump());
+  const std::vector<ReportRow> with_tril = aggregate_runs(dir_);
+  ASSERT_EQ(with_tril.size(), 3u);
+  EXPECT_EQ(with_tril[2].method, "tril");
+  EXPECT_EQ(with_tril[2].bc_cells, 1);
+  EXPECT_EQ(with_tril[2].bc_untrained, 1);
+  fs::remove_all(dir_ / "E-v0/1/tril");
   // A malformed record names the file and the field.
   write("E-v0/1/bc/seed-3", "bc",
         json{{"stop_reason", "n/a"}, {"bc", {{"returned_untrained", "yes"}}}});

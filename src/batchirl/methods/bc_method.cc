@@ -7,17 +7,6 @@ namespace batchirl {
 
 namespace {
 
-// result.json's "bc": how training ended. best_iteration 0 means no evaluation beat the untrained
-// network on the validation episodes, so the returned policy is the initialisation (a fallback,
-// named as such: returned_untrained).
-nlohmann::json training_record(int64_t iterations_run, int64_t best_iteration, double best_val,
-                               const char* val_key) {
-  return {{"iterations_run", iterations_run},
-          {"best_iteration", best_iteration},
-          {std::string("best_") + val_key, best_val},
-          {"returned_untrained", best_iteration == 0}};
-}
-
 // Box actions: the squared-error regression of il/continuous_bc.h, saved as bc.h5.
 MethodResult run_continuous_bc(const MethodContext& ctx) {
   const std::string file = "bc.h5";

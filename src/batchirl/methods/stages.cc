@@ -67,6 +67,14 @@ Pi0 pi0_stage(const MethodContext& ctx, bool bc, const std::string& file) {
   return p;
 }
 
+nlohmann::json training_record(int64_t iterations_run, int64_t best_iteration, double best_val,
+                               const char* val_key) {
+  return {{"iterations_run", iterations_run},
+          {"best_iteration", best_iteration},
+          {std::string("best_") + val_key, best_val},
+          {"returned_untrained", best_iteration == 0}};
+}
+
 MethodResult pi0_result(const Pi0& pi0) {
   MethodResult r;
   r.final_policy = pi0.policy;

@@ -39,6 +39,12 @@ Pi0 pi0_stage(const MethodContext& ctx, bool bc, const std::string& file = "tril
 // A method whose answer is π0 itself (tril, bc): the result naming π0's file.
 MethodResult pi0_result(const Pi0& pi0);
 
+// result.json's "bc" / "tril": how π0's training ended. best_iteration 0 means no evaluation
+// (validation, or k-fold's mean) beat the untrained network, so the returned policy is the
+// initialisation: a fallback, named as such (returned_untrained; exp/report.cc counts it).
+nlohmann::json training_record(int64_t iterations_run, int64_t best_iteration, double best_val,
+                               const char* val_key);
+
 // A TRIL model trained next to a BC π0 for its φ (the baselines with features = "tril").
 il::TrilModel tril_features_stage(const MethodContext& ctx, const std::string& file);
 

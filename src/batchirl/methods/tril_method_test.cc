@@ -7,13 +7,14 @@
 #include "batchirl/core/atomic_file.h"
 #include "batchirl/core/error.h"
 #include "batchirl/data/split.h"
-#include "batchirl/rl/action_match.h"
 #include "batchirl/exp/irl_pipeline.h"
 #include "batchirl/methods/test_util.h"
+#include "batchirl/rl/action_match.h"
 
 namespace batchirl {
 namespace {
-using namespace test_util;  // demos, small_config, baseline_config, fresh_dir, json_vector, fs, json
+using namespace test_util;  // demos, small_config, baseline_config, fresh_dir, json_vector, fs,
+                            // json
 
 TEST(TrilMethod, SameSeedSameRunAndPiZeroIsTheFinalPolicy) {
   Dataset data = demos(3);
@@ -27,6 +28,10 @@ TEST(TrilMethod, SameSeedSameRunAndPiZeroIsTheFinalPolicy) {
   EXPECT_EQ(ja["final_policy"]["path"], "tril.h5");
   EXPECT_FALSE(fs::exists(a / "history.csv"));
   EXPECT_TRUE(il::load_tril(a / "tril.h5").has_transition_head());
+  // Its training record, as bc's: the best iteration and whether that was the untrained network.
+  const il::TrilModel m = il::load_tril(a / "tril.h5");
+  EXPECT_EQ(ja["tril"]["best_iteration"], m.history.best_iteration);
+  EXPECT_EQ(ja["tril"]["returned_untrained"], m.history.best_iteration == 0);
   fs::remove_all(a);
   fs::remove_all(b);
 }
