@@ -15,6 +15,7 @@
 #include "batchirl/core/atomic_file.h"
 #include "batchirl/core/dir_lock.h"
 #include "batchirl/core/error.h"
+#include "batchirl/core/fnv1a.h"
 #include "batchirl/core/progress.h"
 #include "batchirl/core/toml_json.h"
 #include "batchirl/data/io.h"
@@ -108,12 +109,7 @@ int max_size(const ExperimentConfig& c) {
 // FNV-1a of a file's bytes, as 16 hex digits.
 std::string file_fingerprint(const fs::path& path) {
   const std::string bytes = read_text_file(path);
-  uint64_t h = 1469598103934665603ULL;
-  for (unsigned char c : bytes) {
-    h ^= c;
-    h *= 1099511628211ULL;
-  }
-  return fmt::format("{:016x}", h);
+  return fmt::format("{:016x}", fnv1a(bytes.data(), bytes.size()));
 }
 
 // The cached-demonstration rule of one (env, seed), compared before reusing a cache.

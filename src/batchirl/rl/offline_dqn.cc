@@ -8,6 +8,7 @@
 #include <numeric>
 
 #include "batchirl/core/error.h"
+#include "batchirl/core/fnv1a.h"
 #include "batchirl/core/progress.h"
 #include "batchirl/data/normalizer.h"
 #include "batchirl/rl/dqn_checkpoint.h"
@@ -63,15 +64,9 @@ void gather_transitions(const Dataset& d, const std::vector<int64_t>& idx, const
 }
 
 uint64_t fingerprint(const Transitions& t) {
-  uint64_t h = 1469598103934665603ULL;  // FNV-1a
-  auto mix = [&](const void* p, std::size_t bytes) {
-    const auto* c = static_cast<const unsigned char*>(p);
-    for (std::size_t i = 0; i < bytes; ++i) h = (h ^ c[i]) * 1099511628211ULL;
-  };
-  mix(t.obs.data(), sizeof(float) * static_cast<std::size_t>(t.obs.size()));
-  mix(t.actions.data(), sizeof(int) * t.actions.size());
-  mix(t.rewards.data(), sizeof(float) * t.rewards.size());
-  return h;
+  uint64_t h = fnv1a(t.obs.data(), sizeof(float) * static_cast<std::size_t>(t.obs.size()));
+  h = fnv1a(t.actions.data(), sizeof(int) * t.actions.size(), h);
+  return fnv1a(t.rewards.data(), sizeof(float) * t.rewards.size(), h);
 }
 
 }  // namespace
