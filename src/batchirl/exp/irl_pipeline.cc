@@ -12,7 +12,9 @@
 #include "batchirl/core/error.h"
 #include "batchirl/core/toml_json.h"
 #include "batchirl/data/split.h"
+#include "batchirl/env/env.h"
 #include "batchirl/rl/action_match.h"
+#include "batchirl/rl/rollout.h"
 
 namespace batchirl {
 namespace fs = std::filesystem;
@@ -137,6 +139,31 @@ IrlRunSummary run_irl(const Dataset& data, const std::string& data_path, const I
   if (method.check) method.check(config, method_data, data_path);
 
   const IrlConfig as_run = settings_as_run(config, method);
+  // Online selection (not batch; off by default) is the one place a run reaches the simulator.
+  std::unique_ptr<Env> selection_env;
+  OnlineScorer online;
+  if (as_run.online_selection.every > 0) {
+    require(method.online_selection,
+            "online_selection.every: method {} does not select online (iq-learn, rcal, avril, "
+            "valuedice and edm do)",
+            method.name);
+    const std::vector<std::string> ids = env_ids();
+    require(std::find(ids.begin(), ids.end(), data.env_id) != ids.end(),
+            "{}: online_selection needs the simulator of the dataset's env, and '{}' is not an "
+            "environment batchirl has",
+            data_path, data.env_id);
+    selection_env = make_env(data.env_id);
+    online = [env = selection_env.get(), start = as_run.online_selection.start_seed,
+              calls = uint64_t{0}](const Policy& policy, int episodes) mutable {
+      RolloutSettings rs;
+      rs.episodes = episodes;
+      rs.seed = start + calls++ * static_cast<uint64_t>(episodes);
+      const ReturnStats r = rollout_returns(*env, policy, rs);
+      int64_t steps = 0;
+      for (int len : r.lengths) steps += len;
+      return OnlineScore{r.mean, steps};
+    };
+  }
   // One process per run directory (core/dir_lock.h); held until the run returns.
   const DirLock lock(out_dir, "irl --out");
   if (resume && fs::exists(out_dir / "config.toml")) {
@@ -163,7 +190,14 @@ IrlRunSummary run_irl(const Dataset& data, const std::string& data_path, const I
       split.validation.num_episodes(), test_episodes.size(),
       split.overlapping ? " (one episode: train and validation overlap)" : "");
 
-  const MethodContext ctx{method_data, data_path, split, as_run, dir, log, resume, t0};
+  const MethodContext ctx{
+      method_data, data_path, split,
+      as_run,      dir,       log,
+      resume,      t0,        as_run.online_selection.every > 0 ? &online : nullptr};
+  if (ctx.online)
+    log("online selection (NOT batch): every {} steps, {} episodes of {} from reset({}) on",
+        as_run.online_selection.every, as_run.online_selection.episodes, data.env_id,
+        as_run.online_selection.start_seed);
   const MethodResult r = method.run(ctx);
   require(r.final_policy != nullptr && r.final_policy_record.is_object(),
           "method {}: returned no final policy", method.name);

@@ -1,4 +1,5 @@
-// The batch-IRL pipeline from one dataset, with no environment access: checks, the run's
+// The batch-IRL pipeline from one dataset, with no environment access (except [online_selection],
+// off by default and not batch, which rolls the method's checkpoints out in the dataset's env): checks, the run's
 // settings as run (config.toml), the train/validation/test split, the method (methods/method.h's
 // registry: tril+dsfn, tril, bc, lstd-mu, scirl, random, ...) and result.json. What a method does
 // lives in its own file under methods/; this file only frames it.

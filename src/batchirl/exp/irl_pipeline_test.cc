@@ -384,5 +384,86 @@ TEST(IrlPipelineTest, SaOnlyDataRunsTheMethodsThatNeedNoNextObservations) {
   fs::remove_all(out);
 }
 
+template <typename F>
+std::string error_from(F&& f) {
+  try {
+    f();
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+// [online_selection] (not batch): the returned network is the checkpoint with the best return in
+// the simulator, result.json says so with every evaluation, and a run that cannot select online is
+// refused before anything is written.
+TEST(IrlPipelineTest, OnlineSelectionReturnsTheBestRatedCheckpointAndSaysItIsNotBatch) {
+  const Dataset data = demos(3);
+  const fs::path out = absent_dir("online_selection");
+  IrlConfig c = small_config();
+  c.method = "iq-learn";
+  c.method_tables["iq_learn"]["steps"] = 600;
+  c.method_tables["iq_learn"]["eval_every"] = 200;
+  c.online_selection.every = 200;
+  c.online_selection.episodes = 2;
+  run_irl(data, "d.h5", c, out / "on");
+  const json r = json::parse(read_text_file(out / "on" / "result.json"));
+  ASSERT_TRUE(r.contains("online_selection"));
+  const json& o = r["online_selection"];
+  EXPECT_EQ(o["batch"], false);
+  EXPECT_EQ(o["steps"], json({200, 400, 600}));
+  const std::vector<double> returns = o["mean_returns"].get<std::vector<double>>();
+  ASSERT_EQ(returns.size(), 3u);
+  // The chosen step is the last one of the highest return, and that return is recorded.
+  std::size_t best = 0;
+  for (std::size_t i = 0; i < returns.size(); ++i)
+    if (returns[i] >= returns[best]) best = i;
+  EXPECT_EQ(o["selected_step"], 200 * static_cast<int>(best + 1));
+  EXPECT_EQ(o["selected_return"].get<double>(), returns[best]);
+  EXPECT_GT(o["env_steps"].get<int64_t>(), 0);
+  // The returned network is the one a run of exactly the selected step count ends with (selection
+  // draws nothing from the training stream).
+  IrlConfig shorter = c;
+  shorter.online_selection.every = 0;
+  shorter.method_tables["iq_learn"]["steps"] = o["selected_step"].get<int>();
+  run_irl(data, "d.h5", shorter, out / "short");
+  EXPECT_FALSE(
+      json::parse(read_text_file(out / "short" / "result.json")).contains("online_selection"));
+  RowMatrixF pa, pb;
+  load_run_policy(out / "on")->action_scores(data.observations, pa);
+  load_run_policy(out / "short")->action_scores(data.observations, pb);
+  EXPECT_TRUE(pa == pb);
+  // Each evaluation sees fresh start states: the returns are of episodes 2i and 2i + 1 from
+  // reset(start_seed), so a different start seed gives a different record.
+  IrlConfig moved = c;
+  moved.online_selection.start_seed = 12345;
+  run_irl(data, "d.h5", moved, out / "moved");
+  EXPECT_EQ(
+      json::parse(read_text_file(out / "moved" / "result.json"))["online_selection"]["start_seed"],
+      12345);
+
+  // Refused: a method without it, data of no known env, and a negative interval.
+  IrlConfig bc = c;
+  bc.method = "bc";
+  EXPECT_NE(error_from([&] {
+              run_irl(data, "d.h5", bc, out / "bc");
+            }).find("online_selection.every: method bc does not select online"),
+            std::string::npos);
+  EXPECT_FALSE(fs::exists(out / "bc"));
+  Dataset unknown = data;
+  unknown.env_id = "NoSuchEnv-v0";
+  EXPECT_EQ(error_from([&] { run_irl(unknown, "u.h5", c, out / "u"); }),
+            "u.h5: online_selection needs the simulator of the dataset's env, and 'NoSuchEnv-v0' "
+            "is not an environment batchirl has");
+  EXPECT_FALSE(fs::exists(out / "u"));
+  IrlConfig negative = c;
+  negative.online_selection.every = -1;
+  EXPECT_NE(error_from([&] {
+              run_irl(data, "d.h5", negative, out / "neg");
+            }).find("online_selection.every: must be >= 0"),
+            std::string::npos);
+  fs::remove_all(out);
+}
+
 }  // namespace
 }  // namespace batchirl

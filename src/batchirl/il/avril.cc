@@ -121,7 +121,8 @@ template class AvrilObjective<float>;
 template class AvrilObjective<double>;
 
 AvrilModel train_avril(const Split& split, const AvrilSettings& s, uint64_t seed,
-                       const std::function<void(const QTrainingHistory&)>& progress) {
+                       const std::function<void(const QTrainingHistory&)>& progress,
+                       const QSelection& selection) {
   validate(s);
   const QTrainingSpec spec = avril_spec(s);
   const int obs_dim = std::max(split.train.obs_dim(), 1);
@@ -142,7 +143,7 @@ AvrilModel train_avril(const Split& split, const AvrilSettings& s, uint64_t seed
     return total;
   };
   TrainedQNetwork trained = train_q_network(
-      split, spec, avril_q_architecture(s, obs_dim, num_actions), loss, seed, progress);
+      split, spec, avril_q_architecture(s, obs_dim, num_actions), loss, seed, progress, selection);
   AvrilModel m = q_model_from<AvrilModel>(std::move(trained), s, split);
   m.encoder = std::move(encoder);
   return m;

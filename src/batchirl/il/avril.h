@@ -102,7 +102,8 @@ nn::Architecture avril_encoder_architecture(const AvrilSettings& s, int obs_dim,
 // s′-less split.
 inline constexpr uint64_t kAvrilEncoderSeedOffset = 0x5eed'0e4c;
 AvrilModel train_avril(const Split& split, const AvrilSettings& s, uint64_t seed,
-                       const std::function<void(const QTrainingHistory&)>& progress = {});
+                       const std::function<void(const QTrainingHistory&)>& progress = {},
+                       const QSelection& selection = {});
 
 // The Q-network as a model file load_policy_file reads as the greedy policy (metadata kind
 // "avril", settings, history) and the encoder beside it (kind "avril_reward").

@@ -150,7 +150,8 @@ const RowMatrixF& EdmSampler::sample(nn::Network<float>& net, int batch) {
 }
 
 EdmModel train_edm(const Split& split, const EdmSettings& s, uint64_t seed,
-                   const std::function<void(const QTrainingHistory&)>& progress) {
+                   const std::function<void(const QTrainingHistory&)>& progress,
+                   const QSelection& selection) {
   validate(s);
   const int obs_dim = std::max(split.train.obs_dim(), 1);
   const int num_actions = std::max(split.train.num_actions, 1);
@@ -167,7 +168,7 @@ EdmModel train_edm(const Split& split, const EdmSettings& s, uint64_t seed,
   };
   return q_model_from<EdmModel>(
       train_q_network(split, edm_spec(s), edm_architecture(s, obs_dim, num_actions), loss, seed,
-                      progress),
+                      progress, selection),
       s, split);
 }
 

@@ -114,7 +114,8 @@ nn::Architecture edm_architecture(const EdmSettings& s, int obs_dim, int num_act
 // needed.
 inline constexpr uint64_t kEdmSgldSeedOffset = 0x5eed'e0b1;
 EdmModel train_edm(const Split& split, const EdmSettings& s, uint64_t seed,
-                   const std::function<void(const QTrainingHistory&)>& progress = {});
+                   const std::function<void(const QTrainingHistory&)>& progress = {},
+                   const QSelection& selection = {});
 
 // A Q-network model file (kind "edm") that load_policy_file reads as the greedy policy.
 void save_edm(const std::filesystem::path& path, const EdmModel& model);

@@ -145,7 +145,7 @@ template class IqObjective<float>;
 template class IqObjective<double>;
 
 IqLearnModel train_iq_learn(const Split& split, const IqLearnSettings& s, uint64_t seed,
-                            const IqProgress& progress) {
+                            const IqProgress& progress, const QSelection& selection) {
   validate(s);
   const QTrainingSpec spec = iq_learn_spec(s);
   IqObjective<float> objective(s);
@@ -173,7 +173,7 @@ IqLearnModel train_iq_learn(const Split& split, const IqLearnSettings& s, uint64
   return q_model_from<IqLearnModel>(
       train_q_network(split, spec,
                       iq_learn_architecture(s, std::max(obs_dim, 1), std::max(num_actions, 1)),
-                      loss, seed, progress),
+                      loss, seed, progress, selection),
       s, split);
 }
 

@@ -152,7 +152,7 @@ using IqProgress = std::function<void(const IqLearnHistory&)>;
 // dataset that is empty, continuous or lacks next observations.
 inline constexpr uint64_t kIqLearnPenaltySeedOffset = 0x5eed'91e4;
 IqLearnModel train_iq_learn(const Split& split, const IqLearnSettings& s, uint64_t seed,
-                            const IqProgress& progress = {});
+                            const IqProgress& progress = {}, const QSelection& selection = {});
 
 // A model file (nn/model_io.h) that load_policy_file reads as a greedy Q-network; the metadata
 // records kind "iq_learn", the settings and the history, so load_iq_learn gets the model back.

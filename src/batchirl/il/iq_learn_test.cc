@@ -199,6 +199,34 @@ TEST(IqLearnChain, SameSeedSameNetworkOtherSeedOther) {
   }
 }
 
+// Online selection (train_q_network, shared by the Q-network learners): the best-rated checkpoint
+// is returned, ties to the later one, and the record survives the model file.
+TEST(IqLearnChain, OnlineSelectionReturnsTheBestRatedCheckpointTiesToTheLater) {
+  batchirl::testing::TempDir dir;
+  const Split split = split_episodes(chain_demos(6), {0.7, 1});
+  IqLearnSettings s = chain_settings();
+  s.steps = 500;
+  const std::vector<double> scores = {1, 3, 3, 2, 0};  // at steps 100 .. 500
+  std::size_t call = 0;
+  QSelection sel{100, [&](const nn::Network<float>&, const nn::Normalizer&) {
+                   return QSelectionScore{scores.at(call++), 7};
+                 }};
+  const IqLearnModel m = train_iq_learn(split, s, 4, {}, sel);
+  EXPECT_EQ(call, 5u);
+  EXPECT_EQ(m.history.select_steps, (std::vector<int64_t>{100, 200, 300, 400, 500}));
+  EXPECT_EQ(m.history.selected_step, 300);
+  EXPECT_EQ(m.history.select_env_steps, 35);
+  s.steps = 300;
+  const IqLearnModel at300 = train_iq_learn(split, s, 4);
+  EXPECT_TRUE(m.network.params() == at300.network.params());
+  EXPECT_FALSE(at300.history.selected());
+  save_iq_learn(dir / "iq.h5", m);
+  const IqLearnModel back = load_iq_learn(dir / "iq.h5");
+  EXPECT_EQ(back.history.select_scores, scores);
+  EXPECT_EQ(back.history.selected_step, 300);
+  EXPECT_EQ(back.history.select_env_steps, 35);
+}
+
 TEST(IqLearnModelFile, RoundTripsAndLoadsAsAGreedyQPolicy) {
   batchirl::testing::TempDir dir;
   IqLearnSettings s = chain_settings();

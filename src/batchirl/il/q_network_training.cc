@@ -85,11 +85,17 @@ void validate(const QTrainingSpec& s) {
 }
 
 json history_to_json(const QTrainingHistory& h) {
-  return {{"steps", h.steps},
-          {"train_loss", numbers_json(h.train_loss)},
-          {"val_loss", numbers_json(h.val_loss)},
-          {"val_top1", numbers_json(h.val_top1)},
-          {"steps_run", h.steps_run}};
+  json j = {{"steps", h.steps},
+            {"train_loss", numbers_json(h.train_loss)},
+            {"val_loss", numbers_json(h.val_loss)},
+            {"val_top1", numbers_json(h.val_top1)},
+            {"steps_run", h.steps_run}};
+  if (h.selected())  // written only when used, so batch runs' files are as they were
+    j["online_selection"] = {{"steps", h.select_steps},
+                             {"scores", numbers_json(h.select_scores)},
+                             {"selected_step", h.selected_step},
+                             {"env_steps", h.select_env_steps}};
+  return j;
 }
 
 QTrainingHistory history_from_json(const json& j, const std::string& where) {
@@ -100,6 +106,16 @@ QTrainingHistory history_from_json(const json& j, const std::string& where) {
     h.val_loss = numbers_from(j.at("val_loss"));
     h.val_top1 = numbers_from(j.at("val_top1"));
     h.steps_run = j.at("steps_run").get<int64_t>();
+    if (j.contains("online_selection")) {
+      const json& o = j.at("online_selection");
+      h.select_steps = o.at("steps").get<std::vector<int64_t>>();
+      h.select_scores = numbers_from(o.at("scores"));
+      h.selected_step = o.at("selected_step").get<int64_t>();
+      h.select_env_steps = o.at("env_steps").get<int64_t>();
+      require(h.select_steps.size() == h.select_scores.size(),
+              "{}: history: online_selection: {} steps, {} scores", where, h.select_steps.size(),
+              h.select_scores.size());
+    }
   } catch (const json::exception&) {
     fail("{}: history: malformed", where);
   }
@@ -146,8 +162,12 @@ LoadedQNetwork load_q_network(const std::filesystem::path& path, const std::stri
 
 TrainedQNetwork train_q_network(const Split& split, const QTrainingSpec& spec,
                                 const nn::Architecture& arch, const QLoss& loss, uint64_t seed,
-                                const std::function<void(const QTrainingHistory&)>& progress) {
+                                const std::function<void(const QTrainingHistory&)>& progress,
+                                const QSelection& selection) {
   const std::string& who = spec.who;
+  require(selection.every >= 0, "{}: online selection every {}: must be >= 0", who,
+          selection.every);
+  require(selection.every == 0 || selection.score, "{}: online selection without a scorer", who);
   const Dataset& train = split.train;
   const Dataset& val = split.validation;
   check_q_training_data(train, who, "train", spec.needs_next);
@@ -212,6 +232,24 @@ TrainedQNetwork train_q_network(const Split& split, const QTrainingSpec& spec,
     if (progress) progress(m.history);
   };
 
+  // Online selection keeps a copy of the best-rated network (>=: ties to the later, as the
+  // reference's `if returns >= best_eval_returns`).
+  nn::Network<float> best;
+  double best_score = 0;
+  auto select_now = [&](int64_t step) {
+    const QSelectionScore r = selection.score(m.network, m.normalizer);
+    require(std::isfinite(r.score), "{}: online selection: score {} at step {}", who, r.score,
+            step);
+    m.history.select_env_steps += r.env_steps;
+    m.history.select_steps.push_back(step);
+    m.history.select_scores.push_back(r.score);
+    if (m.history.selected_step < 0 || r.score >= best_score) {
+      best = m.network;
+      best_score = r.score;
+      m.history.selected_step = step;
+    }
+  };
+
   evaluate_now(0);
   for (int64_t step = 1; step <= spec.steps; ++step) {
     draw_without_replacement(idx, bsz, rng);
@@ -237,8 +275,11 @@ TrainedQNetwork train_q_network(const Split& split, const QTrainingSpec& spec,
     ++loss_count;
     if (use_target && step % spec.target_update_every == 0) target.params() = m.network.params();
     if (step % spec.eval_every == 0 || step == spec.steps) evaluate_now(step);
+    if (selection.every > 0 && (step % selection.every == 0 || step == spec.steps))
+      select_now(step);
   }
   m.history.steps_run = spec.steps;
+  if (m.history.selected_step >= 0) m.network = std::move(best);
   return m;
 }
 

@@ -30,10 +30,32 @@ struct QTrainingHistory {
   std::vector<double> val_loss;    // the loss on the whole validation split
   std::vector<double> val_top1;    // greedy action match on the validation split
   int64_t steps_run = 0;
+  // Online selection (QSelection; empty when off): the step and score of each evaluation, the
+  // step of the returned network and the simulator steps the evaluations took.
+  std::vector<int64_t> select_steps;
+  std::vector<double> select_scores;
+  int64_t selected_step = -1;
+  int64_t select_env_steps = 0;
+  bool selected() const { return !select_steps.empty(); }
 };
 // As a model file's metadata holds it (NaN as null); from_json fails naming `where`.
 nlohmann::json history_to_json(const QTrainingHistory& h);
 QTrainingHistory history_from_json(const nlohmann::json& j, const std::string& where);
+
+// Online selection, which is not batch (methods/run_settings.h, OnlineSelectionSettings): every
+// `every` steps (and at the last) `score` rates the current network, and the loop returns the
+// best-rated one (ties to the later), not the last. Off when every = 0. score returns the mean
+// return of the network's greedy policy and the simulator steps that took. Only this network is
+// selected: a method's other networks (AVRIL's reward encoder, ValueDICE's ν) are the last ones.
+struct QSelectionScore {
+  double score = 0;
+  int64_t env_steps = 0;
+};
+struct QSelection {
+  int64_t every = 0;
+  std::function<QSelectionScore(const nn::Network<float>& network, const nn::Normalizer& norm)>
+      score;
+};
 
 // The loop's settings, taken from the method's own settings struct.
 struct QTrainingSpec {
@@ -84,7 +106,8 @@ struct TrainedQNetwork {
 // that is not finite.
 TrainedQNetwork train_q_network(const Split& split, const QTrainingSpec& spec,
                                 const nn::Architecture& arch, const QLoss& loss, uint64_t seed,
-                                const std::function<void(const QTrainingHistory&)>& progress);
+                                const std::function<void(const QTrainingHistory&)>& progress,
+                                const QSelection& selection = {});
 
 // A Q-network model file (nn/model_io.h; load_policy_file reads it as the greedy policy) whose
 // metadata is meta, with "kind" naming the method; load checks the kind, the one-part "q"

@@ -86,7 +86,8 @@ template class RcalObjective<float>;
 template class RcalObjective<double>;
 
 RcalModel train_rcal(const Split& split, const RcalSettings& s, uint64_t seed,
-                     const std::function<void(const QTrainingHistory&)>& progress) {
+                     const std::function<void(const QTrainingHistory&)>& progress,
+                     const QSelection& selection) {
   validate(s);
   const QTrainingSpec spec = rcal_spec(s);
   RcalObjective<float> objective(s);
@@ -98,7 +99,7 @@ RcalModel train_rcal(const Split& split, const RcalSettings& s, uint64_t seed,
   return q_model_from<RcalModel>(
       train_q_network(split, spec,
                       rcal_architecture(s, std::max(obs_dim, 1), std::max(num_actions, 1)), loss,
-                      seed, progress),
+                      seed, progress, selection),
       s, split);
 }
 

@@ -97,7 +97,8 @@ nn::Architecture rcal_architecture(const RcalSettings& s, int obs_dim, int num_a
 // Trains on split.train, evaluates on split.validation; initialisation and minibatches from
 // Pcg64(seed). Error for bad settings or a dataset that is empty, continuous or lacks s′.
 RcalModel train_rcal(const Split& split, const RcalSettings& s, uint64_t seed,
-                     const std::function<void(const QTrainingHistory&)>& progress = {});
+                     const std::function<void(const QTrainingHistory&)>& progress = {},
+                     const QSelection& selection = {});
 
 // A Q-network model file that load_policy_file reads as the greedy policy; metadata kind "rcal"
 // with the settings and history, so load_rcal gets the model back.

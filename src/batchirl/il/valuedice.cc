@@ -153,7 +153,8 @@ template class ValueDiceObjective<float>;
 template class ValueDiceObjective<double>;
 
 ValueDiceModel train_valuedice(const Split& split, const ValueDiceSettings& s, uint64_t seed,
-                               const std::function<void(const QTrainingHistory&)>& progress) {
+                               const std::function<void(const QTrainingHistory&)>& progress,
+                               const QSelection& selection) {
   validate(s);
   const int obs_dim = std::max(split.train.obs_dim(), 1);
   const int num_actions = std::max(split.train.num_actions, 1);
@@ -194,9 +195,9 @@ ValueDiceModel train_valuedice(const Split& split, const ValueDiceSettings& s, u
     nu_adam.step(nu.params(), nu.grads());
     return j;
   };
-  TrainedQNetwork trained =
-      train_q_network(split, valuedice_spec(s),
-                      valuedice_policy_architecture(s, obs_dim, num_actions), loss, seed, progress);
+  TrainedQNetwork trained = train_q_network(split, valuedice_spec(s),
+                                            valuedice_policy_architecture(s, obs_dim, num_actions),
+                                            loss, seed, progress, selection);
   ValueDiceModel m = q_model_from<ValueDiceModel>(std::move(trained), s, split);
   m.nu = std::move(nu);
   return m;

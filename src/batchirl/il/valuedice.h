@@ -118,7 +118,8 @@ void nu_inputs(const nn::ConstMatrixRef<T>& x, int num_actions, nn::RowMatrix<T>
 inline constexpr uint64_t kValueDiceNuSeedOffset = 0x5eed'd1ce;
 inline constexpr uint64_t kValueDicePenaltySeedOffset = 0x5eed'9a11;
 ValueDiceModel train_valuedice(const Split& split, const ValueDiceSettings& s, uint64_t seed,
-                               const std::function<void(const QTrainingHistory&)>& progress = {});
+                               const std::function<void(const QTrainingHistory&)>& progress = {},
+                               const QSelection& selection = {});
 
 // The policy as a model file load_policy_file reads as its greedy policy (kind "valuedice") and
 // ν beside it (kind "valuedice_nu").

@@ -1,6 +1,7 @@
 #include "batchirl/methods/avril_method.h"
 
 #include "batchirl/il/avril.h"
+#include "batchirl/methods/stages.h"
 
 namespace batchirl {
 namespace fs = std::filesystem;
@@ -24,7 +25,7 @@ MethodResult run_avril(const MethodContext& ctx) {
               h.steps.back(), s.steps, h.train_loss.back(), h.val_loss.back(), h.val_top1.back(),
               ctx.elapsed_seconds());
     };
-    model = il::train_avril(ctx.split, s, ctx.config.seed, progress);
+    model = il::train_avril(ctx.split, s, ctx.config.seed, progress, q_online_selection(ctx));
     il::save_avril(q_file, reward_file, model);
   }
 
@@ -48,6 +49,7 @@ MethodResult run_avril(const MethodContext& ctx) {
       "avril: validation loss {:.4f}, top-1 {:.3f}; posterior mean reward {:.3f} on the "
       "expert's (s, a), {:.1f}s",
       h.val_loss.back(), h.val_top1.back(), mean_reward, ctx.elapsed_seconds());
+  record_online_selection(ctx, model.history, result);
   return result;
 }
 
@@ -55,6 +57,7 @@ namespace {
 const bool avril_registered = register_method({
     .name = kAvrilMethod,
     .summary = "AVRIL: variational reward posterior + Q-network policy by the ELBO",
+    .online_selection = true,
     .settings = method_settings<il::AvrilSettings>("avril"),
     .run = run_avril,
 });

@@ -1,6 +1,7 @@
 #include "batchirl/methods/edm_method.h"
 
 #include "batchirl/il/edm.h"
+#include "batchirl/methods/stages.h"
 
 namespace batchirl {
 namespace fs = std::filesystem;
@@ -25,7 +26,7 @@ MethodResult run_edm(const MethodContext& ctx) {
           h.steps.back(), s.steps, h.train_loss.back(), h.val_loss.back(), h.val_top1.back(),
           ctx.elapsed_seconds());
     };
-    model = il::train_edm(ctx.split, s, ctx.config.seed, progress);
+    model = il::train_edm(ctx.split, s, ctx.config.seed, progress, q_online_selection(ctx));
     il::save_edm(file, model);
   }
   MethodResult r;
@@ -40,6 +41,7 @@ MethodResult run_edm(const MethodContext& ctx) {
        {{"steps", h.steps}, {"val_cross_entropy", h.val_loss}, {"val_top1", h.val_top1}}}};
   ctx.log("edm: validation cross-entropy {:.4f}, top-1 {:.3f}, {:.1f}s", h.val_loss.back(),
           h.val_top1.back(), ctx.elapsed_seconds());
+  record_online_selection(ctx, model.history, r);
   return r;
 }
 
@@ -48,6 +50,7 @@ const bool edm_registered = register_method({
     .name = kEdmMethod,
     .summary = "EDM: a classifier that is also an energy-based model of the expert's occupancy",
     .needs_next_observations = false,  // EDM's protocol keeps (s, a) only
+    .online_selection = true,
     .settings = method_settings<il::EdmSettings>("edm"),
     .run = run_edm,
 });

@@ -29,7 +29,7 @@ MethodResult run_iq_learn(const MethodContext& ctx) {
           h.steps.back(), s.steps, h.train_loss.back(), h.val_loss.back(), h.val_top1.back(),
           ctx.elapsed_seconds());
     };
-    model = il::train_iq_learn(ctx.split, s, ctx.config.seed, progress);
+    model = il::train_iq_learn(ctx.split, s, ctx.config.seed, progress, q_online_selection(ctx));
     il::save_iq_learn(file, model);
   }
 
@@ -55,6 +55,7 @@ MethodResult run_iq_learn(const MethodContext& ctx) {
       "iq-learn: validation loss {:.4f}, top-1 {:.3f}; recovered reward {:.3f} (expert's action) "
       "vs {:.3f} (others), {:.1f}s",
       h.val_loss.back(), h.val_top1.back(), expert_mean, other_mean, ctx.elapsed_seconds());
+  record_online_selection(ctx, model.history, r);
   return r;
 }
 
@@ -62,6 +63,7 @@ namespace {
 const bool iq_learn_registered = register_method({
     .name = kIqLearnMethod,
     .summary = "offline IQ-Learn: soft-Q network by the inverse soft-Q objective (χ²)",
+    .online_selection = true,
     .settings = method_settings<il::IqLearnSettings>("iq_learn"),
     .run = run_iq_learn,
 });

@@ -8,7 +8,8 @@
 // train/validation split, the run's settings, the run directory and log) and returns a
 // MethodResult (the final policy, how a run directory names it, and what it adds to result.json).
 // It must not create an environment, nor read the file at data_path (for messages only: it holds
-// the test episodes too).
+// the test episodes too); the one exception is MethodContext::online, which a run has only when
+// it asks for online selection.
 #pragma once
 
 #include <fmt/format.h>
@@ -48,6 +49,15 @@ class RunLog {
   bool quiet_;
 };
 
+// Online selection's simulator (IrlConfig::online_selection; not batch): the mean return of a
+// policy over `episodes` greedy rollouts, fresh start states on every call, and the env steps
+// they took. run_irl makes one only when the run asks for online selection.
+struct OnlineScore {
+  double mean_return = 0;
+  int64_t env_steps = 0;
+};
+using OnlineScorer = std::function<OnlineScore(const Policy& policy, int episodes)>;
+
 struct MethodContext {
   const Dataset& data;           // the dataset less its test episodes (train ∪ validation)
   const std::string& data_path;  // as given, for messages only (never to be read)
@@ -57,6 +67,9 @@ struct MethodContext {
   RunLog& log;
   bool resume = false;  // reuse what a killed run in out_dir finished (see methods/stages.h)
   std::chrono::steady_clock::time_point started = std::chrono::steady_clock::now();
+  // Set only when config.online_selection.every > 0, for a method with
+  // MethodSpec::online_selection: the one way a method may reach the simulator.
+  const OnlineScorer* online = nullptr;
 
   double elapsed_seconds() const;  // since the run started
   // The method's own settings table (MethodSpec::settings), complete with defaults.
@@ -105,6 +118,9 @@ struct MethodSpec {
   // False for a method that reads no s' (bc, edm, random): it runs on an (s, a)-only dataset
   // (Dataset::has_next_observations); the others reject one with a one-line error before any work.
   bool needs_next_observations = true;
+  // True for a method that can select its checkpoint online ([online_selection], not batch; the
+  // Q-network learners); a run asking it of another method is refused before any work.
+  bool online_selection = false;
   std::optional<MethodSettingsTable> settings{};  // the method's own table, if any
   // Adjusts the settings as run (what config.toml records), e.g. bc records λ = 0; may be empty.
   std::function<void(IrlConfig&)> configure{};

@@ -24,7 +24,7 @@ MethodResult run_rcal(const MethodContext& ctx) {
               h.steps.back(), s.steps, h.train_loss.back(), h.val_loss.back(), h.val_top1.back(),
               ctx.elapsed_seconds());
     };
-    model = il::train_rcal(ctx.split, s, ctx.config.seed, progress);
+    model = il::train_rcal(ctx.split, s, ctx.config.seed, progress, q_online_selection(ctx));
     il::save_rcal(file, model);
   }
 
@@ -47,6 +47,7 @@ MethodResult run_rcal(const MethodContext& ctx) {
       "{:.3f} (others), {:.1f}s",
       h.val_loss.back(), h.val_top1.back(), ranking.expert_action, ranking.other_actions,
       ctx.elapsed_seconds());
+  record_online_selection(ctx, model.history, r);
   return r;
 }
 
@@ -54,6 +55,7 @@ namespace {
 const bool rcal_registered = register_method({
     .name = kRcalMethod,
     .summary = "RCAL: large-margin Q classification with an L1 reward (Bellman) regulariser",
+    .online_selection = true,
     .settings = method_settings<il::RcalSettings>("rcal"),
     .run = run_rcal,
 });

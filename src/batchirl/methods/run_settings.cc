@@ -21,6 +21,11 @@ rl::OfflineDqnSettings IrlConfig::default_offline_dqn() {
   return s;
 }
 
+void validate(const OnlineSelectionSettings& s) {
+  require(s.every >= 0, "every: must be >= 0 (0 = off), got {}", s.every);
+  require(s.episodes >= 1, "episodes: must be >= 1, got {}", s.episodes);
+}
+
 void validate(const IrlConfig& c) {
   find_method(c.method);  // Error listing the registered methods
   require(c.train_fraction > 0 && c.train_fraction < 1, "train_fraction: must be in (0, 1), got {}",

@@ -41,6 +41,25 @@ struct BaselineConfig {
 void validate(const BaselineConfig& b);
 BATCHIRL_SETTINGS(BaselineConfig, features, pi0, lstd, scirl)
 
+// Online selection (the [online_selection] table): NOT batch. Every `every` training steps the
+// method's current greedy policy is rolled out for `episodes` episodes in the simulator of the
+// dataset's env, and the checkpoint with the best mean return is returned (ties to the later one).
+// This is how IQ-Learn's reference selects (train_iq.py: 10 episodes every 1 000 steps, the best
+// checkpoint saved and its return logged as the result), so it is here to measure how much of a
+// published number that selection makes; off (every = 0) by default, and a run that uses it says
+// so in result.json ("online_selection", with the env steps it took). Evaluation k of call i
+// starts from reset(start_seed + i·episodes + k): fresh start states each time, as the reference's
+// one long-lived evaluation env gives, and none shared with the grids' demonstrations (from 0),
+// held-out episodes (900 000) or evaluation episodes (500 000 + k). Only the Q-network learners
+// (iq-learn, rcal, avril, valuedice, edm; MethodSpec::online_selection) take it.
+struct OnlineSelectionSettings {
+  int64_t every = 0;  // training steps between evaluations; 0 = off (the batch default)
+  int episodes = 10;  // rollouts per evaluation (conf/config.yaml eval.eps)
+  uint64_t start_seed = 800000;
+};
+void validate(const OnlineSelectionSettings& s);
+BATCHIRL_SETTINGS(OnlineSelectionSettings, every, episodes, start_seed)
+
 struct IrlConfig {
   std::string method = "tril+dsfn";  // a name in the method registry (methods/method.h)
   uint64_t seed = 0;                 // every stage's seed derives from it (see the methods)
@@ -64,7 +83,8 @@ struct IrlConfig {
   rl::OfflineDqnSettings dqn = default_offline_dqn();
   BatchAlSettings al;
   BaselineConfig baseline;
-  bool quiet = false;  // progress lines on stderr
+  OnlineSelectionSettings online_selection;  // off by default: not batch (above)
+  bool quiet = false;                        // progress lines on stderr
   // Tables of methods that declare their own (MethodSpec::settings), by table name, starting
   // from each such method's defaults, so config.toml records them.
   nlohmann::json method_tables = default_method_tables();
@@ -77,7 +97,7 @@ struct IrlConfig {
 void validate(const IrlConfig& c);
 // The stage tables (method_tables are bound through the registry, see irl_config_from_json).
 BATCHIRL_SETTINGS(IrlConfig, method, seed, train_fraction, test_fraction, features, expert_mu,
-                  quiet, pi0, tril, dsfn, dqn, al, baseline)
+                  quiet, pi0, tril, dsfn, dqn, al, baseline, online_selection)
 
 // Every field as JSON (the run directory's config.toml) and back. Unknown keys, wrong types and
 // unknown names are errors naming `where` and the TOML path; missing keys keep their defaults.

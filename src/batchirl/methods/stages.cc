@@ -10,6 +10,7 @@
 #include "batchirl/core/error.h"
 #include "batchirl/irl/batch_al.h"
 #include "batchirl/rl/action_match.h"
+#include "batchirl/rl/q_policy.h"
 
 namespace batchirl {
 namespace fs = std::filesystem;
@@ -388,6 +389,41 @@ MethodResult apprenticeship_stage(const MethodContext& ctx, const Pi0& behavior,
   }
   write_text_atomically(ctx.out_dir / "history.csv", csv);
   return out;
+}
+
+il::QSelection q_online_selection(const MethodContext& ctx) {
+  const OnlineSelectionSettings& o = ctx.config.online_selection;
+  if (o.every == 0) return {};
+  require(ctx.online != nullptr, "online_selection: the run has no simulator to select with");
+  const OnlineScorer& online = *ctx.online;
+  const int episodes = o.episodes;
+  return {o.every, [&online, episodes](const nn::Network<float>& net, const nn::Normalizer& norm) {
+            const rl::QPolicy policy(net, norm);
+            const OnlineScore s = online(policy, episodes);
+            return il::QSelectionScore{s.mean_return, s.env_steps};
+          }};
+}
+
+void record_online_selection(const MethodContext& ctx, const il::QTrainingHistory& h,
+                             MethodResult& r) {
+  if (!h.selected()) return;
+  const OnlineSelectionSettings& o = ctx.config.online_selection;
+  double best = 0;
+  for (std::size_t i = 0; i < h.select_steps.size(); ++i)
+    if (h.select_steps[i] == h.selected_step) best = h.select_scores[i];
+  r.extra["online_selection"] = {{"batch", false},
+                                 {"every", o.every},
+                                 {"episodes", o.episodes},
+                                 {"start_seed", o.start_seed},
+                                 {"steps", h.select_steps},
+                                 {"mean_returns", h.select_scores},
+                                 {"selected_step", h.selected_step},
+                                 {"selected_return", best},
+                                 {"env_steps", h.select_env_steps}};
+  ctx.log(
+      "online selection (not batch): step {} of {}, return {:.1f} over {} episodes; {} "
+      "evaluations, {} simulator steps",
+      h.selected_step, h.steps_run, best, o.episodes, h.select_steps.size(), h.select_env_steps);
 }
 
 }  // namespace batchirl

@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "batchirl/il/q_network_training.h"
 #include "batchirl/il/tril.h"
 #include "batchirl/irl/batch_al.h"
 #include "batchirl/methods/method.h"
@@ -104,5 +105,15 @@ RewardRanking reward_ranking(const Dataset& d, const RowMatrixF& q,
 
 // A vector as a JSON list of numbers.
 nlohmann::json vector_json(const Eigen::VectorXd& v);
+
+// Online selection for a Q-network learner (IrlConfig::online_selection; not batch): every
+// `every` steps the network's greedy policy is rolled out through ctx.online. Off (every 0) when
+// the run does not ask for it.
+il::QSelection q_online_selection(const MethodContext& ctx);
+// result.json's "online_selection" for a run that used it (nothing otherwise): the settings, each
+// evaluation's step and mean return, the returned network's step, its return in selection (the
+// number IQ-Learn's reference logs as its result) and the simulator steps it took.
+void record_online_selection(const MethodContext& ctx, const il::QTrainingHistory& h,
+                             MethodResult& r);
 
 }  // namespace batchirl

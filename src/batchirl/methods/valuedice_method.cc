@@ -1,6 +1,7 @@
 #include "batchirl/methods/valuedice_method.h"
 
 #include "batchirl/il/valuedice.h"
+#include "batchirl/methods/stages.h"
 
 namespace batchirl {
 namespace fs = std::filesystem;
@@ -24,7 +25,7 @@ MethodResult run_valuedice(const MethodContext& ctx) {
               h.steps.back(), s.steps, h.train_loss.back(), h.val_loss.back(), h.val_top1.back(),
               ctx.elapsed_seconds());
     };
-    model = il::train_valuedice(ctx.split, s, ctx.config.seed, progress);
+    model = il::train_valuedice(ctx.split, s, ctx.config.seed, progress, q_online_selection(ctx));
     il::save_valuedice(policy_file, nu_file, model);
   }
   MethodResult result;
@@ -39,6 +40,7 @@ MethodResult run_valuedice(const MethodContext& ctx) {
       {"history", {{"steps", h.steps}, {"val_objective", h.val_loss}, {"val_top1", h.val_top1}}}};
   ctx.log("valuedice: validation J {:.4f}, top-1 {:.3f}, {:.1f}s", h.val_loss.back(),
           h.val_top1.back(), ctx.elapsed_seconds());
+  record_online_selection(ctx, model.history, result);
   return result;
 }
 
@@ -46,6 +48,7 @@ namespace {
 const bool valuedice_registered = register_method({
     .name = kValueDiceMethod,
     .summary = "offline ValueDICE: policy and ν at the saddle point of the DV form of −KL",
+    .online_selection = true,
     .settings = method_settings<il::ValueDiceSettings>("valuedice"),
     .run = run_valuedice,
 });
