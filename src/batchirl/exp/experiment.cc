@@ -506,6 +506,20 @@ ExperimentConfig experiment_from_json(const json& j, const std::string& source) 
             source);
   }
   if (!c.demos.keep_next) check_methods_without_next(c, "demos.keep_next = false");
+  // [online_selection] (not batch) only where the method can select online, refused here rather
+  // than cell by cell.
+  for (const std::string& m : c.methods) {
+    if (m == kGmmilMethod || find_method(m).online_selection) continue;
+    for (const std::string& v : c.variants_of(m)) {
+      Cell cell;
+      cell.method = m;
+      cell.variant = v;
+      require(cell_irl_config(c, cell).online_selection.every == 0,
+              "{}: {}online_selection.every: method {} does not select online (iq-learn, rcal, "
+              "avril, valuedice and edm do; give the variant methods = [...])",
+              source, v.empty() ? std::string("irl.") : "variants." + v + ".", m);
+    }
+  }
   for (const std::string& env : c.envs) {
     require(c.demos.policy == "greedy" || (c.expert_path(env) != kHandCraftedExpert &&
                                            c.expert_path(env) != kClinicianExpert),

@@ -652,7 +652,45 @@ TEST(ExperimentGrid, CellStatusComparesTheRecordedSettings) {
   EXPECT_EQ(st.differs, "/al/max_iterations");
   write_text_atomically(dir / "config.toml", "method = [");
   EXPECT_EQ(cell_status(c, out, cell).state, CellState::kStale);
+  // A cell recorded before a setting existed ([online_selection], added in session 16) is done
+  // while the grid keeps the setting's default, and stale once it asks for another value.
+  as_run.al.max_iterations = irl_settings_as_run(cell_irl_config(c, cell)).al.max_iterations;
+  json older = to_json_value(as_run);
+  older.erase("online_selection");
+  write_text_atomically(dir / "config.toml", json_to_toml(older));
+  EXPECT_EQ(cell_status(c, out, cell).state, CellState::kDone);
+  json asks = base_grid();
+  asks["methods"] = {"iq-learn", "edm"};
+  const ExperimentConfig c1 = experiment_from_json(asks, "grid.toml");
+  asks["irl"]["online_selection"] = {{"every", 1000}};
+  const ExperimentConfig c2 = experiment_from_json(asks, "grid.toml");
+  const Cell iq = expand_grid(c1)[0];
+  const fs::path iq_dir = out / iq.relative_dir();
+  fs::create_directories(iq_dir);
+  write_text_atomically(iq_dir / "eval.json", "{}");
+  write_text_atomically(iq_dir / "config.toml",
+                        json_to_toml(to_json_value(irl_settings_as_run(cell_irl_config(c1, iq)))));
+  EXPECT_EQ(cell_status(c1, out, iq).state, CellState::kDone);
+  const CellStatus st2 = cell_status(c2, out, iq);
+  EXPECT_EQ(st2.state, CellState::kStale);
+  EXPECT_EQ(st2.differs, "/online_selection/every");
   fs::remove_all(out);
+}
+
+// [online_selection] is refused when the grid is read for a method that cannot select online.
+TEST(ExperimentGrid, OnlineSelectionOnlyForMethodsThatSelectOnline) {
+  json j = base_grid();
+  j["irl"]["online_selection"] = {{"every", 1000}};
+  EXPECT_EQ(parse_error(j),
+            "grid.toml: irl.online_selection.every: method tril does not select online (iq-learn, "
+            "rcal, avril, valuedice and edm do; give the variant methods = [...])");
+  j = base_grid();
+  j["methods"] = {"bc", "iq-learn"};
+  j["variants"]["online"] = {{"online_selection", {{"every", 1000}}}};
+  EXPECT_NE(parse_error(j).find("variants.online.online_selection.every: method bc"),
+            std::string::npos);
+  j["variants"]["online"]["methods"] = {"iq-learn"};
+  EXPECT_NO_THROW(experiment_from_json(j, "grid.toml"));
 }
 
 // Another method's own table (a default, or [irl.<table>]) does not stale a cell; its own does.
