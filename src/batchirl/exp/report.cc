@@ -38,6 +38,8 @@ struct CellValues {
   std::vector<double> iterations;  // loop cells only
   int returned_pi0 = 0;
   int bc_cells = 0, bc_untrained = 0;
+  int online_cells = 0;
+  std::vector<double> online_selected_return;
   std::map<std::string, std::vector<double>> transfer_normalized;
   std::map<std::string, std::vector<double>> ope, ope_abs_error;
   std::vector<double> test_patients;
@@ -55,6 +57,25 @@ void add_patient_values(const json& e, CellValues& g, const fs::path& path) {
   for (const std::string& key : sepsis_value_keys()) {
     if (v.contains(key)) add_value(v, key.c_str(), g.sepsis[key], path);
   }
+}
+
+// The run's result.json beside eval.json: "online_selection" marks a run that selected its
+// checkpoint in the simulator (not batch). A cell without result.json (or without the key) is a
+// batch one.
+void add_online_selection(const fs::path& eval_path, CellValues& g) {
+  const fs::path path = eval_path.parent_path() / "result.json";
+  if (!fs::exists(path)) return;
+  json r;
+  try {
+    r = json::parse(read_text_file(path));
+  } catch (const json::exception& ex) {
+    fail("{}: not valid JSON: {}", path.string(), ex.what());
+  }
+  if (!r.is_object() || !r.contains("online_selection")) return;
+  const json& o = r["online_selection"];
+  require(o.is_object(), "{}: online_selection: must be an object", path.string());
+  ++g.online_cells;
+  add_value(o, "selected_return", g.online_selected_return, path);
 }
 
 // eval.json "irl": {stop_reason, iterations, chosen}; cells recorded before it have none.
@@ -307,6 +328,7 @@ std::vector<ReportRow> aggregate_runs(const fs::path& dir) {
     add_value(e, e.contains("test_top1") ? "test_top1" : "top1", g.top1, path);
     add_value(e, e.contains("test_top3") ? "test_top3" : "top3", g.top3, path);
     add_irl(e, g, path);
+    add_online_selection(path, g);
     add_transfer(e, g, path);
     add_ope(e, g, path);
     // Value error (Definition 2) at the run's γ; cells written before it existed have none.
@@ -334,6 +356,8 @@ std::vector<ReportRow> aggregate_runs(const fs::path& dir) {
     r.returned_pi0 = g.returned_pi0;
     r.bc_cells = g.bc_cells;
     r.bc_untrained = g.bc_untrained;
+    r.online_cells = g.online_cells;
+    r.online_selected_return = mean_se(g.online_selected_return);
     r.value_error = mean_se(g.value_error);
     for (const auto& [kind, values] : g.transfer_normalized) {
       r.transfer_normalized[kind] = mean_se(values);
@@ -416,6 +440,11 @@ std::string summary_csv(const std::vector<ReportRow>& rows) {
   const bool navigation = std::any_of(rows.begin(), rows.end(),
                                       [](const ReportRow& r) { return r.time_to_goal.count > 0; });
   if (navigation) csv += ",time_to_goal_mean,time_to_goal_se";
+  // Online-selection columns only where a cell used it (not batch), likewise.
+  const bool online =
+      std::any_of(rows.begin(), rows.end(), [](const ReportRow& r) { return r.online_cells > 0; });
+  if (online)
+    csv += ",online_selection_cells,online_selected_return_mean,online_selected_return_se";
   csv += "\n";
   for (const ReportRow& r : rows) {
     csv += fmt::format("{},{},{},{},{},{},{},{}", csv_field(r.env), r.n, csv_field(r.method),
@@ -447,6 +476,8 @@ std::string summary_csv(const std::vector<ReportRow>& rows) {
       }
     }
     if (navigation) csv += "," + mean_se_fields(r.time_to_goal);
+    if (online)
+      csv += fmt::format(",{},{}", r.online_cells, mean_se_fields(r.online_selected_return));
     csv += "\n";
   }
   return csv;
@@ -483,6 +514,14 @@ std::string summary_markdown(const std::vector<ReportRow>& rows, const std::stri
         " Untrained: BC or TRIL cells that returned the untrained network (no validation "
         "evaluation, or k-fold's mean, beat the initialisation), of those that record it.";
   }
+  const bool online_rows =
+      std::any_of(rows.begin(), rows.end(), [](const ReportRow& r) { return r.online_cells > 0; });
+  if (online_rows) {
+    md +=
+        " Online selection: cells that chose their checkpoint by returns in the simulator "
+        "([online_selection], NOT batch), and the mean of the best return that selection saw (what "
+        "IQ-Learn's reference reports), beside the held-out return of the same checkpoints.";
+  }
   md += "\n\n| env | n | method |";
   std::string rule = "|---|---|---|";
   if (any_variant) {
@@ -494,6 +533,10 @@ std::string summary_markdown(const std::vector<ReportRow>& rows, const std::stri
   rule += "---|---|---|---|---|---|---|";
   if (bc_rows) {
     md += " untrained |";
+    rule += "---|";
+  }
+  if (online_rows) {
+    md += " online selection (not batch) |";
     rule += "---|";
   }
   for (const std::string& k : kinds) {
@@ -536,6 +579,12 @@ std::string summary_markdown(const std::vector<ReportRow>& rows, const std::stri
     if (bc_rows) {
       md += r.bc_cells > 0 ? fmt::format(" {}/{} |", r.bc_untrained, r.bc_cells)
                            : std::string(" n/a |");
+    }
+    if (online_rows) {
+      md += r.online_cells > 0
+                ? fmt::format(" {}/{}, selection return {:.1f} ± {:.1f} |", r.online_cells, r.cells,
+                              r.online_selected_return.mean, r.online_selected_return.se)
+                : std::string(" no |");
     }
     for (const std::string& k : kinds) {
       auto it = r.transfer_normalized.find(k);

@@ -40,6 +40,11 @@ struct ReportRow {
   // and how many returned the untrained network (no validation evaluation, or k-fold's mean, beat
   // the initialisation), a fallback the report names.
   int bc_cells = 0, bc_untrained = 0;
+  // Cells whose run selected its checkpoint online (result.json "online_selection", NOT batch):
+  // how many, and the mean of their selected_return, the best 10-episode return the selection
+  // saw (the number IQ-Learn's reference logs as its result), beside the group's held-out return.
+  int online_cells = 0;
+  MeanSe online_selected_return;
   // Reward transfer's normalised return per reward kind (eval.json "transfer"); cells without
   // transfer, or with a null value, are left out of that kind's mean.
   std::map<std::string, MeanSe> transfer_normalized;

@@ -2,6 +2,7 @@
 // temporary directories ignored, and the gnuplot script's content.
 #include "batchirl/exp/report.h"
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -191,6 +192,49 @@ TEST_F(ReportDir, BcUntrainedColumnCountsTheFallback) {
               std::string::npos)
         << e.what();
   }
+}
+
+// Cells that selected online (result.json "online_selection", not batch) are counted and their
+// selection return averaged; a grid without any keeps its files as they were.
+TEST_F(ReportDir, OnlineSelectionColumnsNameTheCellsThatAreNotBatch) {
+  cell("E-v0/1/iq-learn@online/seed-0", "E-v0", 1, "iq-learn", 0.5, 100.0, 0.9);
+  cell("E-v0/1/iq-learn@online/seed-1", "E-v0", 1, "iq-learn", 0.5, 120.0, 0.9);
+  cell("E-v0/1/iq-learn@batch/seed-0", "E-v0", 1, "iq-learn", 0.5, 90.0, 0.9);
+  const std::string before_csv = summary_csv(aggregate_runs(dir_));
+  EXPECT_EQ(before_csv.find("online"), std::string::npos);
+  for (const auto& [seed, ret] : {std::pair{0, 300.0}, std::pair{1, 500.0}}) {
+    const fs::path d = dir_ / fmt::format("E-v0/1/iq-learn@online/seed-{}", seed);
+    json e = json::parse(read_text_file(d / "eval.json"));
+    e["variant"] = "online";
+    write_text_atomically(d / "eval.json", e.dump());
+    write_text_atomically(
+        d / "result.json",
+        json{{"online_selection", {{"batch", false}, {"selected_return", ret}}}}.dump());
+  }
+  {
+    const fs::path d = dir_ / "E-v0/1/iq-learn@batch/seed-0";
+    json e = json::parse(read_text_file(d / "eval.json"));
+    e["variant"] = "batch";
+    write_text_atomically(d / "eval.json", e.dump());
+    write_text_atomically(d / "result.json", json{{"method", "iq-learn"}}.dump());
+  }
+  const std::vector<ReportRow> rows = aggregate_runs(dir_);
+  ASSERT_EQ(rows.size(), 2u);
+  const ReportRow& on = rows[0].variant == "online" ? rows[0] : rows[1];
+  const ReportRow& off = rows[0].variant == "online" ? rows[1] : rows[0];
+  EXPECT_EQ(on.online_cells, 2);
+  EXPECT_DOUBLE_EQ(on.online_selected_return.mean, 400.0);
+  EXPECT_EQ(off.online_cells, 0);
+  const std::string md = summary_markdown(rows, "T");
+  EXPECT_NE(md.find("| online selection (not batch) |"), std::string::npos) << md;
+  EXPECT_NE(md.find(" 2/2, selection return 400.0 ± 100.0 |"), std::string::npos) << md;
+  EXPECT_NE(md.find(" no |\n"), std::string::npos) << md;
+  const std::string csv = summary_csv(rows);
+  EXPECT_NE(csv.find(",online_selection_cells,online_selected_return_mean,"), std::string::npos);
+  EXPECT_NE(csv.find(",2,400,100\n"), std::string::npos) << csv;
+  write_text_atomically(dir_ / "E-v0/1/iq-learn@online/seed-1/result.json",
+                        json{{"online_selection", {{"selected_return", "x"}}}}.dump());
+  EXPECT_THROW(aggregate_runs(dir_), Error);
 }
 
 // What the IRL loop did and reward transfer, per group: stop reasons counted, iterations and π0
