@@ -21,6 +21,7 @@
 #include "batchirl/data/d4rl_io.h"
 #include "batchirl/data/io.h"
 #include "batchirl/data/minari_io.h"
+#include "batchirl/data/test_util.h"
 #include "batchirl/exp/irl_pipeline.h"
 #include "batchirl/methods/method.h"
 #include "batchirl/methods/run_settings.h"
@@ -45,15 +46,7 @@ fs::path fresh_rel(const std::string& name) {
 }
 
 // The message of the Error f throws ("" if none; other exceptions fail the test).
-template <typename F>
-std::string error_from(F&& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
-}
+using batchirl::testing::error_from;
 
 std::string bytes_of(const fs::path& p) { return read_text_file(p); }
 

@@ -13,11 +13,23 @@
 #include <string>
 #include <vector>
 
+#include "batchirl/core/error.h"
 #include "batchirl/data/dataset.h"
 
 namespace batchirl::testing {
 
 namespace fs = std::filesystem;
+
+// The message of the batchirl Error that f throws, or "" when it throws none.
+template <typename F>
+std::string error_from(F&& f) {
+  try {
+    f();
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "";
+}
 
 class TempDir {
  public:

@@ -12,6 +12,7 @@
 #include "batchirl/core/error.h"
 #include "batchirl/core/toml_json.h"
 #include "batchirl/data/io.h"
+#include "batchirl/data/test_util.h"
 #include "batchirl/methods/test_util.h"
 #include "batchirl/rl/action_match.h"
 
@@ -384,15 +385,7 @@ TEST(IrlPipelineTest, SaOnlyDataRunsTheMethodsThatNeedNoNextObservations) {
   fs::remove_all(out);
 }
 
-template <typename F>
-std::string error_from(F&& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
-}
+using batchirl::testing::error_from;
 
 // [online_selection] (not batch): the returned network is the checkpoint with the best return in
 // the simulator, result.json says so with every evaluation, and a run that cannot select online is
