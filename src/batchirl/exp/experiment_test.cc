@@ -110,20 +110,29 @@ TEST(ExperimentGrid, CommittedGridsParse) {
   EXPECT_FALSE(smoke.shared_settings().contains("transfer"));  // old output dirs stay reusable
 
   // The strict-batch grids: BC and TRIL × 4 ways to stop, IQ-Learn χ² × 2 inputs and W1,
-  // RCAL × 2 λ, AVRIL, ValueDICE, EDM × 2 inputs and without its occupancy term.
+  // RCAL × 2 λ, AVRIL, ValueDICE, EDM × 2 inputs and without its occupancy term, and the
+  // online-selection pair (not batch): IQ-Learn raw and the classifier, each with it.
   for (const char* env : {"cartpole", "acrobot"}) {
     const ExperimentConfig sb =
         load_experiment(kRepo / fmt::format("experiments/strict-batch-{}-v1.toml", env));
     const std::vector<Cell> sb_cells = expand_grid(sb);
-    EXPECT_EQ(sb_cells.size(), 5u * (2 * 4 + 3 + 2 + 1 + 1 + 3) * 10u) << env;
+    EXPECT_EQ(sb_cells.size(), 5u * (2 * 4 + 3 + 2 + 1 + 1 + 3 + 2) * 10u) << env;
     EXPECT_EQ(sb.variants_of("bc"), (std::vector<std::string>{"fixed-10000", "kfold-10000",
                                                               "kfold-top1-10000", "validation"}))
         << env;
-    EXPECT_EQ(sb.variants_of("edm"),
-              (std::vector<std::string>{"classifier-only", "ebm", "ebm-raw"}))
+    EXPECT_EQ(
+        sb.variants_of("edm"),
+        (std::vector<std::string>{"classifier-only", "classifier-only-online", "ebm", "ebm-raw"}))
         << env;
     EXPECT_EQ(sb.variants_of("avril"), std::vector<std::string>{""}) << env;
-    EXPECT_EQ(sb.variants_of("iq-learn"), (std::vector<std::string>{"raw", "w1", "zscore"})) << env;
+    EXPECT_EQ(sb.variants_of("iq-learn"),
+              (std::vector<std::string>{"raw", "raw-online", "w1", "zscore"}))
+        << env;
+    // Online selection in the online variants only, at the reference's interval.
+    for (const Cell& cell : sb_cells)
+      EXPECT_EQ(cell_irl_config(sb, cell).online_selection.every,
+                cell.variant.ends_with("-online") ? 1000 : 0)
+          << cell.relative_dir();
     // TRIL+DSFN on the 10 trials, into the same directory: the same shared settings.
     const ExperimentConfig td =
         load_experiment(kRepo / fmt::format("experiments/strict-batch-{}-v1-tril-dsfn.toml", env));
@@ -131,12 +140,31 @@ TEST(ExperimentGrid, CommittedGridsParse) {
     EXPECT_EQ(td.shared_settings(), sb.shared_settings()) << env;
     EXPECT_EQ(td.out, sb.out) << env;
   }
-  // LunarLander-v3's: fewer variants (BC and TRIL × 4, EDM raw and its ablation, one each of the
-  // rest), and its TRIL+DSFN grid into the same directory.
+  // TRIL+DSFN with its π0 trained by k-fold stopping (CartPole), into the same directory: its π0 is
+  // the tril@kfold-10000 cell's network.
+  const ExperimentConfig cp = load_experiment(kRepo / "experiments/strict-batch-cartpole-v1.toml");
+  const ExperimentConfig kf =
+      load_experiment(kRepo / "experiments/strict-batch-cartpole-v1-tril-dsfn-kfold.toml");
+  const std::vector<Cell> kf_cells = expand_grid(kf);
+  ASSERT_EQ(kf_cells.size(), 5u * 10u);
+  EXPECT_EQ(kf.shared_settings(), cp.shared_settings());
+  EXPECT_EQ(kf.out, cp.out);
+  Cell tril_kfold = kf_cells[0];
+  tril_kfold.method = "tril";
+  EXPECT_EQ(to_json_value(cell_irl_config(kf, kf_cells[0])).at("tril"),
+            to_json_value(cell_irl_config(cp, tril_kfold)).at("tril"));
+  EXPECT_EQ(cell_irl_config(kf, kf_cells[0]).tril.stopping, il::TrilStopping::kKFold);
+  // LunarLander-v3's: fewer variants (BC and TRIL × 4; EDM raw, z-scored and its ablation; IQ-Learn
+  // z-scored and raw; RCAL × 2 λ; one each of the rest; the online-selection pair), and its
+  // TRIL+DSFN grid into the same directory.
   const ExperimentConfig ll =
       load_experiment(kRepo / "experiments/strict-batch-lunarlander-v3.toml");
-  EXPECT_EQ(expand_grid(ll).size(), 5u * (2 * 4 + 2 + 4) * 10u);
-  EXPECT_EQ(ll.variants_of("edm"), (std::vector<std::string>{"classifier-only-raw", "ebm-raw"}));
+  EXPECT_EQ(expand_grid(ll).size(), 5u * (2 * 4 + 4 + 3 + 2 + 1 + 1) * 10u);
+  EXPECT_EQ(ll.variants_of("edm"),
+            (std::vector<std::string>{"classifier-only-raw", "classifier-only-raw-online", "ebm",
+                                      "ebm-raw"}));
+  EXPECT_EQ(ll.variants_of("iq-learn"),
+            (std::vector<std::string>{"raw", "zscore", "zscore-online"}));
   EXPECT_EQ(ll.demos.min_return, 200.0);
   const ExperimentConfig ll_td =
       load_experiment(kRepo / "experiments/strict-batch-lunarlander-v3-tril-dsfn.toml");
