@@ -155,16 +155,16 @@ TEST(ExperimentGrid, CommittedGridsParse) {
             to_json_value(cell_irl_config(cp, tril_kfold)).at("tril"));
   EXPECT_EQ(cell_irl_config(kf, kf_cells[0]).tril.stopping, il::TrilStopping::kKFold);
   // LunarLander-v3's: fewer variants (BC and TRIL × 4; EDM raw, z-scored and its ablation; IQ-Learn
-  // z-scored and raw; RCAL × 2 λ; one each of the rest; the online-selection pair), and its
+  // z-scored, raw and W1; RCAL × 2 λ; one each of the rest; the online-selection pair), and its
   // TRIL+DSFN grid into the same directory.
   const ExperimentConfig ll =
       load_experiment(kRepo / "experiments/strict-batch-lunarlander-v3.toml");
-  EXPECT_EQ(expand_grid(ll).size(), 5u * (2 * 4 + 4 + 3 + 2 + 1 + 1) * 10u);
+  EXPECT_EQ(expand_grid(ll).size(), 5u * (2 * 4 + 4 + 4 + 2 + 1 + 1) * 10u);
   EXPECT_EQ(ll.variants_of("edm"),
             (std::vector<std::string>{"classifier-only-raw", "classifier-only-raw-online", "ebm",
                                       "ebm-raw"}));
   EXPECT_EQ(ll.variants_of("iq-learn"),
-            (std::vector<std::string>{"raw", "zscore", "zscore-online"}));
+            (std::vector<std::string>{"raw", "w1", "zscore", "zscore-online"}));
   EXPECT_EQ(ll.demos.min_return, 200.0);
   const ExperimentConfig ll_td =
       load_experiment(kRepo / "experiments/strict-batch-lunarlander-v3-tril-dsfn.toml");
