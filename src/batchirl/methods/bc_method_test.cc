@@ -133,7 +133,6 @@ TEST(BcMethod, FixedStoppingTrainsOnEveryEpisodeForEveryStep) {
   }
 }
 
-
 // [tril] stopping = "kfold" through the pipeline: the folds are the non-test episodes, the chosen
 // count is recorded in result.json and is what π0 trained; Box actions refuse it in one line.
 TEST(BcMethod, KFoldStoppingRecordsItsChoice) {

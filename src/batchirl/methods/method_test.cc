@@ -37,7 +37,8 @@ class ConstantPolicy : public Policy {
   int num_actions() const override { return num_actions_; }
   int obs_dim() const override { return obs_dim_; }
   void probabilities(const RowMatrixF& obs, RowMatrixF& probs) const override {
-    const float rest = num_actions_ > 1 ? static_cast<float>((1 - confidence_) / (num_actions_ - 1)) : 0;
+    const float rest =
+        num_actions_ > 1 ? static_cast<float>((1 - confidence_) / (num_actions_ - 1)) : 0;
     probs.setConstant(obs.rows(), num_actions_, rest);
     probs.col(action_).setConstant(static_cast<float>(confidence_));
   }
@@ -68,8 +69,9 @@ MethodResult run_constant(const MethodContext& ctx) {
 }
 
 std::shared_ptr<const Policy> load_constant_file(const json& j, const fs::path&) {
-  return std::make_shared<ConstantPolicy>(j.at("obs_dim").get<int>(), j.at("num_actions").get<int>(),
-                                          j.at("action").get<int>(), j.at("confidence").get<double>());
+  return std::make_shared<ConstantPolicy>(j.at("obs_dim").get<int>(),
+                                          j.at("num_actions").get<int>(), j.at("action").get<int>(),
+                                          j.at("confidence").get<double>());
 }
 
 const bool registered = register_method({

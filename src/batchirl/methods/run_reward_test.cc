@@ -11,7 +11,8 @@
 
 namespace batchirl {
 namespace {
-using namespace test_util;  // demos, small_config, baseline_config, fresh_dir, json_vector, fs, json
+using namespace test_util;  // demos, small_config, baseline_config, fresh_dir, json_vector, fs,
+                            // json
 
 IrlConfig tiny(const std::string& method) {
   IrlConfig c = baseline_config(method);
