@@ -158,9 +158,11 @@ ContinuousBcModel train_continuous_bc(const Split& split, const TrilSettings& s)
     hist.val_mse.push_back(val);
     train_sum = 0;
     train_count = 0;
-    const bool stop = stopping.update(val) && s.stopping == TrilStopping::kValidation;
+    // allow_untrained = false: the evaluation at 0 is no candidate (tril.h).
+    const bool candidate = iteration > 0 || s.allow_untrained;
+    const bool stop = candidate && stopping.update(val) && s.stopping == TrilStopping::kValidation;
     // kFixed keeps the weights of the last step, so its record is the last evaluation's.
-    if (stopping.last_was_best() || s.stopping == TrilStopping::kFixed) {
+    if ((candidate && stopping.last_was_best()) || s.stopping == TrilStopping::kFixed) {
       best_params = net.params();
       hist.best_iteration = iteration;
       hist.best_val_mse = val;

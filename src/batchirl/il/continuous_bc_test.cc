@@ -105,6 +105,23 @@ TEST(ContinuousBc, FixedStoppingRunsEveryStepAndKeepsTheLastWeights) {
   EXPECT_TRUE(train_continuous_bc(split, s).history.stopped_early);
 }
 
+// allow_untrained = false (il/tril.h): with validation targets negated no trained evaluation
+// beats the near-zero untrained head, which the default keeps and this never does.
+TEST(ContinuousBc, WithoutAllowUntrainedTheInitialisationIsNeverKept) {
+  Split split = box_split(6);
+  split.validation.continuous_actions *= -1.0f;
+  TrilSettings s = small_bc_settings();
+  s.max_iterations = 1000;
+  const ContinuousBcModel kept = train_continuous_bc(split, s);
+  EXPECT_EQ(kept.history.best_iteration, 0);
+  s.allow_untrained = false;
+  const ContinuousBcModel trained = train_continuous_bc(split, s);
+  const auto& v = trained.history.val_mse;
+  EXPECT_GT(trained.history.best_iteration, 0);
+  EXPECT_EQ(trained.history.best_val_mse, *std::min_element(v.begin() + 1, v.end()));
+  EXPECT_LT(v.front(), trained.history.best_val_mse);
+}
+
 TEST(ContinuousBc, FitsSigmaToTheResidualNoise) {
   const ContinuousBcModel m = train_continuous_bc(box_split(20), small_bc_settings());
   for (double log_std : m.policy()->log_std()) {

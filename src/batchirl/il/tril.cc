@@ -72,6 +72,8 @@ void validate(const TrilSettings& s) {
   require(s.max_iterations >= 0, "tril settings: max_iterations must be >= 0, got {}",
           s.max_iterations);
   require(s.eval_every > 0, "tril settings: eval_every must be > 0, got {}", s.eval_every);
+  require(s.allow_untrained || s.max_iterations > 0,
+          "tril settings: allow_untrained = false needs max_iterations > 0 (0 trains nothing)");
   require(std::isfinite(s.min_improvement) && s.min_improvement >= 0,
           "tril settings: min_improvement must be >= 0, got {}", s.min_improvement);
   require(s.patience > 0, "tril settings: patience must be > 0, got {}", s.patience);
@@ -265,9 +267,13 @@ TrilModel train_tril(const Split& split, const TrilSettings& s) {
     hist.val_accuracy.push_back(accuracy);
     train_sum = 0;
     train_count = 0;
-    const bool stop = stopping.update(total) && s.stopping == TrilStopping::kValidation;
+    // Without allow_untrained the evaluation at 0 is recorded but is no candidate: neither best
+    // nor the reference that patience counts from.
+    const bool candidate = iteration > 0 || s.allow_untrained;
+    const bool stop =
+        candidate && stopping.update(total) && s.stopping == TrilStopping::kValidation;
     // kFixed keeps the weights of the last step, so its record is the last evaluation's.
-    if (stopping.last_was_best() || s.stopping == TrilStopping::kFixed) {
+    if ((candidate && stopping.last_was_best()) || s.stopping == TrilStopping::kFixed) {
       best_params = net.params();
       hist.best_iteration = iteration;
       hist.best_val_loss = total;
@@ -399,8 +405,10 @@ TrilModel train_tril_kfold(const Dataset& data, const TrilSettings& s) {
   auto score = [&](std::size_t i) {
     return s.kfold_select == KFoldSelect::kLoss ? sum[i] : 1.0 - top1[i];
   };
-  std::size_t best = 0;
-  for (std::size_t i = 1; i < sum.size(); ++i)
+  // iterations[0] is 0, the untrained network; validate() guarantees a later evaluation.
+  const std::size_t first = s.allow_untrained ? 0 : 1;
+  std::size_t best = first;
+  for (std::size_t i = first + 1; i < sum.size(); ++i)
     if (score(i) < score(best)) best = i;  // strict: the earliest on ties
   // Every episode, the chosen count of steps (the same streams as every fold's: seed).
   TrilSettings final_settings = fold;

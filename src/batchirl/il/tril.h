@@ -93,8 +93,14 @@ struct TrilSettings {
   double normalizer_clip = 5.0;  // z-scores clipped to ±clip (authors: 5); 0 = no clipping
   int folds = 5;                 // k of stopping = "kfold" (>= 2)
   KFoldSelect kfold_select = KFoldSelect::kLoss;  // what stopping = "kfold" minimises
-  uint64_t seed = 0;                              // split, initialisation and batch sampling
-  bool quiet = true;                              // false: progress line on stderr
+  // Whether the untrained network (iteration 0) may be the one kept: by validation stopping when
+  // no trained evaluation has a lower validation loss, or as k-fold's count. Its greedy actions
+  // are its initialisation's (near-uniform logits), not learned from the data: on CartPole it
+  // holds one action and falls in ~9 steps. false: the candidates start at the first trained
+  // evaluation (eval_every). true keeps the rule every committed result ran under (the default).
+  bool allow_untrained = true;
+  uint64_t seed = 0;  // split, initialisation and batch sampling
+  bool quiet = true;  // false: progress line on stderr
 };
 
 // Throws Error naming the field (e.g. "tril settings: lambda must be >= 0, got -1").
@@ -102,7 +108,8 @@ void validate(const TrilSettings& settings);
 // quiet is recorded too: it is part of a run's configuration file (it changes no number).
 BATCHIRL_SETTINGS(TrilSettings, hidden, feature_dim, head_gain, lambda, transition_loss, adam,
                   batch_size, max_iterations, eval_every, min_improvement, patience, stop_below,
-                  stopping, train_fraction, normalizer_clip, seed, quiet, folds, kfold_select)
+                  stopping, train_fraction, normalizer_clip, seed, quiet, folds, kfold_select,
+                  allow_untrained)
 
 struct TrilHistory {
   std::vector<int64_t> iterations;  // iteration of each evaluation (0 = before training)
@@ -183,8 +190,8 @@ TrilModel train_bc(const Split& split, TrilSettings settings = {});
 // into `folds` contiguous blocks (neighbouring blocks are correlated: the estimate is optimistic,
 // but it is the only split one episode allows). Each fold trains max_iterations steps on the
 // others (no early stopping), validated on it every eval_every; the count with the lowest mean
-// validation loss (or top-1 error, kfold_select; the earliest on ties; 0 = the untrained network)
-// is trained on all of data.
+// validation loss (or top-1 error, kfold_select; the earliest on ties; 0 = the untrained network,
+// a candidate only with allow_untrained) is trained on all of data.
 // Cost: folds · max_iterations + the chosen count. The history records the folds' mean curve.
 TrilModel train_tril_kfold(const Dataset& data, const TrilSettings& settings);
 

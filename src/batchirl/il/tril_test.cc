@@ -332,6 +332,64 @@ TEST(TrilEarlyStoppingTest, TrainingStopsAndKeepsTheBestWeights) {
   EXPECT_TRUE(early.history.stopped_early);
 }
 
+// allow_untrained = false: the network at iteration 0 is never the one kept. The validation
+// labels here are the training labels flipped, so every trained evaluation is worse than the
+// untrained network's near-uniform ln 2, which the default (the thesis's rule) keeps.
+TEST(TrilEarlyStoppingTest, WithoutAllowUntrainedTheInitialisationIsNeverKept) {
+  Split split;
+  split.train = synthetic(4, 30, 3, 2, 11);
+  split.validation = synthetic(2, 30, 3, 2, 12);
+  for (auto& a : split.validation.actions) a = 1 - a;
+  split.test = split.train.empty_like();
+  TrilSettings s = small_tril_settings();
+  s.max_iterations = 1000;
+  s.eval_every = 100;
+  s.patience = 3;
+  const TrilModel kept = train_bc(split, s);
+  EXPECT_EQ(kept.history.best_iteration, 0);
+  EXPECT_TRUE(kept.history.stopped_early);
+  EXPECT_EQ(kept.history.iterations_run, 300);  // patience counts from the untrained reference
+
+  s.allow_untrained = false;
+  const TrilModel trained = train_bc(split, s);
+  const TrilHistory& h = trained.history;
+  EXPECT_GT(h.best_iteration, 0);
+  ASSERT_GE(h.val_loss.size(), 2u);
+  // The best of the trained evaluations, though the untrained one was lower.
+  const double best_trained = *std::min_element(h.val_loss.begin() + 1, h.val_loss.end());
+  EXPECT_EQ(h.best_val_loss, best_trained);
+  EXPECT_LT(h.val_loss[0], best_trained);
+  // Patience counts from the first trained evaluation: three more after it.
+  EXPECT_EQ(h.iterations_run, 400);
+  EXPECT_NE(trained.network.params(), kept.network.params());
+
+  // K-fold over two episodes whose labels contradict each other (the second's flipped): each
+  // fold's held-out loss rises with training, so the default chooses 0 steps and
+  // allow_untrained = false the best trained count.
+  Dataset contradicting = synthetic(2, 30, 3, 2, 13);
+  for (std::size_t i = 30; i < contradicting.actions.size(); ++i)
+    contradicting.actions[i] = 1 - contradicting.actions[i];
+  TrilSettings k = small_tril_settings();
+  k.max_iterations = 600;
+  k.eval_every = 100;
+  k.stopping = TrilStopping::kKFold;
+  k.folds = 2;
+  k.lambda = 0.0;
+  const TrilHistory zero = train_tril(contradicting, k).history;
+  EXPECT_EQ(zero.best_iteration, 0);
+  k.allow_untrained = false;
+  const TrilHistory chosen = train_tril(contradicting, k).history;
+  const auto& loss = chosen.kfold_mean_val_loss;
+  EXPECT_EQ(loss, zero.kfold_mean_val_loss);  // the same folds
+  const auto best = std::min_element(loss.begin() + 1, loss.end()) - loss.begin();
+  EXPECT_EQ(chosen.best_iteration, chosen.kfold_iterations[static_cast<std::size_t>(best)]);
+  EXPECT_GT(chosen.best_iteration, 0);
+
+  // Nothing to keep but the untrained network.
+  s.max_iterations = 0;
+  EXPECT_THROW(train_bc(split, s), Error);
+}
+
 TEST(TrilTest, OneEpisodeTrainsOnAnOverlappingSplit) {
   const Dataset data = synthetic(1, 60, 3, 2, 6);
   TrilSettings s = small_tril_settings();
