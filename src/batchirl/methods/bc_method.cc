@@ -32,10 +32,7 @@ MethodResult run_continuous_bc(const MethodContext& ctx) {
 MethodResult run_bc(const MethodContext& ctx) {
   if (ctx.data.action_kind == ActionKind::kContinuous) return run_continuous_bc(ctx);
   const Pi0 pi0 = pi0_stage(ctx, /*bc=*/true);
-  MethodResult r = pi0_result(pi0);
-  const il::TrilHistory& h = pi0.model.history;
-  r.extra["bc"] = training_record(h.iterations_run, h.best_iteration, h.best_val_loss, "val_loss");
-  return r;
+  return pi0_result(pi0, "bc");
 }
 
 namespace {

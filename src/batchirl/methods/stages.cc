@@ -76,13 +76,19 @@ nlohmann::json training_record(int64_t iterations_run, int64_t best_iteration, d
           {"returned_untrained", best_iteration == 0}};
 }
 
-MethodResult pi0_result(const Pi0& pi0) {
+MethodResult pi0_result(const Pi0& pi0, const char* key) {
   MethodResult r;
   r.final_policy = pi0.policy;
   r.final_policy_record = {{"kind", "file"}, {"path", pi0.file}};
+  record_pi0_training(pi0, key, r.extra);
+  return r;
+}
+
+void record_pi0_training(const Pi0& pi0, const char* key, nlohmann::json& extra) {
   const il::TrilHistory& h = pi0.model.history;
+  extra[key] = training_record(h.iterations_run, h.best_iteration, h.best_val_loss, "val_loss");
   if (!h.kfold_unit.empty()) {  // [tril] stopping = "kfold": what chose the step count
-    r.extra["kfold"] = {
+    extra["kfold"] = {
         {"unit", h.kfold_unit},
         {"folds", h.kfold_folds},
         {"chosen_iterations", h.best_iteration},
@@ -91,7 +97,6 @@ MethodResult pi0_result(const Pi0& pi0) {
         {"mean_val_loss", h.kfold_mean_val_loss},
         {"mean_val_top1", h.kfold_mean_val_top1}};
   }
-  return r;
 }
 
 il::TrilModel tril_features_stage(const MethodContext& ctx, const std::string& file) {

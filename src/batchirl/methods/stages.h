@@ -37,8 +37,12 @@ struct Pi0 {
 };
 Pi0 pi0_stage(const MethodContext& ctx, bool bc, const std::string& file = "tril.h5");
 
-// A method whose answer is π0 itself (tril, bc): the result naming π0's file.
-MethodResult pi0_result(const Pi0& pi0);
+// A method whose answer is π0 itself (tril, bc): the result naming π0's file, with π0's
+// training record under `key` (record_pi0_training).
+MethodResult pi0_result(const Pi0& pi0, const char* key);
+// result.json's record of how π0 trained: extra[key] = training_record(...), and extra["kfold"]
+// (the curve and the count chosen) when it was trained with stopping = "kfold".
+void record_pi0_training(const Pi0& pi0, const char* key, nlohmann::json& extra);
 
 // result.json's "bc" / "tril": how π0's training ended. best_iteration 0 means no evaluation
 // (validation, or k-fold's mean) beat the untrained network, so the returned policy is the

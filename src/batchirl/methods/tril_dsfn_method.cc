@@ -87,6 +87,14 @@ MethodResult run_tril_dsfn(const MethodContext& ctx) {
   };
   MethodResult r = apprenticeship_stage(ctx, pi0, start, phi, &phi_train, &phi_val, problem, mu_of);
   r.extra["pi0"] = config.pi0;
+  // How TRIL (π0 and φ) and, when the loop starts from it, BC trained: as the tril and bc methods
+  // record it (an untrained network here would be a fallback too).
+  record_pi0_training(pi0, "tril", r.extra);
+  if (bc) {
+    const il::TrilHistory& h = bc->model.history;
+    r.extra["bc"] =
+        training_record(h.iterations_run, h.best_iteration, h.best_val_loss, "val_loss");
+  }
   return r;
 }
 

@@ -10,6 +10,7 @@
 #include "batchirl/core/error.h"
 #include "batchirl/data/split.h"
 #include "batchirl/exp/irl_pipeline.h"
+#include "batchirl/il/tril.h"
 #include "batchirl/methods/stages.h"
 #include "batchirl/methods/test_util.h"
 #include "batchirl/nn/model_io.h"
@@ -34,6 +35,14 @@ TEST(TrilDsfnMethod, TrilDsfnWritesAReloadableRunDirectory) {
   }
   json result = json::parse(read_text_file(out / "result.json"));
   ASSERT_EQ(result["history"].size(), 3u);
+  // π0's training, as the tril method records it: the saved model's own history.
+  const il::TrilModel pi0 = il::load_tril(out / "tril.h5");
+  ASSERT_TRUE(result.contains("tril"));
+  EXPECT_EQ(result["tril"]["best_iteration"].get<int64_t>(), pi0.history.best_iteration);
+  EXPECT_EQ(result["tril"]["iterations_run"].get<int64_t>(), pi0.history.iterations_run);
+  EXPECT_EQ(result["tril"]["returned_untrained"].get<bool>(), pi0.history.best_iteration == 0);
+  EXPECT_FALSE(result.contains("bc"));     // the loop starts from TRIL's π0
+  EXPECT_FALSE(result.contains("kfold"));  // validation stopping
   json w = json::parse(read_text_file(out / "reward_weights.json"));
   EXPECT_EQ(w["w"].size(), static_cast<std::size_t>(64 + 2));  // trunk_onehot φ
   EXPECT_NEAR(

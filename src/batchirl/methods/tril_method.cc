@@ -6,11 +6,7 @@ namespace batchirl {
 
 MethodResult run_tril(const MethodContext& ctx) {
   const Pi0 pi0 = pi0_stage(ctx, /*bc=*/false);
-  MethodResult r = pi0_result(pi0);
-  const il::TrilHistory& h = pi0.model.history;
-  r.extra["tril"] =
-      training_record(h.iterations_run, h.best_iteration, h.best_val_loss, "val_loss");
-  return r;
+  return pi0_result(pi0, "tril");
 }
 
 namespace {
