@@ -414,11 +414,13 @@ ExperimentConfig experiment_from_json(const json& j, const std::string& source) 
     c.transfer = settings_from_json<GridTransferSettings>(j.at("transfer"), source + ": transfer");
   if (j.contains("ope")) c.ope = settings_from_json<GridOpeSettings>(j.at("ope"), source + ": ope");
 
-  // The start-state ranges of a trial (transfer's only when it runs): inside its block and
-  // pairwise disjoint, so no evaluation or held-out episode starts where a demonstration did.
+  // The start-state ranges of a trial (transfer's only when it runs, online selection's below):
+  // inside its block and pairwise disjoint, so no evaluation or held-out episode starts where a
+  // demonstration did.
   struct Range {
-    const char* name;
+    std::string name;
     uint64_t begin, end;
+    bool online = false;  // online selection ranges may overlap each other (separate cells)
   };
   std::vector<Range> ranges = {
       {std::isnan(c.demos.min_return) ? "demos.seed + max(sizes)"
@@ -434,17 +436,6 @@ ExperimentConfig experiment_from_json(const json& j, const std::string& source) 
     ranges.push_back({"transfer.seed + transfer.episodes", c.transfer.seed,
                       c.transfer.seed + static_cast<uint64_t>(c.transfer.episodes)});
   }
-  for (std::size_t a = 0; a < ranges.size(); ++a) {
-    require(ranges[a].end <= kTrialSeedStride, "{}: {} = {} passes the trial's seed block of {}",
-            source, ranges[a].name, ranges[a].end, kTrialSeedStride);
-    for (std::size_t b = a + 1; b < ranges.size(); ++b) {
-      require(ranges[a].end <= ranges[b].begin || ranges[b].end <= ranges[a].begin,
-              "{}: start seeds overlap: [{}, {}) from {} and [{}, {}) from {}", source,
-              ranges[a].begin, ranges[a].end, ranges[a].name, ranges[b].begin, ranges[b].end,
-              ranges[b].name);
-    }
-  }
-
   if (j.contains("irl")) {
     const std::string where = source + ": irl";
     require(j.at("irl").is_object(), "{}: must be a table", where);
@@ -509,15 +500,32 @@ ExperimentConfig experiment_from_json(const json& j, const std::string& source) 
   // [online_selection] (not batch) only where the method can select online, refused here rather
   // than cell by cell.
   for (const std::string& m : c.methods) {
-    if (m == kGmmilMethod || find_method(m).online_selection) continue;
+    if (m == kGmmilMethod) continue;
     for (const std::string& v : c.variants_of(m)) {
       Cell cell;
       cell.method = m;
       cell.variant = v;
-      require(cell_irl_config(c, cell).online_selection.every == 0,
+      const std::string at = v.empty() ? std::string("irl.") : "variants." + v + ".";
+      const OnlineSelectionSettings o = cell_irl_config(c, cell).online_selection;  // trial 0
+      if (o.every == 0) continue;
+      require(find_method(m).online_selection,
               "{}: {}online_selection.every: method {} does not select online (iq-learn, rcal, "
               "avril, valuedice and edm do; give the variant methods = [...])",
-              source, v.empty() ? std::string("irl.") : "variants." + v + ".", m);
+              source, at, m);
+      ranges.push_back(
+          {fmt::format("{}online_selection.start_seed + {}", at, kOnlineSelectionSeeds),
+           o.start_seed, o.end_seed, true});
+    }
+  }
+  for (std::size_t a = 0; a < ranges.size(); ++a) {
+    require(ranges[a].end <= kTrialSeedStride, "{}: {} = {} passes the trial's seed block of {}",
+            source, ranges[a].name, ranges[a].end, kTrialSeedStride);
+    for (std::size_t b = a + 1; b < ranges.size(); ++b) {
+      if (ranges[a].online && ranges[b].online) continue;
+      require(ranges[a].end <= ranges[b].begin || ranges[b].end <= ranges[a].begin,
+              "{}: start seeds overlap: [{}, {}) from {} and [{}, {}) from {}", source,
+              ranges[a].begin, ranges[a].end, ranges[a].name, ranges[b].begin, ranges[b].end,
+              ranges[b].name);
     }
   }
   for (const std::string& env : c.envs) {
@@ -641,6 +649,18 @@ IrlConfig cell_irl_config(const ExperimentConfig& config, const Cell& cell) {
   IrlConfig c = irl_config_from_json(table, where);
   c.method = cell.method;
   c.seed = cell.seed;
+  if (c.online_selection.every > 0) {
+    // Each trial selects on start states of its own block (the start-state rule, experiment.h).
+    require(c.online_selection.end_seed == 0,
+            "{}: online_selection.end_seed: set per cell by the grid (start_seed + {})", where,
+            kOnlineSelectionSeeds);
+    require(c.online_selection.start_seed < kTrialSeedStride,
+            "{}: online_selection.start_seed: must be < {} (an offset in the trial's seed block), "
+            "got {}",
+            where, kTrialSeedStride, c.online_selection.start_seed);
+    c.online_selection.start_seed += block_seed(cell.seed);
+    c.online_selection.end_seed = c.online_selection.start_seed + kOnlineSelectionSeeds;
+  }
   c.quiet = true;  // each run's log is in its directory; the grid prints one progress line
   return c;
 }

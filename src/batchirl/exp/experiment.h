@@ -22,8 +22,12 @@ namespace batchirl {
 // Start-state rule. Trial (seed) s owns the Gymnasium seeds [s·kTrialSeedStride, (s+1)·stride);
 // inside that block demonstration episode k starts from reset(block + demos_seed + k), evaluation
 // episode k from reset(block + eval_seed + k) and held-out episode k from
-// reset(block + heldout_seed + k). The three ranges must not overlap (checked).
+// reset(block + heldout_seed + k). The three ranges must not overlap (checked). A variant with
+// [online_selection] (not batch) selects from reset(block + start_seed) on, inside a range of
+// kOnlineSelectionSeeds that must not overlap them either; the cell's end_seed is that range's
+// end, so a selection that would pass it stops with an error.
 inline constexpr uint64_t kTrialSeedStride = 1'000'000;
+inline constexpr uint64_t kOnlineSelectionSeeds = 100'000;
 
 struct GridDemoSettings {
   uint64_t seed = 0;  // offset of the demonstrations inside a trial's seed block

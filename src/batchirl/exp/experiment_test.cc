@@ -12,6 +12,7 @@
 #include <cstdlib>
 #include <fstream>
 #include <map>
+#include <set>
 #include <sstream>
 
 #include "batchirl/core/atomic_file.h"
@@ -136,6 +137,13 @@ TEST(ExperimentGrid, CommittedGridsParse) {
       EXPECT_EQ(cell_irl_config(sb, cell).online_selection.every,
                 cell.variant.ends_with("-online") ? 1000 : 0)
           << cell.relative_dir();
+    // ... and each trial selects on start states of its own seed block.
+    for (const Cell& cell : sb_cells) {
+      if (!cell.variant.ends_with("-online")) continue;
+      const OnlineSelectionSettings o = cell_irl_config(sb, cell).online_selection;
+      EXPECT_EQ(o.start_seed, cell.seed * kTrialSeedStride + 800'000) << cell.relative_dir();
+      EXPECT_EQ(o.end_seed, cell.seed * kTrialSeedStride + 900'000) << cell.relative_dir();
+    }
     // The untrained network is refused exactly in the "-trained" variants.
     for (const Cell& cell : sb_cells)
       EXPECT_EQ(cell_irl_config(sb, cell).tril.allow_untrained, !cell.variant.ends_with("-trained"))
@@ -713,7 +721,7 @@ TEST(ExperimentGrid, CellStatusComparesTheRecordedSettings) {
   EXPECT_EQ(cell_status(c1, out, iq).state, CellState::kDone);
   const CellStatus st2 = cell_status(c2, out, iq);
   EXPECT_EQ(st2.state, CellState::kStale);
-  EXPECT_EQ(st2.differs, "/online_selection/every");
+  EXPECT_TRUE(st2.differs.starts_with("/online_selection/")) << st2.differs;  // every, end_seed
   fs::remove_all(out);
 }
 
@@ -731,6 +739,39 @@ TEST(ExperimentGrid, OnlineSelectionOnlyForMethodsThatSelectOnline) {
             std::string::npos);
   j["variants"]["online"]["methods"] = {"iq-learn"};
   EXPECT_NO_THROW(experiment_from_json(j, "grid.toml"));
+}
+
+// A trial's online selection starts in its own seed block, in a range that must not overlap the
+// demonstrations', evaluation's or held-out episodes' (the start-state rule); end_seed is the
+// grid's.
+TEST(ExperimentGrid, OnlineSelectionStartsInTheTrialsBlock) {
+  json j = base_grid();
+  j["methods"] = {"iq-learn", "edm"};
+  j["irl"]["online_selection"] = {{"every", 1000}};
+  const ExperimentConfig c = experiment_from_json(j, "grid.toml");
+  std::set<uint64_t> starts;
+  for (const Cell& cell : expand_grid(c)) {
+    const OnlineSelectionSettings o = cell_irl_config(c, cell).online_selection;
+    EXPECT_EQ(o.start_seed, cell.seed * kTrialSeedStride + 800'000);
+    EXPECT_EQ(o.end_seed, o.start_seed + kOnlineSelectionSeeds);
+    starts.insert(o.start_seed);
+  }
+  EXPECT_EQ(starts.size(), c.seeds.size());  // one range per trial, none shared
+  // [850 000, 950 000) reaches the held-out episodes at 900 000.
+  j["irl"]["online_selection"]["start_seed"] = 850'000;
+  EXPECT_EQ(parse_error(j),
+            "grid.toml: start seeds overlap: [900000, 900010) from demos.heldout_seed + "
+            "demos.heldout_episodes and [850000, 950000) from irl.online_selection.start_seed + "
+            "100000");
+  j["irl"]["online_selection"]["start_seed"] = 950'000;
+  EXPECT_EQ(parse_error(j),
+            "grid.toml: irl.online_selection.start_seed + 100000 = 1050000 passes the trial's seed "
+            "block of 1000000");
+  j["irl"]["online_selection"]["start_seed"] = 800'000;
+  j["irl"]["online_selection"]["end_seed"] = 801'000;
+  EXPECT_EQ(parse_error(j),
+            "grid.toml: irl: online_selection.end_seed: set per cell by the grid (start_seed + "
+            "100000)");
 }
 
 // Another method's own table (a default, or [irl.<table>]) does not stale a cell; its own does.

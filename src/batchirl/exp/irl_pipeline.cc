@@ -154,10 +154,16 @@ IrlRunSummary run_irl(const Dataset& data, const std::string& data_path, const I
             data_path, data.env_id);
     selection_env = make_env(data.env_id);
     online = [env = selection_env.get(), start = as_run.online_selection.start_seed,
+              end = as_run.online_selection.end_seed,
               calls = uint64_t{0}](const Policy& policy, int episodes) mutable {
       RolloutSettings rs;
       rs.episodes = episodes;
-      rs.seed = start + calls++ * static_cast<uint64_t>(episodes);
+      rs.seed = start + calls * static_cast<uint64_t>(episodes);
+      require(end == 0 || rs.seed + static_cast<uint64_t>(episodes) <= end,
+              "online_selection: evaluation {} would start episodes at reset({}) to reset({}), "
+              "past end_seed = {}: raise every or lower episodes",
+              calls + 1, rs.seed, rs.seed + static_cast<uint64_t>(episodes) - 1, end);
+      ++calls;
       const ReturnStats r = rollout_returns(*env, policy, rs);
       int64_t steps = 0;
       for (int len : r.lengths) steps += len;

@@ -434,6 +434,24 @@ TEST(IrlPipelineTest, OnlineSelectionReturnsTheBestRatedCheckpointAndSaysItIsNot
   EXPECT_EQ(
       json::parse(read_text_file(out / "moved" / "result.json"))["online_selection"]["start_seed"],
       12345);
+  // end_seed bounds the selection's start states: 3 evaluations of 2 episodes need 6 seeds, so 5
+  // stops the run at its third evaluation, naming the bound, and writes no run directory.
+  IrlConfig bounded = c;
+  bounded.online_selection.end_seed = bounded.online_selection.start_seed + 6;
+  run_irl(data, "d.h5", bounded, out / "bounded");
+  EXPECT_EQ(
+      json::parse(read_text_file(out / "bounded" / "result.json"))["online_selection"]["end_seed"],
+      800006);
+  bounded.online_selection.end_seed = bounded.online_selection.start_seed + 5;
+  EXPECT_EQ(error_from([&] { run_irl(data, "d.h5", bounded, out / "short-bound"); }),
+            "online_selection: evaluation 3 would start episodes at reset(800004) to "
+            "reset(800005), past end_seed = 800005: raise every or lower episodes");
+  EXPECT_FALSE(fs::exists(out / "short-bound" / "result.json"));
+  bounded.online_selection.end_seed = bounded.online_selection.start_seed + 1;  // < episodes
+  EXPECT_NE(error_from([&] { run_irl(data, "d.h5", bounded, out / "tiny-bound"); })
+                .find("end_seed: must be 0 (unbounded) or >= start_seed + episodes (800002), got "
+                      "800001"),
+            std::string::npos);
 
   // Refused: a method without it, data of no known env, and a negative interval.
   IrlConfig bc = c;

@@ -24,6 +24,9 @@ rl::OfflineDqnSettings IrlConfig::default_offline_dqn() {
 void validate(const OnlineSelectionSettings& s) {
   require(s.every >= 0, "every: must be >= 0 (0 = off), got {}", s.every);
   require(s.episodes >= 1, "episodes: must be >= 1, got {}", s.episodes);
+  require(s.end_seed == 0 || s.end_seed >= s.start_seed + static_cast<uint64_t>(s.episodes),
+          "end_seed: must be 0 (unbounded) or >= start_seed + episodes ({}), got {}",
+          s.start_seed + static_cast<uint64_t>(s.episodes), s.end_seed);
 }
 
 void validate(const IrlConfig& c) {

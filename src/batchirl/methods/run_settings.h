@@ -50,15 +50,20 @@ BATCHIRL_SETTINGS(BaselineConfig, features, pi0, lstd, scirl)
 // so in result.json ("online_selection", with the env steps it took). Evaluation k of call i
 // starts from reset(start_seed + i·episodes + k): fresh start states each time, as the reference's
 // one long-lived evaluation env gives, and none shared with the grids' demonstrations (from 0),
-// held-out episodes (900 000) or evaluation episodes (500 000 + k). Only the Q-network learners
-// (iq-learn, rcal, avril, valuedice, edm; MethodSpec::online_selection) take it.
+// held-out episodes (900 000) or evaluation episodes (500 000 + k). In a grid both seeds are
+// offsets in the trial's seed block, so every trial selects on its own start states
+// (exp/experiment.h). Only the Q-network learners (iq-learn, rcal, avril, valuedice, edm;
+// MethodSpec::online_selection) take it.
 struct OnlineSelectionSettings {
   int64_t every = 0;  // training steps between evaluations; 0 = off (the batch default)
   int episodes = 10;  // rollouts per evaluation (conf/config.yaml eval.eps)
   uint64_t start_seed = 800000;
+  // 0: unbounded. Otherwise no selection episode may start at reset(end_seed) or later: the run
+  // stops with an error rather than reach another range's start states (a grid sets it).
+  uint64_t end_seed = 0;
 };
 void validate(const OnlineSelectionSettings& s);
-BATCHIRL_SETTINGS(OnlineSelectionSettings, every, episodes, start_seed)
+BATCHIRL_SETTINGS(OnlineSelectionSettings, every, episodes, start_seed, end_seed)
 
 struct IrlConfig {
   std::string method = "tril+dsfn";  // a name in the method registry (methods/method.h)

@@ -420,6 +420,7 @@ void record_online_selection(const MethodContext& ctx, const il::QTrainingHistor
                                  {"every", o.every},
                                  {"episodes", o.episodes},
                                  {"start_seed", o.start_seed},
+                                 {"end_seed", o.end_seed},
                                  {"steps", h.select_steps},
                                  {"mean_returns", h.select_scores},
                                  {"selected_step", h.selected_step},
