@@ -509,9 +509,15 @@ ExperimentConfig experiment_from_json(const json& j, const std::string& source) 
       const OnlineSelectionSettings o = cell_irl_config(c, cell).online_selection;  // trial 0
       if (o.every == 0) continue;
       require(find_method(m).online_selection,
-              "{}: {}online_selection.every: method {} does not select online (iq-learn, rcal, "
-              "avril, valuedice and edm do; give the variant methods = [...])",
-              source, at, m);
+              "{}: {}online_selection.every: method {} does not select online ({} do; give the "
+              "variant methods = [...])",
+              source, at, m, methods_with_online_selection_text());
+      // The method's own rules for it (bc and tril need tril.stopping = "fixed"), before any cell.
+      try {
+        irl_settings_as_run(cell_irl_config(c, cell));
+      } catch (const Error& e) {
+        fail("{}: {}: method {}: {}", source, at.substr(0, at.size() - 1), m, e.what());
+      }
       ranges.push_back(
           {fmt::format("{}online_selection.start_seed + {}", at, kOnlineSelectionSeeds),
            o.start_seed, o.end_seed, true});

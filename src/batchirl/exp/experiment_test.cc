@@ -725,19 +725,29 @@ TEST(ExperimentGrid, CellStatusComparesTheRecordedSettings) {
   fs::remove_all(out);
 }
 
-// [online_selection] is refused when the grid is read for a method that cannot select online.
+// [online_selection] is refused when the grid is read for a method that cannot select online,
+// and for bc and tril without fixed steps (it replaces their early stopping).
 TEST(ExperimentGrid, OnlineSelectionOnlyForMethodsThatSelectOnline) {
   json j = base_grid();
   j["irl"]["online_selection"] = {{"every", 1000}};
+  j["irl"]["tril"] = {{"stopping", "fixed"}};
   EXPECT_EQ(parse_error(j),
-            "grid.toml: irl.online_selection.every: method tril does not select online (iq-learn, "
-            "rcal, avril, valuedice and edm do; give the variant methods = [...])");
+            "grid.toml: irl.online_selection.every: method tril+dsfn does not select online "
+            "(avril, bc, edm, iq-learn, rcal, tril and valuedice do; give the variant methods = "
+            "[...])");
   j = base_grid();
   j["methods"] = {"bc", "iq-learn"};
   j["variants"]["online"] = {{"online_selection", {{"every", 1000}}}};
-  EXPECT_NE(parse_error(j).find("variants.online.online_selection.every: method bc"),
+  EXPECT_EQ(parse_error(j),
+            "grid.toml: variants.online: method bc: online_selection.every: bc chooses "
+            "its checkpoint online only with tril.stopping = \"fixed\" (it replaces early "
+            "stopping), got \"validation\"");
+  j["variants"]["online"]["tril"] = {{"stopping", "fixed"}};
+  EXPECT_NO_THROW(experiment_from_json(j, "grid.toml"));
+  j["methods"] = {"bc", "iq-learn", "lstd-mu"};
+  EXPECT_NE(parse_error(j).find("variants.online.online_selection.every: method lstd-mu"),
             std::string::npos);
-  j["variants"]["online"]["methods"] = {"iq-learn"};
+  j["variants"]["online"]["methods"] = {"iq-learn", "bc"};
   EXPECT_NO_THROW(experiment_from_json(j, "grid.toml"));
 }
 

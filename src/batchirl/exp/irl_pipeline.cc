@@ -144,9 +144,8 @@ IrlRunSummary run_irl(const Dataset& data, const std::string& data_path, const I
   OnlineScorer online;
   if (as_run.online_selection.every > 0) {
     require(method.online_selection,
-            "online_selection.every: method {} does not select online (iq-learn, rcal, avril, "
-            "valuedice and edm do)",
-            method.name);
+            "online_selection.every: method {} does not select online ({} do)", method.name,
+            methods_with_online_selection_text());
     const std::vector<std::string> ids = env_ids();
     require(std::find(ids.begin(), ids.end(), data.env_id) != ids.end(),
             "{}: online_selection needs the simulator of the dataset's env, and '{}' is not an "

@@ -13,6 +13,7 @@
 #include "batchirl/core/toml_json.h"
 #include "batchirl/data/io.h"
 #include "batchirl/data/test_util.h"
+#include "batchirl/il/tril.h"
 #include "batchirl/methods/test_util.h"
 #include "batchirl/rl/action_match.h"
 
@@ -454,13 +455,13 @@ TEST(IrlPipelineTest, OnlineSelectionReturnsTheBestRatedCheckpointAndSaysItIsNot
             std::string::npos);
 
   // Refused: a method without it, data of no known env, and a negative interval.
-  IrlConfig bc = c;
-  bc.method = "bc";
+  IrlConfig dsfn = c;
+  dsfn.method = "tril+dsfn";
   EXPECT_NE(error_from([&] {
-              run_irl(data, "d.h5", bc, out / "bc");
-            }).find("online_selection.every: method bc does not select online"),
+              run_irl(data, "d.h5", dsfn, out / "dsfn");
+            }).find("online_selection.every: method tril+dsfn does not select online (avril, bc, "),
             std::string::npos);
-  EXPECT_FALSE(fs::exists(out / "bc"));
+  EXPECT_FALSE(fs::exists(out / "dsfn"));
   Dataset unknown = data;
   unknown.env_id = "NoSuchEnv-v0";
   EXPECT_EQ(error_from([&] { run_irl(unknown, "u.h5", c, out / "u"); }),
@@ -473,6 +474,61 @@ TEST(IrlPipelineTest, OnlineSelectionReturnsTheBestRatedCheckpointAndSaysItIsNot
               run_irl(data, "d.h5", negative, out / "neg");
             }).find("online_selection.every: must be >= 0"),
             std::string::npos);
+  fs::remove_all(out);
+}
+
+// bc and tril select their π0 network online too, with fixed steps (selection replaces early
+// stopping): the returned tril.h5 holds the best-rated checkpoint, equal to a fixed run of that
+// many iterations; result.json records it as for the Q-network learners; validation stopping is
+// refused before anything is written.
+TEST(IrlPipelineTest, BcAndTrilSelectOnlineWithFixedSteps) {
+  const Dataset data = demos(3);
+  const fs::path out = absent_dir("online_selection_pi0");
+  for (const std::string m : {"bc", "tril"}) {
+    IrlConfig c = small_config();
+    c.method = m;
+    c.tril.stopping = il::TrilStopping::kFixed;
+    c.tril.max_iterations = 600;
+    c.tril.eval_every = 100;
+    c.online_selection.every = 200;
+    c.online_selection.episodes = 2;
+    run_irl(data, "d.h5", c, out / m);
+    const json r = json::parse(read_text_file(out / m / "result.json"));
+    ASSERT_TRUE(r.contains("online_selection")) << m;
+    const json& o = r["online_selection"];
+    EXPECT_EQ(o["batch"], false);
+    EXPECT_EQ(o["steps"], json({200, 400, 600}));
+    const std::vector<double> returns = o["mean_returns"].get<std::vector<double>>();
+    ASSERT_EQ(returns.size(), 3u);
+    std::size_t best = 0;
+    for (std::size_t i = 0; i < returns.size(); ++i)
+      if (returns[i] >= returns[best]) best = i;
+    EXPECT_EQ(o["selected_step"], 200 * static_cast<int>(best + 1)) << m;
+    EXPECT_EQ(o["selected_return"].get<double>(), returns[best]);
+    EXPECT_EQ(r[m]["best_iteration"], o["selected_step"]) << m;
+    EXPECT_GT(o["env_steps"].get<int64_t>(), 0);
+    // The same weights as a fixed run of the selected count, without selection.
+    IrlConfig shorter = c;
+    shorter.online_selection.every = 0;
+    shorter.tril.max_iterations = o["selected_step"].get<int>();
+    run_irl(data, "d.h5", shorter, out / (m + "-short"));
+    EXPECT_FALSE(json::parse(read_text_file(out / (m + "-short") / "result.json"))
+                     .contains("online_selection"));
+    RowMatrixF pa, pb;
+    load_run_policy(out / m)->probabilities(data.observations, pa);
+    load_run_policy(out / (m + "-short"))->probabilities(data.observations, pb);
+    EXPECT_TRUE(pa == pb) << m;
+    // tril.h5 keeps the record, so a resumed run reports the same selection.
+    EXPECT_EQ(il::load_tril(out / m / "tril.h5").history.selected_step, o["selected_step"]) << m;
+    IrlConfig early = c;
+    early.tril.stopping = il::TrilStopping::kValidation;
+    EXPECT_EQ(error_from([&] { run_irl(data, "d.h5", early, out / (m + "-early")); }),
+              fmt::format("online_selection.every: {} chooses its checkpoint online only with "
+                          "tril.stopping = \"fixed\" (it replaces early stopping), got "
+                          "\"validation\"",
+                          m));
+    EXPECT_FALSE(fs::exists(out / (m + "-early")));
+  }
   fs::remove_all(out);
 }
 

@@ -140,8 +140,6 @@ ContinuousBcModel train_continuous_bc(const Split& split, const TrilSettings& s)
   net = nn::Network<float>(continuous_bc_architecture(s, obs_dim, act_dim), init_rng);
   const int part = net.part("mean");
   nn::Adam<float> adam(s.adam, net.num_params());
-  EarlyStopping stopping(s.min_improvement, s.patience, s.stop_below);
-  nn::Vector<float> best_params = net.params();
 
   const int batch = s.batch_size;
   const Eigen::Index n_train = x_train.rows();
@@ -150,7 +148,7 @@ ContinuousBcModel train_continuous_bc(const Split& split, const TrilSettings& s)
   int64_t train_count = 0;
   Progress progress("bc", static_cast<uint64_t>(s.max_iterations), s.quiet);
 
-  auto evaluate = [&](int64_t iteration) {
+  auto evaluate = [&](int64_t iteration) -> double {
     const double val = full_mse(net, part, x_val, a_val, scratch);
     hist.iterations.push_back(iteration);
     hist.train_loss.push_back(train_count > 0 ? train_sum / static_cast<double>(train_count)
@@ -158,23 +156,10 @@ ContinuousBcModel train_continuous_bc(const Split& split, const TrilSettings& s)
     hist.val_mse.push_back(val);
     train_sum = 0;
     train_count = 0;
-    // allow_untrained = false: the evaluation at 0 is no candidate (tril.h).
-    const bool candidate = iteration > 0 || s.allow_untrained;
-    const bool stop = candidate && stopping.update(val) && s.stopping == TrilStopping::kValidation;
-    // kFixed keeps the weights of the last step, so its record is the last evaluation's.
-    if ((candidate && stopping.last_was_best()) || s.stopping == TrilStopping::kFixed) {
-      best_params = net.params();
-      hist.best_iteration = iteration;
-      hist.best_val_mse = val;
-    }
     progress.update(static_cast<uint64_t>(iteration), fmt::format("val mse {:.5f}", val));
-    return stop;
+    return val;
   };
-
-  bool stop = evaluate(0);
-  int64_t it = 0;
-  while (!stop && it < s.max_iterations) {
-    ++it;
+  auto step = [&] {
     for (int b = 0; b < batch; ++b) {
       const auto i = static_cast<Eigen::Index>(batch_rng.below(static_cast<uint64_t>(n_train)));
       bx.row(b) = x_train.row(i);
@@ -185,11 +170,15 @@ ContinuousBcModel train_continuous_bc(const Split& split, const TrilSettings& s)
     ++train_count;
     net.backward(part, d_mu);
     adam.step(net.params(), net.grads());
-    if (it % s.eval_every == 0 || it == s.max_iterations) stop = evaluate(it);
-  }
-  hist.iterations_run = it;
-  hist.stopped_early = stop && it < s.max_iterations;
-  net.params() = best_params;
+  };
+  auto keep = [&](int64_t iteration, double val) {
+    hist.best_iteration = iteration;
+    hist.best_val_mse = val;
+  };
+  // The loop and its rule for the kept weights are discrete BC's (il/tril.h run_stopping_loop).
+  const StoppingLoopResult loop = run_stopping_loop(net, s, step, evaluate, keep);
+  hist.iterations_run = loop.iterations_run;
+  hist.stopped_early = loop.stopped_early;
 
   // σ: the maximum-likelihood value given μ, the RMS residual per dimension on the train split.
   Eigen::VectorXd sum_sq = Eigen::VectorXd::Zero(act_dim);

@@ -112,6 +112,38 @@ bool EarlyStopping::update(double loss) {
 
 // --- architecture and objective -----------------------------------------------------------------
 
+StoppingLoopResult run_stopping_loop(nn::Network<float>& net, const TrilSettings& s,
+                                     const std::function<void()>& step,
+                                     const std::function<double(int64_t)>& evaluate,
+                                     const std::function<void(int64_t, double)>& keep,
+                                     const std::function<void(int64_t)>& after_step) {
+  EarlyStopping stopping(s.min_improvement, s.patience, s.stop_below);
+  nn::Vector<float> kept = net.params();
+  auto check = [&](int64_t iteration) {
+    const double loss = evaluate(iteration);
+    // Without allow_untrained the evaluation at 0 is recorded but is no candidate: neither best
+    // nor the reference that patience counts from.
+    const bool candidate = iteration > 0 || s.allow_untrained;
+    const bool stop = candidate && stopping.update(loss) && s.stopping == TrilStopping::kValidation;
+    // kFixed keeps the weights of the last step, so its record is the last evaluation's.
+    if ((candidate && stopping.last_was_best()) || s.stopping == TrilStopping::kFixed) {
+      kept = net.params();
+      keep(iteration, loss);
+    }
+    return stop;
+  };
+  bool stop = check(0);
+  int64_t it = 0;
+  while (!stop && it < s.max_iterations) {
+    ++it;
+    step();
+    if (it % s.eval_every == 0 || it == s.max_iterations) stop = check(it);
+    if (after_step) after_step(it);
+  }
+  net.params() = kept;
+  return {it, stop && it < s.max_iterations};
+}
+
 nn::Architecture tril_architecture(const TrilSettings& s, int obs_dim, int num_actions) {
   require(obs_dim > 0 && num_actions > 0, "tril: obs_dim and num_actions must be > 0, got {}, {}",
           obs_dim, num_actions);
@@ -180,8 +212,14 @@ TrilModel train_tril(const Dataset& data, const TrilSettings& s) {
   return train_tril(split_episodes(data, {s.train_fraction, s.seed}), s);
 }
 
-TrilModel train_tril(const Split& split, const TrilSettings& s) {
+TrilModel train_tril(const Split& split, const TrilSettings& s, const QSelection& selection) {
   validate(s);
+  require(selection.every >= 0 && (selection.every == 0 || selection.score),
+          "tril: online selection needs every >= 0 and a scorer");
+  require(selection.every == 0 || s.stopping == TrilStopping::kFixed,
+          "tril: online selection chooses the checkpoint itself, so it needs tril.stopping = "
+          "\"fixed\" (got \"{}\")",
+          enum_name(s.stopping));
   if (s.stopping == TrilStopping::kKFold) {
     if (split.overlapping) return train_tril_kfold(split.train, s);
     Dataset all = split.train;
@@ -231,8 +269,6 @@ TrilModel train_tril(const Split& split, const TrilSettings& s) {
   nn::Adam<float> adam(s.adam, net.num_params());
   TrilObjective<float> objective(s.lambda, s.transition_loss);
   TrilObjective<float> val_objective(s.lambda, s.transition_loss);
-  EarlyStopping stopping(s.min_improvement, s.patience, s.stop_below);
-  nn::Vector<float> best_params = net.params();
 
   const int batch = s.batch_size;
   const Eigen::Index n_train = x_train.rows(), n_val = x_val.rows();
@@ -243,7 +279,7 @@ TrilModel train_tril(const Split& split, const TrilSettings& s) {
   Progress progress(label, static_cast<uint64_t>(s.max_iterations), s.quiet);
 
   // Full validation loss in chunks (weights by rows: every term is a batch mean).
-  auto evaluate = [&](int64_t iteration) {
+  auto evaluate = [&](int64_t iteration) -> double {
     double total = 0, ce = 0, tr = 0;
     for (Eigen::Index begin = 0; begin < n_val; begin += kEvalChunk) {
       const Eigen::Index rows = std::min(kEvalChunk, n_val - begin);
@@ -267,26 +303,11 @@ TrilModel train_tril(const Split& split, const TrilSettings& s) {
     hist.val_accuracy.push_back(accuracy);
     train_sum = 0;
     train_count = 0;
-    // Without allow_untrained the evaluation at 0 is recorded but is no candidate: neither best
-    // nor the reference that patience counts from.
-    const bool candidate = iteration > 0 || s.allow_untrained;
-    const bool stop =
-        candidate && stopping.update(total) && s.stopping == TrilStopping::kValidation;
-    // kFixed keeps the weights of the last step, so its record is the last evaluation's.
-    if ((candidate && stopping.last_was_best()) || s.stopping == TrilStopping::kFixed) {
-      best_params = net.params();
-      hist.best_iteration = iteration;
-      hist.best_val_loss = total;
-    }
     progress.update(static_cast<uint64_t>(iteration),
                     fmt::format("val loss {:.4f} acc {:.3f}", total, accuracy));
-    return stop;
+    return total;
   };
-
-  bool stop = evaluate(0);
-  int64_t it = 0;
-  while (!stop && it < s.max_iterations) {
-    ++it;
+  auto step = [&] {
     for (int b = 0; b < batch; ++b) {
       const auto i = static_cast<Eigen::Index>(batch_rng.below(static_cast<uint64_t>(n_train)));
       bx.row(b) = x_train.row(i);
@@ -297,11 +318,42 @@ TrilModel train_tril(const Split& split, const TrilSettings& s) {
     train_sum += objective.evaluate(net, bx, ba, bnext, true).total;
     ++train_count;
     adam.step(net.params(), net.grads());
-    if (it % s.eval_every == 0 || it == s.max_iterations) stop = evaluate(it);
+  };
+  auto keep = [&](int64_t iteration, double loss) {
+    hist.best_iteration = iteration;
+    hist.best_val_loss = loss;
+  };
+  // Online selection keeps a copy of the best-rated weights (>=: ties to the later, as
+  // train_q_network and the reference's `if returns >= best_eval_returns`).
+  nn::Vector<float> selected;
+  double selected_score = 0;
+  auto select = [&](int64_t iteration) {
+    if (iteration % selection.every != 0 && iteration != s.max_iterations) return;
+    const QSelectionScore r = selection.score(net, norm);
+    require(std::isfinite(r.score), "{}: online selection: score {} at iteration {}", label,
+            r.score, iteration);
+    hist.select_env_steps += r.env_steps;
+    hist.select_steps.push_back(iteration);
+    hist.select_scores.push_back(r.score);
+    if (hist.selected_step < 0 || r.score >= selected_score) {
+      selected = net.params();
+      selected_score = r.score;
+      hist.selected_step = iteration;
+    }
+  };
+  const StoppingLoopResult loop =
+      run_stopping_loop(net, s, step, evaluate, keep,
+                        selection.every > 0 ? std::function<void(int64_t)>(select) : nullptr);
+  hist.iterations_run = loop.iterations_run;
+  hist.stopped_early = loop.stopped_early;
+  if (hist.selected_step >= 0) {
+    net.params() = selected;
+    hist.best_iteration = hist.selected_step;
+    // Its validation loss where it was evaluated there (selection.every a multiple of eval_every).
+    hist.best_val_loss = std::numeric_limits<double>::quiet_NaN();
+    for (std::size_t i = 0; i < hist.iterations.size(); ++i)
+      if (hist.iterations[i] == hist.selected_step) hist.best_val_loss = hist.val_loss[i];
   }
-  hist.iterations_run = it;
-  hist.stopped_early = stop && it < s.max_iterations;
-  net.params() = best_params;
   progress.finish(
       fmt::format("best val loss {:.4f} at iteration {}", hist.best_val_loss, hist.best_iteration));
   return model;
@@ -430,9 +482,9 @@ TrilModel train_tril_kfold(const Dataset& data, const TrilSettings& s) {
   return model;
 }
 
-TrilModel train_bc(const Split& split, TrilSettings settings) {
+TrilModel train_bc(const Split& split, TrilSettings settings, const QSelection& selection) {
   settings.lambda = 0.0;
-  return train_tril(split, settings);
+  return train_tril(split, settings, selection);
 }
 
 TrilModel train_bc(const Dataset& data, TrilSettings settings) {
@@ -561,6 +613,11 @@ json history_to_json(const TrilHistory& h) {
            {"overlapping_split", h.overlapping_split},
            {"train_transitions", h.train_transitions},
            {"validation_transitions", h.validation_transitions}};
+  if (h.selected())  // written only when used, so batch runs' files are as they were
+    out["online_selection"] = {{"steps", h.select_steps},
+                               {"scores", numbers(h.select_scores)},
+                               {"selected_step", h.selected_step},
+                               {"env_steps", h.select_env_steps}};
   if (!h.kfold_unit.empty()) {
     out["kfold"] = {{"unit", h.kfold_unit},
                     {"folds", h.kfold_folds},
@@ -592,6 +649,16 @@ TrilHistory history_from_json(const json& j) {
   h.overlapping_split = j.at("overlapping_split").get<bool>();
   h.train_transitions = j.at("train_transitions").get<int>();
   h.validation_transitions = j.at("validation_transitions").get<int>();
+  if (j.contains("online_selection")) {
+    const json& o = j.at("online_selection");
+    h.select_steps = o.at("steps").get<std::vector<int64_t>>();
+    for (const auto& x : o.at("scores")) h.select_scores.push_back(number_or(x, nan));
+    h.selected_step = o.at("selected_step").get<int64_t>();
+    h.select_env_steps = o.at("env_steps").get<int64_t>();
+    require(h.select_steps.size() == h.select_scores.size(),
+            "history: online_selection: {} steps, {} scores", h.select_steps.size(),
+            h.select_scores.size());
+  }
   if (j.contains("kfold")) {  // files from before kfold have none
     const json& k = j.at("kfold");
     h.kfold_unit = k.at("unit").get<std::string>();
@@ -635,6 +702,8 @@ TrilModel load_tril(const std::filesystem::path& path) {
     model.num_actions = meta.at("num_actions").get<int>();
     model.history = history_from_json(meta.at("history"));
   } catch (const json::exception& e) {
+    fail("{}: metadata: {}", where, e.what());
+  } catch (const Error& e) {
     fail("{}: metadata: {}", where, e.what());
   }
   require(meta.contains("settings"), "{}: metadata.settings: missing", where);

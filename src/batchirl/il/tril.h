@@ -24,6 +24,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <limits>
 #include <nlohmann/json.hpp>
 #include <span>
@@ -33,6 +34,7 @@
 #include "batchirl/core/settings.h"
 #include "batchirl/data/dataset.h"
 #include "batchirl/data/split.h"
+#include "batchirl/il/q_network_training.h"
 #include "batchirl/nn/adam.h"
 #include "batchirl/nn/model_io.h"
 #include "batchirl/nn/network.h"
@@ -131,6 +133,14 @@ struct TrilHistory {
   std::vector<int64_t> kfold_iterations;
   std::vector<double> kfold_mean_val_loss;
   std::vector<double> kfold_mean_val_top1;
+  // Online selection only (not batch; train_tril's `selection`): the step and mean return of each
+  // evaluation, the step whose weights the model holds (best_iteration too) and the simulator
+  // steps the evaluations took, as QTrainingHistory records them.
+  std::vector<int64_t> select_steps;
+  std::vector<double> select_scores;
+  int64_t selected_step = -1;
+  int64_t select_env_steps = 0;
+  bool selected() const { return !select_steps.empty(); }
 };
 
 // The early-stopping rule on its own (so that it can be tested on a scripted loss sequence).
@@ -151,6 +161,24 @@ class EarlyStopping {
   int bad_ = 0;
   bool last_was_best_ = false;
 };
+
+// The training loop the imitation trainers share (train_tril here, train_continuous_bc in
+// il/continuous_bc.h), so that both keep weights by one rule: an evaluation before training, then
+// every s.eval_every steps and at the last; stopping by s.stopping (kValidation: EarlyStopping;
+// kFixed: every step, the last weights) and s.allow_untrained (false: the evaluation at 0 is no
+// candidate). `step()` takes one minibatch step; `evaluate(iteration)` records an evaluation and
+// returns its validation loss; `keep(iteration, loss)` records the evaluation whose weights are
+// kept. `after_step(iteration)`, if given, runs after each step and its evaluation (online
+// selection's hook). On return `net` holds the kept weights.
+struct StoppingLoopResult {
+  int64_t iterations_run = 0;
+  bool stopped_early = false;  // by patience or stop_below, before max_iterations
+};
+StoppingLoopResult run_stopping_loop(nn::Network<float>& net, const TrilSettings& s,
+                                     const std::function<void()>& step,
+                                     const std::function<double(int64_t)>& evaluate,
+                                     const std::function<void(int64_t, double)>& keep,
+                                     const std::function<void(int64_t)>& after_step = {});
 
 struct TrilModel {
   TrilSettings settings;
@@ -181,8 +209,16 @@ TrilModel train_bc(const Dataset& data, TrilSettings settings = {});
 // episodes); settings.train_fraction is then not used.
 // With stopping = "kfold" both run train_tril_kfold on every episode of the split (train ∪
 // validation).
-TrilModel train_tril(const Split& split, const TrilSettings& settings = {});
-TrilModel train_bc(const Split& split, TrilSettings settings = {});
+// Online selection (not batch; methods/run_settings.h OnlineSelectionSettings), with stopping =
+// "fixed" only, since it replaces early stopping: every selection.every steps (and at the last)
+// selection.score rates the network, and the model holds the best-rated weights (ties to the
+// later; history.selected_step), not the last. It draws nothing from the training streams, so
+// those weights are the ones a fixed run of selected_step steps ends with. Error with another
+// stopping rule.
+TrilModel train_tril(const Split& split, const TrilSettings& settings = {},
+                     const QSelection& selection = {});
+TrilModel train_bc(const Split& split, TrilSettings settings = {},
+                   const QSelection& selection = {});
 
 // stopping = "kfold": chooses the number of steps by k-fold cross-validation and trains on every
 // episode of `data` for that many. Folds are whole episodes, shuffled with the seed, when there

@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <functional>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -414,6 +415,59 @@ TEST(TrilTest, ReproducibleWithASeed) {
   s.seed = 1;
   const TrilModel c = train_tril(data, s);
   EXPECT_NE(a.network.params(), c.network.params());
+}
+
+// Online selection (train_tril's `selection`, not batch): a scripted score that peaks at 400 and
+// ties at 600 keeps the later of the tied checkpoints, whose weights are a fixed run's of that
+// length; its validation loss and best_iteration say which; other stopping rules are refused.
+TEST(TrilTest, OnlineSelectionKeepsTheBestScoredCheckpoint) {
+  const Split split = split_episodes(synthetic(6, 30, 3, 2, 7), {0.7, 0});
+  TrilSettings s = small_tril_settings();
+  s.stopping = TrilStopping::kFixed;
+  s.max_iterations = 700;
+  s.eval_every = 100;
+  const std::map<int, double> script = {{200, 1}, {400, 5}, {600, 5}, {700, 2}};
+  int calls = 0;
+  std::vector<nn::Vector<float>> seen;
+  QSelection selection{200, [&](const nn::Network<float>& net, const nn::Normalizer&) {
+                         seen.push_back(net.params());
+                         const int iteration = (++calls == 4) ? 700 : 200 * calls;
+                         return QSelectionScore{script.at(iteration), 10};
+                       }};
+  for (bool bc : {true, false}) {
+    calls = 0;
+    seen.clear();
+    s.lambda = bc ? 0.0 : 1.4;
+    const TrilModel m = bc ? train_bc(split, s, selection) : train_tril(split, s, selection);
+    const TrilHistory& h = m.history;
+    EXPECT_EQ(h.select_steps, (std::vector<int64_t>{200, 400, 600, 700}));  // and the last
+    EXPECT_EQ(h.select_scores, (std::vector<double>{1, 5, 5, 2}));
+    EXPECT_EQ(h.selected_step, 600);  // ties to the later
+    EXPECT_EQ(h.best_iteration, 600);
+    EXPECT_EQ(h.select_env_steps, 40);
+    EXPECT_EQ(h.iterations_run, 700);
+    EXPECT_EQ(h.best_val_loss, h.val_loss[6]);  // the evaluation at 600
+    EXPECT_EQ(m.network.params(), seen[2]);
+    TrilSettings fixed = s;
+    fixed.max_iterations = 600;
+    const TrilModel f = bc ? train_bc(split, fixed) : train_tril(split, fixed);
+    EXPECT_EQ(m.network.params(), f.network.params());
+    EXPECT_FALSE(f.history.selected());
+    // The record survives a model file.
+    const auto path = std::filesystem::temp_directory_path() / "tril_online_selection.h5";
+    save_tril(path, m);
+    const TrilHistory back = load_tril(path).history;
+    EXPECT_EQ(back.select_steps, h.select_steps);
+    EXPECT_EQ(back.select_scores, h.select_scores);
+    EXPECT_EQ(back.selected_step, 600);
+    EXPECT_EQ(back.select_env_steps, 40);
+    std::filesystem::remove(path);
+  }
+  for (TrilStopping other : {TrilStopping::kValidation, TrilStopping::kKFold}) {
+    TrilSettings v = s;
+    v.stopping = other;
+    EXPECT_THROW(train_tril(split, v, selection), Error);
+  }
 }
 
 // stopping = "kfold": the step count with the lowest mean held-out-fold loss, then that many steps

@@ -9,6 +9,9 @@ namespace {
 
 // Box actions: the squared-error regression of il/continuous_bc.h, saved as bc.h5.
 MethodResult run_continuous_bc(const MethodContext& ctx) {
+  require(ctx.online == nullptr,
+          "online_selection: bc selects online for discrete actions only (its greedy policy is the "
+          "action head's argmax)");
   const std::string file = "bc.h5";
   const bool reuse = ctx.resume && std::filesystem::exists(ctx.out_dir / file);
   Split storage;
@@ -32,7 +35,7 @@ MethodResult run_continuous_bc(const MethodContext& ctx) {
 MethodResult run_bc(const MethodContext& ctx) {
   if (ctx.data.action_kind == ActionKind::kContinuous) return run_continuous_bc(ctx);
   const Pi0 pi0 = pi0_stage(ctx, /*bc=*/true);
-  return pi0_result(pi0, "bc");
+  return pi0_result(ctx, pi0, "bc");
 }
 
 namespace {
@@ -41,8 +44,13 @@ const bool bc_registered = register_method({
     .summary = "behaviour cloning (the TRIL network with λ = 0; squared error for Box actions)",
     .discrete_only = false,
     .needs_next_observations = false,
+    .online_selection = true,  // discrete actions, with tril.stopping = "fixed" (il/tril.h)
     // config.toml records the λ that ran.
-    .configure = [](IrlConfig& c) { c.tril.lambda = 0.0; },
+    .configure =
+        [](IrlConfig& c) {
+          c.tril.lambda = 0.0;
+          check_pi0_online_selection(c);
+        },
     .run = run_bc,
 });
 }  // namespace

@@ -93,6 +93,13 @@ std::string methods_without_next_observations_text() {
   return joined(names, " and ");
 }
 
+std::string methods_with_online_selection_text() {
+  std::vector<std::string> names;
+  for (const std::string& n : method_names())
+    if (find_method(n).online_selection) names.push_back(n);
+  return joined(names, " and ");
+}
+
 json default_method_tables() {
   json tables = json::object();
   for (const MethodSpec& m : table())

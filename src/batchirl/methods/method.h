@@ -142,6 +142,8 @@ std::vector<std::string> method_names();
 std::string method_names_text();
 // The methods that run on (s, a)-only data ("bc, edm and random"), for messages.
 std::string methods_without_next_observations_text();
+// The methods that can select online ("avril, bc, edm, ..."), for messages.
+std::string methods_with_online_selection_text();
 
 // Binds table `table` of a run configuration through the method that declared it.
 nlohmann::json bind_method_table(const std::string& table, const nlohmann::json& value,

@@ -52,8 +52,9 @@ BATCHIRL_SETTINGS(BaselineConfig, features, pi0, lstd, scirl)
 // one long-lived evaluation env gives, and none shared with the grids' demonstrations (from 0),
 // held-out episodes (900 000) or evaluation episodes (500 000 + k). In a grid both seeds are
 // offsets in the trial's seed block, so every trial selects on its own start states
-// (exp/experiment.h). Only the Q-network learners (iq-learn, rcal, avril, valuedice, edm;
-// MethodSpec::online_selection) take it.
+// (exp/experiment.h). The Q-network learners (iq-learn, rcal, avril, valuedice, edm) and bc and
+// tril (their π0 network, with tril.stopping = "fixed", whose end it replaces) take it
+// (MethodSpec::online_selection).
 struct OnlineSelectionSettings {
   int64_t every = 0;  // training steps between evaluations; 0 = off (the batch default)
   int episodes = 10;  // rollouts per evaluation (conf/config.yaml eval.eps)

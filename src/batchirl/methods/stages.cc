@@ -57,9 +57,11 @@ Pi0 pi0_stage(const MethodContext& ctx, bool bc, const std::string& file) {
   Pi0 p;
   p.file = file;
   Split storage;
+  // Online selection (not batch) only when the run asks for it: the methods bc and tril.
+  const il::QSelection selection = pi0_online_selection(ctx, bc ? "bc" : "tril");
   p.model = reuse ? il::load_tril(ctx.out_dir / file)
-            : bc  ? il::train_bc(fit_split(ctx, storage), ctx.config.tril)
-                  : il::train_tril(fit_split(ctx, storage), ctx.config.tril);
+            : bc  ? il::train_bc(fit_split(ctx, storage), ctx.config.tril, selection)
+                  : il::train_tril(fit_split(ctx, storage), ctx.config.tril, selection);
   if (!reuse) il::save_tril(ctx.out_dir / file, p.model);
   p.policy = std::make_shared<il::TrilPolicy>(p.model);
   ctx.log("{}: {} iterations (best at {}), validation loss {:.4f}, {:.1f}s", p.policy->name(),
@@ -76,11 +78,12 @@ nlohmann::json training_record(int64_t iterations_run, int64_t best_iteration, d
           {"returned_untrained", best_iteration == 0}};
 }
 
-MethodResult pi0_result(const Pi0& pi0, const char* key) {
+MethodResult pi0_result(const MethodContext& ctx, const Pi0& pi0, const char* key) {
   MethodResult r;
   r.final_policy = pi0.policy;
   r.final_policy_record = {{"kind", "file"}, {"path", pi0.file}};
   record_pi0_training(pi0, key, r.extra);
+  record_online_selection(ctx, pi0.model.history, r);
   return r;
 }
 
@@ -409,8 +412,31 @@ il::QSelection q_online_selection(const MethodContext& ctx) {
           }};
 }
 
-void record_online_selection(const MethodContext& ctx, const il::QTrainingHistory& h,
-                             MethodResult& r) {
+il::QSelection pi0_online_selection(const MethodContext& ctx, const std::string& label) {
+  const OnlineSelectionSettings& o = ctx.config.online_selection;
+  if (o.every == 0 || ctx.online == nullptr) return {};
+  const OnlineScorer& online = *ctx.online;
+  const int episodes = o.episodes;
+  return {o.every,
+          [&online, episodes, label](const nn::Network<float>& net, const nn::Normalizer& norm) {
+            const il::TrilPolicy policy(net, norm, label);  // greedy: the action head's argmax
+            const OnlineScore s = online(policy, episodes);
+            return il::QSelectionScore{s.mean_return, s.env_steps};
+          }};
+}
+
+void check_pi0_online_selection(const IrlConfig& c) {
+  require(c.online_selection.every == 0 || c.tril.stopping == il::TrilStopping::kFixed,
+          "online_selection.every: {} chooses its checkpoint online only with tril.stopping = "
+          "\"fixed\" (it replaces early stopping), got \"{}\"",
+          c.method, enum_name(c.tril.stopping));
+}
+
+namespace {
+// The record both histories give (il::QTrainingHistory, il::TrilHistory: the same four fields).
+template <typename History>
+void record_selection(const MethodContext& ctx, const History& h, int64_t steps_run,
+                      MethodResult& r) {
   if (!h.selected()) return;
   const OnlineSelectionSettings& o = ctx.config.online_selection;
   double best = 0;
@@ -429,7 +455,17 @@ void record_online_selection(const MethodContext& ctx, const il::QTrainingHistor
   ctx.log(
       "online selection (not batch): step {} of {}, return {:.1f} over {} episodes; {} "
       "evaluations, {} simulator steps",
-      h.selected_step, h.steps_run, best, o.episodes, h.select_steps.size(), h.select_env_steps);
+      h.selected_step, steps_run, best, o.episodes, h.select_steps.size(), h.select_env_steps);
+}
+}  // namespace
+
+void record_online_selection(const MethodContext& ctx, const il::QTrainingHistory& h,
+                             MethodResult& r) {
+  record_selection(ctx, h, h.steps_run, r);
+}
+
+void record_online_selection(const MethodContext& ctx, const il::TrilHistory& h, MethodResult& r) {
+  record_selection(ctx, h, h.iterations_run, r);
 }
 
 }  // namespace batchirl

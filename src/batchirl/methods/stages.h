@@ -38,8 +38,8 @@ struct Pi0 {
 Pi0 pi0_stage(const MethodContext& ctx, bool bc, const std::string& file = "tril.h5");
 
 // A method whose answer is π0 itself (tril, bc): the result naming π0's file, with π0's
-// training record under `key` (record_pi0_training).
-MethodResult pi0_result(const Pi0& pi0, const char* key);
+// training record under `key` (record_pi0_training) and its online selection, if it had one.
+MethodResult pi0_result(const MethodContext& ctx, const Pi0& pi0, const char* key);
 // result.json's record of how π0 trained: extra[key] = training_record(...), and extra["kfold"]
 // (the curve and the count chosen) when it was trained with stopping = "kfold".
 void record_pi0_training(const Pi0& pi0, const char* key, nlohmann::json& extra);
@@ -119,5 +119,12 @@ il::QSelection q_online_selection(const MethodContext& ctx);
 // number IQ-Learn's reference logs as its result) and the simulator steps it took.
 void record_online_selection(const MethodContext& ctx, const il::QTrainingHistory& h,
                              MethodResult& r);
+// The same for bc and tril (their π0 network, with tril.stopping = "fixed"): every `every`
+// iterations the action head's greedy policy is rolled out. Off without ctx.online.
+il::QSelection pi0_online_selection(const MethodContext& ctx, const std::string& label);
+// bc's and tril's MethodSpec::configure check: online selection replaces early stopping, so it
+// needs tril.stopping = "fixed" (Error otherwise, before any work).
+void check_pi0_online_selection(const IrlConfig& c);
+void record_online_selection(const MethodContext& ctx, const il::TrilHistory& h, MethodResult& r);
 
 }  // namespace batchirl
