@@ -110,19 +110,20 @@ TEST(ExperimentGrid, CommittedGridsParse) {
   EXPECT_TRUE(smoke.transfer.rewards.empty());
   EXPECT_FALSE(smoke.shared_settings().contains("transfer"));  // old output dirs stay reusable
 
-  // The strict-batch grids: BC and TRIL × 7 ways to stop (4, then 3 of them never keeping the
-  // untrained network), IQ-Learn χ² × 2 inputs and W1,
+  // The strict-batch grids: BC and TRIL × 8 (7 ways to stop: 4, then 3 of them never keeping the
+  // untrained network; and fixed steps with online selection), IQ-Learn χ² × 2 inputs and W1,
   // RCAL × 2 λ, AVRIL, ValueDICE, EDM × 2 inputs and without its occupancy term, and the
   // online-selection pair (not batch): IQ-Learn raw and the classifier, each with it.
   for (const char* env : {"cartpole", "acrobot"}) {
     const ExperimentConfig sb =
         load_experiment(kRepo / fmt::format("experiments/strict-batch-{}-v1.toml", env));
     const std::vector<Cell> sb_cells = expand_grid(sb);
-    EXPECT_EQ(sb_cells.size(), 5u * (2 * 7 + 3 + 2 + 1 + 1 + 3 + 2) * 10u) << env;
-    EXPECT_EQ(sb.variants_of("bc"),
-              (std::vector<std::string>{"fixed-10000", "kfold-10000", "kfold-10000-trained",
-                                        "kfold-top1-10000", "kfold-top1-10000-trained",
-                                        "validation", "validation-trained"}))
+    EXPECT_EQ(sb_cells.size(), 5u * (2 * 8 + 3 + 2 + 1 + 1 + 3 + 2) * 10u) << env;
+    EXPECT_EQ(
+        sb.variants_of("bc"),
+        (std::vector<std::string>{"fixed-10000", "fixed-10000-online", "kfold-10000",
+                                  "kfold-10000-trained", "kfold-top1-10000",
+                                  "kfold-top1-10000-trained", "validation", "validation-trained"}))
         << env;
     EXPECT_EQ(
         sb.variants_of("edm"),
@@ -169,12 +170,20 @@ TEST(ExperimentGrid, CommittedGridsParse) {
   EXPECT_EQ(to_json_value(cell_irl_config(kf, kf_cells[0])).at("tril"),
             to_json_value(cell_irl_config(cp, tril_kfold)).at("tril"));
   EXPECT_EQ(cell_irl_config(kf, kf_cells[0]).tril.stopping, il::TrilStopping::kKFold);
-  // LunarLander-v3's: fewer variants (BC and TRIL × 7; EDM raw, z-scored and its ablation; IQ-Learn
+  // LunarLander-v3's: fewer variants (BC and TRIL × 8; EDM raw, z-scored and its ablation; IQ-Learn
   // z-scored, raw, raw at the reference's 10⁶ steps and W1; RCAL × 2 λ; one each of the rest; the
   // online-selection pair), and its TRIL+DSFN grid into the same directory.
   const ExperimentConfig ll =
       load_experiment(kRepo / "experiments/strict-batch-lunarlander-v3.toml");
-  EXPECT_EQ(expand_grid(ll).size(), 5u * (2 * 7 + 4 + 5 + 2 + 1 + 1) * 10u);
+  EXPECT_EQ(expand_grid(ll).size(), 5u * (2 * 8 + 4 + 5 + 2 + 1 + 1) * 10u);
+  for (const Cell& cell : expand_grid(ll)) {  // selection in the online variants only
+    const IrlConfig c = cell_irl_config(ll, cell);
+    EXPECT_EQ(c.online_selection.every, cell.variant.ends_with("-online") ? 1000 : 0);
+    if (cell.variant == "fixed-10000-online") {
+      EXPECT_EQ(c.tril.stopping, il::TrilStopping::kFixed);
+      EXPECT_EQ(c.tril.max_iterations, 10000);
+    }
+  }
   EXPECT_EQ(ll.variants_of("edm"),
             (std::vector<std::string>{"classifier-only-raw", "classifier-only-raw-online", "ebm",
                                       "ebm-raw"}));
