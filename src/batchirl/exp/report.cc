@@ -231,6 +231,9 @@ bool on_path(const std::string& program) {
 constexpr const char* kColors[] = {"#0072B2", "#D55E00", "#009E73", "#CC79A7",
                                    "#E69F00", "#56B4E9", "#000000", "#F0E442"};
 constexpr int kPoints[] = {7, 5, 9, 11, 13, 15, 1, 2};
+// More series than this (a grid of variants) get one panel per method, at most kPanelColumns a
+// row, instead of one legend over every series (figure_script).
+constexpr std::size_t kMaxSeriesPerPanel = 8, kPanelColumns = 4;
 constexpr const char* kFigureTitle =
     "Normalised return vs demonstration episodes (mean ± 1 s.e. over seeds)";
 
@@ -751,13 +754,6 @@ std::string figure_script(const std::vector<ReportRow>& rows, const fs::path& pn
   require(!envs.empty(), "report: nothing to plot");
   if (n_max == 0) n_min = n_max = 1;
   const double pad = 0.08 * (y_hi - y_lo);
-  // Methods are drawn slightly apart along x (a factor ≤ 1.15 either side) so that error bars at
-  // the same size do not hide each other.
-  auto x_shift = [&](std::size_t m) {
-    if (methods.size() < 2) return 1.0;
-    const double t = static_cast<double>(m) / static_cast<double>(methods.size() - 1) - 0.5;
-    return std::pow(1.3, t);
-  };
 
   std::string s = "# batchirl report: Figure 4.5.1 (normalised return vs demonstration episodes)\n";
   // Data blocks, one per (env, method): n, mean, standard error.
@@ -773,44 +769,108 @@ std::string figure_script(const std::vector<ReportRow>& rows, const fs::path& pn
       s += "EOD\n";
     }
   }
-  const int panel_w = 520, panel_h = 460;
-  const int width = std::max(860, panel_w * static_cast<int>(envs.size())), height = panel_h + 40;
-  std::string body;
-  body += fmt::format("set multiplot layout 1,{} title {} font ',15'\n", envs.size(),
-                      gnuplot_quote(title));
-  body +=
-      "set logscale x 10\nset grid xtics ytics lc rgb '#dddddd'\nset border 3\nset tics nomirror\n"
-      "set xlabel 'demonstration episodes'\nset ylabel 'normalised return'\n";
   // Tics at the grid's sizes, written plainly (1, 10, 100, 1000 in the thesis).
   std::vector<int> sizes;
   for (const ReportRow& r : rows) {
     if (std::find(sizes.begin(), sizes.end(), r.n) == sizes.end()) sizes.push_back(r.n);
   }
   std::sort(sizes.begin(), sizes.end());
-  body += "set xtics (";
+  std::string axes =
+      "set logscale x 10\nset grid xtics ytics lc rgb '#dddddd'\nset border 3\nset tics nomirror\n"
+      "set xlabel 'demonstration episodes'\nset ylabel 'normalised return'\n";
+  axes += "set xtics (";
   for (std::size_t i = 0; i < sizes.size(); ++i) {
-    body += fmt::format("{}'{}' {}", i ? ", " : "", sizes[i], sizes[i]);
+    axes += fmt::format("{}'{}' {}", i ? ", " : "", sizes[i], sizes[i]);
   }
-  body += ")\nset mxtics 10\n";
-  body += fmt::format("set xrange [{}:{}]\nset yrange [{}:{}]\n", n_min / 1.8, n_max * 1.8,
+  axes += ")\nset mxtics 10\n";
+  axes += fmt::format("set xrange [{}:{}]\nset yrange [{}:{}]\n", n_min / 1.8, n_max * 1.8,
                       y_lo - pad, y_hi + pad);
-  for (std::size_t e = 0; e < envs.size(); ++e) {
-    body += fmt::format("set title {} font ',13'\n", gnuplot_quote(envs[e]));
-    // One legend, in the second panel (the first when there is one), at mid height on the right:
-    // methods cluster near 1 (expert) or 0 (random), so that band is usually free.
-    const std::size_t key_panel = envs.size() > 1 ? 1 : 0;
-    body +=
-        e == key_panel ? "set key center right box opaque font ',10' spacing 1.1\n" : "unset key\n";
-    body +=
-        "plot 1 with lines dt 2 lc rgb '#888888' title 'expert', "
-        "0 with lines dt 3 lc rgb '#888888' title 'random policy'";
-    for (std::size_t m = 0; m < methods.size(); ++m) {
-      body += fmt::format(
-          ", \\\n  $d_{}_{} using ($1*{}):2:3 with yerrorlines lw 2 pt {} ps 1.1 lc rgb '{}' "
-          "title {} noenhanced",  // verbatim: '@' (method@variant) and '_' are markup when enhanced
-          e, m, x_shift(m), kPoints[m % 8], kColors[m % 8], gnuplot_quote(methods[m]));
+  // One curve of series m, the k-th of a panel's `in_panel`. The series of a panel are drawn
+  // slightly apart along x (a factor ≤ 1.15 either side) so that error bars at the same size do
+  // not hide each other.
+  auto curve = [&](std::size_t e, std::size_t m, std::size_t k, std::size_t in_panel,
+                   const std::string& label) {
+    const double t =
+        in_panel < 2 ? 0.0 : static_cast<double>(k) / static_cast<double>(in_panel - 1) - 0.5;
+    return fmt::format(
+        ", \\\n  $d_{}_{} using ($1*{}):2:3 with yerrorlines lw 2 pt {} ps 1.1 lc rgb '{}' "
+        "title {} noenhanced",  // verbatim: '@' (method@variant) and '_' are markup when enhanced
+        e, m, in_panel < 2 ? 1.0 : std::pow(1.3, t), kPoints[k % 8], kColors[k % 8],
+        gnuplot_quote(label));
+  };
+  std::string body;
+  int width = 0, height = 0;
+  if (methods.size() <= kMaxSeriesPerPanel) {
+    // One panel per env, every series in it.
+    const int panel_w = 520, panel_h = 460;
+    width = std::max(860, panel_w * static_cast<int>(envs.size()));
+    height = panel_h + 40;
+    body += fmt::format("set multiplot layout 1,{} title {} font ',15'\n", envs.size(),
+                        gnuplot_quote(title));
+    body += axes;
+    for (std::size_t e = 0; e < envs.size(); ++e) {
+      body += fmt::format("set title {} font ',13'\n", gnuplot_quote(envs[e]));
+      // One legend, in the second panel (the first when there is one), at mid height on the
+      // right: methods cluster near 1 (expert) or 0 (random), so that band is usually free.
+      const std::size_t key_panel = envs.size() > 1 ? 1 : 0;
+      body += e == key_panel ? "set key center right box opaque font ',10' spacing 1.1\n"
+                             : "unset key\n";
+      body +=
+          "plot 1 with lines dt 2 lc rgb '#888888' title 'expert', "
+          "0 with lines dt 3 lc rgb '#888888' title 'random policy'";
+      for (std::size_t m = 0; m < methods.size(); ++m)
+        body += curve(e, m, m, methods.size(), methods[m]);
+      body += "\n";
     }
-    body += "\n";
+  } else {
+    // Too many series for one legend (a grid of variants): one panel per (env, method), that
+    // method's variants in it, methods in the grid's order, at most kPanelColumns a row.
+    std::vector<std::string> groups;
+    std::vector<std::vector<std::size_t>> members;
+    for (std::size_t m = 0; m < methods.size(); ++m) {
+      const std::string base = methods[m].substr(0, methods[m].find('@'));
+      auto it = std::find(groups.begin(), groups.end(), base);
+      if (it == groups.end()) {
+        groups.push_back(base);
+        members.emplace_back();
+        it = groups.end() - 1;
+      }
+      members[static_cast<std::size_t>(it - groups.begin())].push_back(m);
+    }
+    const std::size_t cols = std::min(groups.size(), kPanelColumns);
+    const std::size_t rows_per_env = (groups.size() + cols - 1) / cols;
+    const int panel_w = 400, panel_h = 340;
+    width = panel_w * static_cast<int>(cols);
+    height = panel_h * static_cast<int>(rows_per_env * envs.size()) + 50;
+    body += fmt::format("set multiplot layout {},{} rowsfirst title {} font ',15'\n",
+                        rows_per_env * envs.size(), cols,
+                        gnuplot_quote(title + " (dashed: expert, dotted: random policy)"));
+    body += axes;
+    // Bottom right: by the largest sizes most series are near the expert, so it is usually free.
+    body += "set key bottom right box opaque font ',8' spacing 0.9 samplen 1.5\n";
+    for (std::size_t e = 0; e < envs.size(); ++e) {
+      for (std::size_t g = 0; g < rows_per_env * cols; ++g) {
+        if (g >= groups.size()) {
+          body += "set multiplot next\n";
+          continue;
+        }
+        body +=
+            fmt::format("set title {} font ',12' noenhanced\n",
+                        gnuplot_quote(envs.size() > 1 ? envs[e] + ": " + groups[g] : groups[g]));
+        body +=
+            "plot 1 with lines dt 2 lc rgb '#888888' notitle, "
+            "0 with lines dt 3 lc rgb '#888888' notitle";
+        // The panel's title names the method, so each curve is named by its variant alone.
+        for (std::size_t k = 0; k < members[g].size(); ++k) {
+          const std::string& series = methods[members[g][k]];
+          const std::size_t at = series.find('@');
+          body +=
+              curve(e, members[g][k], k, members[g].size(),
+                    at == std::string::npos ? std::string("(no variant)") : series.substr(at + 1));
+        }
+        body += "\n";
+      }
+    }
   }
   body += "unset multiplot\n";
   return s + gnuplot_png_and_svg(body, width, height, png_path, svg_path);

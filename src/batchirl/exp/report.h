@@ -114,7 +114,9 @@ std::string gnuplot_quote(const std::string& s);
 std::string gnuplot_png_and_svg(const std::string& body, int width, int height,
                                 const std::filesystem::path& png, const std::filesystem::path& svg);
 
-// The gnuplot script that draws the rows into png_path and svg_path (data inline).
+// The gnuplot script that draws the rows into png_path and svg_path (data inline): one panel per
+// env with every series, or, past 8 series (a grid of variants), one panel per (env, method) with
+// that method's variants, up to 4 panels a row.
 std::string figure_script(const std::vector<ReportRow>& rows, const std::filesystem::path& png_path,
                           const std::filesystem::path& svg_path, const std::string& title);
 

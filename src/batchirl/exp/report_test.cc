@@ -132,6 +132,68 @@ TEST_F(ReportDir, UndefinedTopKCellsAreLeftOut) {
   EXPECT_EQ(gp.find("nan"), std::string::npos) << gp;
 }
 
+// Past 8 series (a grid of variants) the figure has one panel per (env, method), that method's
+// variants in it with their own legend, 4 panels a row (an empty slot skipped); up to 8, one
+// panel per env with one legend.
+TEST(FigureScript, ManyVariantsGetOnePanelPerMethod) {
+  std::vector<ReportRow> rows;
+  int rank = 0;
+  auto add = [&](const std::string& env, const std::string& method, const std::string& variant) {
+    ReportRow r;
+    r.env = env;
+    r.n = 3;
+    r.method = method;
+    r.variant = variant;
+    r.method_rank = rank++;
+    r.cells = 1;
+    r.normalized.count = 1;
+    r.normalized.mean = 0.5;
+    rows.push_back(r);
+  };
+  for (const char* v : {"a", "b", "c", "d"}) add("E-v0", "bc", v);
+  for (const char* v : {"a", "b", "c", "d"}) add("E-v0", "tril", v);
+  add("E-v0", "avril", "");
+  add("E-v0", "iq-learn", "raw");
+  add("E-v0", "iq-learn", "zscore");
+  const std::string gp = figure_script(rows, "f.png", "f.svg", "T");
+  EXPECT_NE(gp.find("set multiplot layout 1,4 rowsfirst"), std::string::npos) << gp;
+  for (const char* t : {"'bc'", "'tril'", "'avril'", "'iq-learn'"})
+    EXPECT_NE(gp.find(fmt::format("set title {} font ',12' noenhanced", t)), std::string::npos)
+        << t;
+  // The tril panel draws tril's four series, first to last, and no other.
+  const std::size_t tril = gp.find("set title 'tril'"), avril = gp.find("set title 'avril'");
+  ASSERT_LT(tril, avril);
+  const std::string panel = gp.substr(tril, avril - tril);
+  for (int m = 4; m < 8; ++m)
+    EXPECT_NE(panel.find(fmt::format("$d_0_{} using", m)), std::string::npos) << m;
+  EXPECT_EQ(panel.find("$d_0_3 using"), std::string::npos);
+  EXPECT_EQ(panel.find("$d_0_8 using"), std::string::npos);
+  EXPECT_NE(panel.find("title 'a' noenhanced"), std::string::npos);  // the variant alone
+  EXPECT_EQ(panel.find("title 'tril@a'"), std::string::npos);
+  EXPECT_NE(gp.find("title '(no variant)' noenhanced"), std::string::npos);  // avril
+  EXPECT_EQ(gp.find("set multiplot next"), std::string::npos);  // 4 methods fill the row
+  // Two envs and five methods: two rows of 4 per env, three empty slots skipped each.
+  const std::vector<ReportRow> one_env = rows;
+  for (ReportRow r : one_env) {
+    r.env = "F-v0";
+    rows.push_back(r);
+  }
+  add("E-v0", "edm", "");
+  const std::string two = figure_script(rows, "f.png", "f.svg", "T");
+  EXPECT_NE(two.find("set multiplot layout 4,4 rowsfirst"), std::string::npos) << two;
+  EXPECT_NE(two.find("set title 'F-v0: tril'"), std::string::npos);
+  std::size_t skipped = 0;
+  for (std::size_t at = two.find("set multiplot next"); at != std::string::npos;
+       at = two.find("set multiplot next", at + 1))
+    ++skipped;
+  EXPECT_EQ(skipped, 2u * 2u * 3u);  // twice per picture (png, svg), 3 per env
+  // Up to 8 series: the one-panel-per-env layout, with one legend.
+  rows.resize(8);
+  const std::string few = figure_script(rows, "f.png", "f.svg", "T");
+  EXPECT_NE(few.find("set multiplot layout 1,1 title"), std::string::npos) << few;
+  EXPECT_NE(few.find("set key center right"), std::string::npos);
+}
+
 // bc cells that returned their untrained network are counted and named in summary.md.
 TEST_F(ReportDir, BcUntrainedColumnCountsTheFallback) {
   auto write = [&](const std::string& rel, const std::string& method, json irl) {
