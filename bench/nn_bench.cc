@@ -4,6 +4,8 @@
 // same binary. Both run single-threaded in float32.
 #include <benchmark/benchmark.h>
 
+#include <cmath>
+
 #include "batchirl/core/rng.h"
 #include "batchirl/nn/adam.h"
 #include "batchirl/nn/losses.h"
@@ -73,6 +75,65 @@ void BM_EigenInferBatch(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations() * kBatch);
 }
 BENCHMARK(BM_EigenInferBatch);
+
+// The Q-network learners' shape (IQ-Learn, RCAL, AVRIL, EDM, ValueDICE's ν: 2×64 ELU) at the
+// row count of a ValueDICE ν pass on LunarLander (256 pairs + 4 actions × (256 + starts) rows,
+// 12 inputs), one train step, ELU against tanh on the same shape: tanh is Eigen's vectorised
+// activation, so the ratio is what ELU's own cost adds.
+batchirl::nn::Architecture q_mlp(batchirl::nn::Activation act) {
+  batchirl::nn::Architecture arch;
+  arch.input_dim = 12;
+  arch.parts.push_back(batchirl::nn::mlp_part("nu", {64, 64}, 1, act, 1.0));
+  return arch;
+}
+
+void BM_EigenTrainStepQShape(benchmark::State& state) {
+  const auto act = static_cast<batchirl::nn::Activation>(state.range(0));
+  const int rows = 1300;
+  batchirl::nn::Network<float> net(q_mlp(act), 1);
+  batchirl::nn::Adam<float> adam(batchirl::nn::AdamSettings{}, net.num_params());
+  const RowMatrix<float> x = random_rows(rows, 12, 2), y = random_rows(rows, 1, 3);
+  RowMatrix<float> d;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(batchirl::nn::mse<float>(net.forward(0, x), y, d));
+    net.zero_grad();
+    net.backward(0, d);
+    adam.step(net.params(), net.grads());
+  }
+  state.SetItemsProcessed(state.iterations() * rows);
+  state.SetLabel(act == batchirl::nn::Activation::kElu ? "elu" : "tanh");
+}
+BENCHMARK(BM_EigenTrainStepQShape)
+    ->Arg(static_cast<int>(batchirl::nn::Activation::kElu))
+    ->Arg(static_cast<int>(batchirl::nn::Activation::kTanh));
+
+// The ELU expression the network used until session 18 (an Eigen select, whose evaluator is not
+// vectorised and evaluates exp for every element, into a temporary), against the loop it uses now
+// (exp only where z ≤ 0, in place), on one 1300×64 pre-activation. Same bits (nn tests).
+void BM_EluSelectExpression(benchmark::State& state) {
+  const RowMatrix<float> z0 = random_rows(1300, 64, 4);
+  RowMatrix<float> z = z0;
+  for (auto _ : state) {
+    z = (z0.array() > 0.0f).select(z0.array(), z0.array().min(0.0f).exp() - 1.0f).matrix();
+    benchmark::DoNotOptimize(z.data());
+  }
+  state.SetItemsProcessed(state.iterations() * z0.size());
+}
+BENCHMARK(BM_EluSelectExpression);
+
+void BM_EluInPlaceLoop(benchmark::State& state) {
+  const RowMatrix<float> z0 = random_rows(1300, 64, 4);
+  RowMatrix<float> z = z0;
+  for (auto _ : state) {
+    z = z0;  // a copy, so that the loop sees the same inputs each time (the select reads z0)
+    float* p = z.data();
+    for (Eigen::Index i = 0, n = z.size(); i < n; ++i)
+      if (!(p[i] > 0.0f)) p[i] = std::exp(p[i]) - 1.0f;
+    benchmark::DoNotOptimize(z.data());
+  }
+  state.SetItemsProcessed(state.iterations() * z0.size());
+}
+BENCHMARK(BM_EluInPlaceLoop);
 
 #ifdef BATCHIRL_BENCH_TORCH
 torch::nn::Sequential torch_mlp() {

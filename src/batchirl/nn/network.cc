@@ -1,5 +1,6 @@
 #include "batchirl/nn/network.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "batchirl/core/error.h"
@@ -7,11 +8,28 @@
 namespace batchirl::nn {
 
 namespace {
-// ELU (α = 1); exp only of the non-positive part, so large inputs never overflow.
+// ELU (α = 1) in place: exp(z) − 1 where z ≤ 0 (and NaN), z elsewhere, as
+// max(z, 0) + (exp(min(z, 0)) − 1): exp(0) − 1 is 0 and z + 0 is z, 0 + x is x, −0 gives +0 and
+// NaN stays NaN, as before. Without a branch on the sign, which random signs mispredict half the
+// time, though every element now pays for an exp. The scalar std::exp, not Eigen's vectorised
+// one, keeps the bits of every committed result.
 template <typename M>
-M elu(const M& z) {
+void elu_in_place(M& z) {
   using S = typename M::Scalar;
-  return (z.array() > S(0)).select(z.array(), z.array().min(S(0)).exp() - S(1)).matrix();
+  S* p = z.data();
+  for (Eigen::Index i = 0, n = z.size(); i < n; ++i)
+    p[i] = std::max(p[i], S(0)) + (std::exp(std::min(p[i], S(0))) - S(1));
+}
+
+// dz = da where a > 0, da·(a + 1) = da·exp(z) elsewhere (ELU's derivative from its output), as
+// da·(1 + min(a, 0)): 1 where a > 0 (da·1 is da exactly), 1 + a = a + 1 elsewhere, NaN kept
+// (Eigen's min propagates it as std::min), so the bits are the select's. Eigen vectorises min
+// and the product; its select is not vectorised and branched on each element's sign, which
+// random signs mispredict half the time (about a third of a 2×64 ELU train step, nn_bench).
+template <typename M, typename D>
+void elu_backward(const M& a, const D& da, M& dz) {
+  using S = typename M::Scalar;
+  dz = da.array() * (a.array().min(S(0)) + S(1));
 }
 }  // namespace
 
@@ -167,7 +185,7 @@ typename Network<T>::Mat Network<T>::predict_layers(int part, Mat h) const {
     next.rowwise() += b.transpose();
     if (layer.act == Activation::kTanh) next = next.array().tanh();
     if (layer.act == Activation::kRelu) next = next.cwiseMax(T(0));
-    if (layer.act == Activation::kElu) next = elu(next);
+    if (layer.act == Activation::kElu) elu_in_place(next);
     h.swap(next);
   }
   return h;
@@ -194,7 +212,7 @@ const typename Network<T>::Mat& Network<T>::run(Part& p) {
         layer.a = layer.a.cwiseMax(T(0));
         break;
       case Activation::kElu:
-        layer.a = elu(layer.a);
+        elu_in_place(layer.a);
         break;
     }
   }
@@ -224,8 +242,7 @@ const typename Network<T>::Mat& Network<T>::backward(int part, const MatRef& d_o
           layer.dz = (layer.a.array() > T(0)).select(da.array(), T(0));
           break;
         case Activation::kElu:  // elu' = 1 for z > 0, exp(z) = a + 1 otherwise
-          layer.dz =
-              (layer.a.array() > T(0)).select(da.array(), da.array() * (layer.a.array() + T(1)));
+          elu_backward(layer.a, da, layer.dz);
           break;
       }
     };

@@ -3,7 +3,10 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <bit>
+#include <cmath>
 #include <cstdlib>
+#include <limits>
 
 #include "batchirl/core/error.h"
 #include "batchirl/nn/adam.h"
@@ -84,6 +87,64 @@ TEST(NnNetworkTest, GradientsEluThenIdentity) {
 }
 TEST(NnNetworkTest, GradientsIdentityThenRelu) {
   check_part_gradients(Activation::kIdentity, Activation::kRelu, "identity/relu");
+}
+
+// ELU and its derivative keep the bits of the Eigen select expressions they replaced (session 18,
+// for speed), on every kind of float: ±0, denormals, ±inf, NaN, and values either side of 0.
+// One 1→1 ELU layer with weight 1 and bias −0 is exact (x·1 = x, x + −0 = x), so forward gives
+// elu(x) and backward gives dz itself.
+TEST(NnNetworkTest, EluKeepsTheBitsOfTheSelectItReplaced) {
+  std::vector<float> xs = {-100.0f,
+                           -20.0f,
+                           -1.0f,
+                           -1e-8f,
+                           -0.0f,
+                           0.0f,
+                           1e-8f,
+                           1.0f,
+                           20.0f,
+                           100.0f,
+                           -1e-40f,
+                           1e-40f,
+                           -std::numeric_limits<float>::infinity(),
+                           std::numeric_limits<float>::infinity(),
+                           std::numeric_limits<float>::quiet_NaN()};
+  Pcg64 rng(3);
+  for (int i = 0; i < 2000; ++i) xs.push_back(static_cast<float>(rng.normal() * 3.0));
+  const auto n = static_cast<Eigen::Index>(xs.size());
+  Architecture arch;
+  arch.input_dim = 1;
+  PartSpec part;
+  part.name = "elu";
+  part.layers.push_back({1, Activation::kElu, Init::kNormc, 1.0});
+  arch.parts.push_back(part);
+  Network<float> net(arch, 1);
+  net.weight(0, 0)(0, 0) = 1.0f;
+  net.bias(0, 0)[0] = -0.0f;
+  RowMatrix<float> x(n, 1), g(n, 1);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    x(i, 0) = xs[static_cast<std::size_t>(i)];
+    g(i, 0) = static_cast<float>(rng.normal());
+  }
+  g(0, 0) = std::numeric_limits<float>::quiet_NaN();
+  const RowMatrix<float> a = net.forward(0, x);
+  const RowMatrix<float> want_a =
+      (x.array() > 0.0f).select(x.array(), x.array().min(0.0f).exp() - 1.0f).matrix();
+  net.zero_grad();
+  const RowMatrix<float> dz = net.backward(0, g);
+  const RowMatrix<float> want_dz =
+      (a.array() > 0.0f).select(g.array(), g.array() * (a.array() + 1.0f)).matrix();
+  auto same = [](float u, float v) {
+    return (std::isnan(u) && std::isnan(v)) ||
+           std::bit_cast<uint32_t>(u) == std::bit_cast<uint32_t>(v);
+  };
+  for (Eigen::Index i = 0; i < n; ++i) {
+    EXPECT_TRUE(same(a(i, 0), want_a(i, 0))) << "x = " << x(i, 0) << ": " << a(i, 0);
+    EXPECT_TRUE(same(dz(i, 0), want_dz(i, 0))) << "x = " << x(i, 0) << ": " << dz(i, 0);
+  }
+  // predict (the const path) too.
+  const RowMatrix<float> p = net.predict(0, x);
+  for (Eigen::Index i = 0; i < n; ++i) EXPECT_TRUE(same(p(i, 0), want_a(i, 0))) << x(i, 0);
 }
 
 TEST(NnNetworkTest, BackwardAccumulatesUntilZeroGrad) {
