@@ -6,9 +6,12 @@
 #include <string>
 
 #include "batchirl/cli/commands.h"
+#include "batchirl/core/allocator.h"
 #include "batchirl/core/error.h"
 
 int main(int argc, char** argv) {
+  batchirl::keep_freed_memory();  // training's freed matrices stay in the process
+                                  // (core/allocator.h)
   CLI::App app{"batchirl: batch inverse reinforcement learning and imitation learning"};
   app.require_subcommand(1);
   app.set_version_flag("--version", "batchirl 0.1.0");

@@ -8,6 +8,11 @@
 
 namespace batchirl {
 
+// Wall-clock seconds since t0 (steady clock), for the timings results record.
+inline double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
 class Progress {
  public:
   // total = 0 means unknown (no ETA). quiet = true prints nothing (tests, grids).

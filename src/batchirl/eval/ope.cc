@@ -10,6 +10,7 @@
 #include "batchirl/core/error.h"
 #include "batchirl/core/json_read.h"
 #include "batchirl/core/limits.h"
+#include "batchirl/core/progress.h"
 #include "batchirl/core/rng.h"
 #include "batchirl/data/normalizer.h"
 #include "batchirl/eval/evaluate.h"
@@ -23,10 +24,6 @@ namespace batchirl {
 using nlohmann::json;
 
 namespace {
-
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
 
 void check_gamma(double gamma, const char* who) {
   require(std::isfinite(gamma) && gamma >= 0.0 && gamma < 1.0,

@@ -177,10 +177,6 @@ void check_test_fraction(const ExperimentConfig& c, const std::string& where) {
   }
 }
 
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
-
 // Every method listed must run on (s, a)-only data (MethodSpec::needs_next_observations; gmmil
 // compares (s, a) occupancies only).
 void check_methods_without_next(const ExperimentConfig& c, const std::string& why) {
