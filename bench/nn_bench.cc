@@ -36,11 +36,11 @@ batchirl::nn::Architecture mlp() {
   return arch;
 }
 
-void BM_EigenTrainStep(benchmark::State& state) {
-  const int batch = static_cast<int>(state.range(0));
-  batchirl::nn::Network<float> net(mlp(), 1);
+// Train steps (forward, MSE, backward, Adam) of a network on fixed x, y while the state runs.
+void train_steps(benchmark::State& state, const batchirl::nn::Architecture& arch,
+                 const RowMatrix<float>& x, const RowMatrix<float>& y) {
+  batchirl::nn::Network<float> net(arch, 1);
   batchirl::nn::Adam<float> adam(batchirl::nn::AdamSettings{}, net.num_params());
-  const RowMatrix<float> x = random_rows(batch, kInput, 2), y = random_rows(batch, kOutput, 3);
   RowMatrix<float> d;
   for (auto _ : state) {
     benchmark::DoNotOptimize(batchirl::nn::mse<float>(net.forward(0, x), y, d));
@@ -48,6 +48,11 @@ void BM_EigenTrainStep(benchmark::State& state) {
     net.backward(0, d);
     adam.step(net.params(), net.grads());
   }
+}
+
+void BM_EigenTrainStep(benchmark::State& state) {
+  const int batch = static_cast<int>(state.range(0));
+  train_steps(state, mlp(), random_rows(batch, kInput, 2), random_rows(batch, kOutput, 3));
   state.SetItemsProcessed(state.iterations());
 }
 BENCHMARK(BM_EigenTrainStep)->Arg(32)->Arg(kBatch);
@@ -90,16 +95,7 @@ batchirl::nn::Architecture q_mlp(batchirl::nn::Activation act) {
 void BM_EigenTrainStepQShape(benchmark::State& state) {
   const auto act = static_cast<batchirl::nn::Activation>(state.range(0));
   const int rows = 1300;
-  batchirl::nn::Network<float> net(q_mlp(act), 1);
-  batchirl::nn::Adam<float> adam(batchirl::nn::AdamSettings{}, net.num_params());
-  const RowMatrix<float> x = random_rows(rows, 12, 2), y = random_rows(rows, 1, 3);
-  RowMatrix<float> d;
-  for (auto _ : state) {
-    benchmark::DoNotOptimize(batchirl::nn::mse<float>(net.forward(0, x), y, d));
-    net.zero_grad();
-    net.backward(0, d);
-    adam.step(net.params(), net.grads());
-  }
+  train_steps(state, q_mlp(act), random_rows(rows, 12, 2), random_rows(rows, 1, 3));
   state.SetItemsProcessed(state.iterations() * rows);
   state.SetLabel(act == batchirl::nn::Activation::kElu ? "elu" : "tanh");
 }

@@ -388,6 +388,20 @@ TEST(IrlPipelineTest, SaOnlyDataRunsTheMethodsThatNeedNoNextObservations) {
 
 using batchirl::testing::error_from;
 
+// result.json's "online_selection" of a run selecting every 200 of 600 steps: not batch, three
+// evaluations, and the chosen step the last one of the highest return, whose return is recorded.
+void expect_online_record(const json& o) {
+  EXPECT_EQ(o["batch"], false);
+  EXPECT_EQ(o["steps"], json({200, 400, 600}));
+  const std::vector<double> returns = o["mean_returns"].get<std::vector<double>>();
+  ASSERT_EQ(returns.size(), 3u);
+  std::size_t best = 0;
+  for (std::size_t i = 0; i < returns.size(); ++i)
+    if (returns[i] >= returns[best]) best = i;
+  EXPECT_EQ(o["selected_step"], 200 * static_cast<int>(best + 1));
+  EXPECT_EQ(o["selected_return"].get<double>(), returns[best]);
+}
+
 // [online_selection] (not batch): the returned network is the checkpoint with the best return in
 // the simulator, result.json says so with every evaluation, and a run that cannot select online is
 // refused before anything is written.
@@ -404,16 +418,7 @@ TEST(IrlPipelineTest, OnlineSelectionReturnsTheBestRatedCheckpointAndSaysItIsNot
   const json r = json::parse(read_text_file(out / "on" / "result.json"));
   ASSERT_TRUE(r.contains("online_selection"));
   const json& o = r["online_selection"];
-  EXPECT_EQ(o["batch"], false);
-  EXPECT_EQ(o["steps"], json({200, 400, 600}));
-  const std::vector<double> returns = o["mean_returns"].get<std::vector<double>>();
-  ASSERT_EQ(returns.size(), 3u);
-  // The chosen step is the last one of the highest return, and that return is recorded.
-  std::size_t best = 0;
-  for (std::size_t i = 0; i < returns.size(); ++i)
-    if (returns[i] >= returns[best]) best = i;
-  EXPECT_EQ(o["selected_step"], 200 * static_cast<int>(best + 1));
-  EXPECT_EQ(o["selected_return"].get<double>(), returns[best]);
+  expect_online_record(o);
   EXPECT_GT(o["env_steps"].get<int64_t>(), 0);
   // The returned network is the one a run of exactly the selected step count ends with (selection
   // draws nothing from the training stream).
@@ -485,6 +490,7 @@ TEST(IrlPipelineTest, BcAndTrilSelectOnlineWithFixedSteps) {
   const Dataset data = demos(3);
   const fs::path out = absent_dir("online_selection_pi0");
   for (const std::string m : {"bc", "tril"}) {
+    SCOPED_TRACE(m);
     IrlConfig c = small_config();
     c.method = m;
     c.tril.stopping = il::TrilStopping::kFixed;
@@ -496,15 +502,7 @@ TEST(IrlPipelineTest, BcAndTrilSelectOnlineWithFixedSteps) {
     const json r = json::parse(read_text_file(out / m / "result.json"));
     ASSERT_TRUE(r.contains("online_selection")) << m;
     const json& o = r["online_selection"];
-    EXPECT_EQ(o["batch"], false);
-    EXPECT_EQ(o["steps"], json({200, 400, 600}));
-    const std::vector<double> returns = o["mean_returns"].get<std::vector<double>>();
-    ASSERT_EQ(returns.size(), 3u);
-    std::size_t best = 0;
-    for (std::size_t i = 0; i < returns.size(); ++i)
-      if (returns[i] >= returns[best]) best = i;
-    EXPECT_EQ(o["selected_step"], 200 * static_cast<int>(best + 1)) << m;
-    EXPECT_EQ(o["selected_return"].get<double>(), returns[best]);
+    expect_online_record(o);
     EXPECT_EQ(r[m]["best_iteration"], o["selected_step"]) << m;
     EXPECT_GT(o["env_steps"].get<int64_t>(), 0);
     // The same weights as a fixed run of the selected count, without selection.
