@@ -399,30 +399,37 @@ MethodResult apprenticeship_stage(const MethodContext& ctx, const Pi0& behavior,
   return out;
 }
 
-il::QSelection q_online_selection(const MethodContext& ctx) {
+namespace {
+// Online selection through ctx.online (off, every 0, when the run does not ask for it): the
+// greedy policy make_policy(network, normalizer) builds is rolled out every `every` steps.
+template <typename MakePolicy>
+il::QSelection online_selection_with(const MethodContext& ctx, MakePolicy make_policy) {
   const OnlineSelectionSettings& o = ctx.config.online_selection;
   if (o.every == 0) return {};
   require(ctx.online != nullptr, "online_selection: the run has no simulator to select with");
   const OnlineScorer& online = *ctx.online;
   const int episodes = o.episodes;
-  return {o.every, [&online, episodes](const nn::Network<float>& net, const nn::Normalizer& norm) {
-            const rl::QPolicy policy(net, norm);
+  return {o.every, [&online, episodes, make_policy](const nn::Network<float>& net,
+                                                    const nn::Normalizer& norm) {
+            const auto policy = make_policy(net, norm);
             const OnlineScore s = online(policy, episodes);
             return il::QSelectionScore{s.mean_return, s.env_steps};
           }};
 }
+}  // namespace
+
+il::QSelection q_online_selection(const MethodContext& ctx) {
+  return online_selection_with(ctx, [](const nn::Network<float>& net, const nn::Normalizer& norm) {
+    return rl::QPolicy(net, norm);
+  });
+}
 
 il::QSelection pi0_online_selection(const MethodContext& ctx, const std::string& label) {
-  const OnlineSelectionSettings& o = ctx.config.online_selection;
-  if (o.every == 0 || ctx.online == nullptr) return {};
-  const OnlineScorer& online = *ctx.online;
-  const int episodes = o.episodes;
-  return {o.every,
-          [&online, episodes, label](const nn::Network<float>& net, const nn::Normalizer& norm) {
-            const il::TrilPolicy policy(net, norm, label);  // greedy: the action head's argmax
-            const OnlineScore s = online(policy, episodes);
-            return il::QSelectionScore{s.mean_return, s.env_steps};
-          }};
+  if (ctx.online == nullptr) return {};  // tril+dsfn and the baselines' π0: never online
+  return online_selection_with(
+      ctx, [label](const nn::Network<float>& net, const nn::Normalizer& norm) {
+        return il::TrilPolicy(net, norm, label);  // greedy: the action head's argmax
+      });
 }
 
 void check_pi0_online_selection(const IrlConfig& c) {
