@@ -517,7 +517,9 @@ TEST(IrlPipelineTest, BcAndTrilSelectOnlineWithFixedSteps) {
     load_run_policy(out / (m + "-short"))->probabilities(data.observations, pb);
     EXPECT_TRUE(pa == pb) << m;
     // tril.h5 keeps the record, so a resumed run reports the same selection.
-    EXPECT_EQ(il::load_tril(out / m / "tril.h5").history.selected_step, o["selected_step"]) << m;
+    EXPECT_EQ(il::load_tril(out / m / "tril.h5").history.selection.selected_step,
+              o["selected_step"])
+        << m;
     IrlConfig early = c;
     early.tril.stopping = il::TrilStopping::kValidation;
     EXPECT_EQ(error_from([&] { run_irl(data, "d.h5", early, out / (m + "-early")); }),

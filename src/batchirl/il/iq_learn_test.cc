@@ -213,18 +213,18 @@ TEST(IqLearnChain, OnlineSelectionReturnsTheBestRatedCheckpointTiesToTheLater) {
                  }};
   const IqLearnModel m = train_iq_learn(split, s, 4, {}, sel);
   EXPECT_EQ(call, 5u);
-  EXPECT_EQ(m.history.select_steps, (std::vector<int64_t>{100, 200, 300, 400, 500}));
-  EXPECT_EQ(m.history.selected_step, 300);
-  EXPECT_EQ(m.history.select_env_steps, 35);
+  EXPECT_EQ(m.history.selection.steps, (std::vector<int64_t>{100, 200, 300, 400, 500}));
+  EXPECT_EQ(m.history.selection.selected_step, 300);
+  EXPECT_EQ(m.history.selection.env_steps, 35);
   s.steps = 300;
   const IqLearnModel at300 = train_iq_learn(split, s, 4);
   EXPECT_TRUE(m.network.params() == at300.network.params());
   EXPECT_FALSE(at300.history.selected());
   save_iq_learn(dir / "iq.h5", m);
   const IqLearnModel back = load_iq_learn(dir / "iq.h5");
-  EXPECT_EQ(back.history.select_scores, scores);
-  EXPECT_EQ(back.history.selected_step, 300);
-  EXPECT_EQ(back.history.select_env_steps, 35);
+  EXPECT_EQ(back.history.selection.scores, scores);
+  EXPECT_EQ(back.history.selection.selected_step, 300);
+  EXPECT_EQ(back.history.selection.env_steps, 35);
 }
 
 TEST(IqLearnModelFile, RoundTripsAndLoadsAsAGreedyQPolicy) {

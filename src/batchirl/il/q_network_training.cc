@@ -91,10 +91,7 @@ json history_to_json(const QTrainingHistory& h) {
             {"val_top1", numbers_json(h.val_top1)},
             {"steps_run", h.steps_run}};
   if (h.selected())  // written only when used, so batch runs' files are as they were
-    j["online_selection"] = {{"steps", h.select_steps},
-                             {"scores", numbers_json(h.select_scores)},
-                             {"selected_step", h.selected_step},
-                             {"env_steps", h.select_env_steps}};
+    j["online_selection"] = selection_to_json(h.selection);
   return j;
 }
 
@@ -106,16 +103,8 @@ QTrainingHistory history_from_json(const json& j, const std::string& where) {
     h.val_loss = numbers_from(j.at("val_loss"));
     h.val_top1 = numbers_from(j.at("val_top1"));
     h.steps_run = j.at("steps_run").get<int64_t>();
-    if (j.contains("online_selection")) {
-      const json& o = j.at("online_selection");
-      h.select_steps = o.at("steps").get<std::vector<int64_t>>();
-      h.select_scores = numbers_from(o.at("scores"));
-      h.selected_step = o.at("selected_step").get<int64_t>();
-      h.select_env_steps = o.at("env_steps").get<int64_t>();
-      require(h.select_steps.size() == h.select_scores.size(),
-              "{}: history: online_selection: {} steps, {} scores", where, h.select_steps.size(),
-              h.select_scores.size());
-    }
+    if (j.contains("online_selection"))
+      h.selection = selection_from_json(j.at("online_selection"), where + ": history");
   } catch (const json::exception&) {
     fail("{}: history: malformed", where);
   }
@@ -232,22 +221,11 @@ TrainedQNetwork train_q_network(const Split& split, const QTrainingSpec& spec,
     if (progress) progress(m.history);
   };
 
-  // Online selection keeps a copy of the best-rated network (>=: ties to the later, as the
-  // reference's `if returns >= best_eval_returns`).
+  // Online selection keeps a copy of the best-rated network.
   nn::Network<float> best;
-  double best_score = 0;
   auto select_now = [&](int64_t step) {
-    const QSelectionScore r = selection.score(m.network, m.normalizer);
-    require(std::isfinite(r.score), "{}: online selection: score {} at step {}", who, r.score,
-            step);
-    m.history.select_env_steps += r.env_steps;
-    m.history.select_steps.push_back(step);
-    m.history.select_scores.push_back(r.score);
-    if (m.history.selected_step < 0 || r.score >= best_score) {
+    if (m.history.selection.add(step, selection.score(m.network, m.normalizer), who))
       best = m.network;
-      best_score = r.score;
-      m.history.selected_step = step;
-    }
   };
 
   evaluate_now(0);
@@ -279,7 +257,7 @@ TrainedQNetwork train_q_network(const Split& split, const QTrainingSpec& spec,
       select_now(step);
   }
   m.history.steps_run = spec.steps;
-  if (m.history.selected_step >= 0) m.network = std::move(best);
+  if (m.history.selected()) m.network = std::move(best);
   return m;
 }
 

@@ -18,6 +18,7 @@
 #include "batchirl/core/error.h"
 #include "batchirl/core/settings.h"
 #include "batchirl/data/split.h"
+#include "batchirl/il/online_selection.h"
 #include "batchirl/nn/adam.h"
 #include "batchirl/nn/model_io.h"
 #include "batchirl/nn/network.h"
@@ -30,32 +31,15 @@ struct QTrainingHistory {
   std::vector<double> val_loss;    // the loss on the whole validation split
   std::vector<double> val_top1;    // greedy action match on the validation split
   int64_t steps_run = 0;
-  // Online selection (QSelection; empty when off): the step and score of each evaluation, the
-  // step of the returned network and the simulator steps the evaluations took.
-  std::vector<int64_t> select_steps;
-  std::vector<double> select_scores;
-  int64_t selected_step = -1;
-  int64_t select_env_steps = 0;
-  bool selected() const { return !select_steps.empty(); }
+  SelectionRecord selection;  // online selection's (empty when off)
+  bool selected() const { return !selection.empty(); }
 };
 // As a model file's metadata holds it (NaN as null); from_json fails naming `where`.
 nlohmann::json history_to_json(const QTrainingHistory& h);
 QTrainingHistory history_from_json(const nlohmann::json& j, const std::string& where);
 
-// Online selection, which is not batch (methods/run_settings.h, OnlineSelectionSettings): every
-// `every` steps (and at the last) `score` rates the current network, and the loop returns the
-// best-rated one (ties to the later), not the last. Off when every = 0. score returns the mean
-// return of the network's greedy policy and the simulator steps that took. Only this network is
-// selected: a method's other networks (AVRIL's reward encoder, ValueDICE's ν) are the last ones.
-struct QSelectionScore {
-  double score = 0;
-  int64_t env_steps = 0;
-};
-struct QSelection {
-  int64_t every = 0;
-  std::function<QSelectionScore(const nn::Network<float>& network, const nn::Normalizer& norm)>
-      score;
-};
+// Online selection (QSelection, il/online_selection.h) rates only this network: a method's other
+// networks (AVRIL's reward encoder, ValueDICE's ν) are the last ones.
 
 // The loop's settings, taken from the method's own settings struct.
 struct QTrainingSpec {

@@ -323,36 +323,24 @@ TrilModel train_tril(const Split& split, const TrilSettings& s, const QSelection
     hist.best_iteration = iteration;
     hist.best_val_loss = loss;
   };
-  // Online selection keeps a copy of the best-rated weights (>=: ties to the later, as
-  // train_q_network and the reference's `if returns >= best_eval_returns`).
+  // Online selection keeps a copy of the best-rated weights.
   nn::Vector<float> selected;
-  double selected_score = 0;
   auto select = [&](int64_t iteration) {
     if (iteration % selection.every != 0 && iteration != s.max_iterations) return;
-    const QSelectionScore r = selection.score(net, norm);
-    require(std::isfinite(r.score), "{}: online selection: score {} at iteration {}", label,
-            r.score, iteration);
-    hist.select_env_steps += r.env_steps;
-    hist.select_steps.push_back(iteration);
-    hist.select_scores.push_back(r.score);
-    if (hist.selected_step < 0 || r.score >= selected_score) {
-      selected = net.params();
-      selected_score = r.score;
-      hist.selected_step = iteration;
-    }
+    if (hist.selection.add(iteration, selection.score(net, norm), label)) selected = net.params();
   };
   const StoppingLoopResult loop =
       run_stopping_loop(net, s, step, evaluate, keep,
                         selection.every > 0 ? std::function<void(int64_t)>(select) : nullptr);
   hist.iterations_run = loop.iterations_run;
   hist.stopped_early = loop.stopped_early;
-  if (hist.selected_step >= 0) {
+  if (hist.selected()) {
     net.params() = selected;
-    hist.best_iteration = hist.selected_step;
+    hist.best_iteration = hist.selection.selected_step;
     // Its validation loss where it was evaluated there (selection.every a multiple of eval_every).
     hist.best_val_loss = std::numeric_limits<double>::quiet_NaN();
     for (std::size_t i = 0; i < hist.iterations.size(); ++i)
-      if (hist.iterations[i] == hist.selected_step) hist.best_val_loss = hist.val_loss[i];
+      if (hist.iterations[i] == hist.selection.selected_step) hist.best_val_loss = hist.val_loss[i];
   }
   progress.finish(
       fmt::format("best val loss {:.4f} at iteration {}", hist.best_val_loss, hist.best_iteration));
@@ -614,10 +602,7 @@ json history_to_json(const TrilHistory& h) {
            {"train_transitions", h.train_transitions},
            {"validation_transitions", h.validation_transitions}};
   if (h.selected())  // written only when used, so batch runs' files are as they were
-    out["online_selection"] = {{"steps", h.select_steps},
-                               {"scores", numbers(h.select_scores)},
-                               {"selected_step", h.selected_step},
-                               {"env_steps", h.select_env_steps}};
+    out["online_selection"] = selection_to_json(h.selection);
   if (!h.kfold_unit.empty()) {
     out["kfold"] = {{"unit", h.kfold_unit},
                     {"folds", h.kfold_folds},
@@ -649,16 +634,8 @@ TrilHistory history_from_json(const json& j) {
   h.overlapping_split = j.at("overlapping_split").get<bool>();
   h.train_transitions = j.at("train_transitions").get<int>();
   h.validation_transitions = j.at("validation_transitions").get<int>();
-  if (j.contains("online_selection")) {
-    const json& o = j.at("online_selection");
-    h.select_steps = o.at("steps").get<std::vector<int64_t>>();
-    for (const auto& x : o.at("scores")) h.select_scores.push_back(number_or(x, nan));
-    h.selected_step = o.at("selected_step").get<int64_t>();
-    h.select_env_steps = o.at("env_steps").get<int64_t>();
-    require(h.select_steps.size() == h.select_scores.size(),
-            "history: online_selection: {} steps, {} scores", h.select_steps.size(),
-            h.select_scores.size());
-  }
+  if (j.contains("online_selection"))
+    h.selection = selection_from_json(j.at("online_selection"), "history");
   if (j.contains("kfold")) {  // files from before kfold have none
     const json& k = j.at("kfold");
     h.kfold_unit = k.at("unit").get<std::string>();

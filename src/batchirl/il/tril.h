@@ -34,7 +34,7 @@
 #include "batchirl/core/settings.h"
 #include "batchirl/data/dataset.h"
 #include "batchirl/data/split.h"
-#include "batchirl/il/q_network_training.h"
+#include "batchirl/il/online_selection.h"
 #include "batchirl/nn/adam.h"
 #include "batchirl/nn/model_io.h"
 #include "batchirl/nn/network.h"
@@ -133,14 +133,10 @@ struct TrilHistory {
   std::vector<int64_t> kfold_iterations;
   std::vector<double> kfold_mean_val_loss;
   std::vector<double> kfold_mean_val_top1;
-  // Online selection only (not batch; train_tril's `selection`): the step and mean return of each
-  // evaluation, the step whose weights the model holds (best_iteration too) and the simulator
-  // steps the evaluations took, as QTrainingHistory records them.
-  std::vector<int64_t> select_steps;
-  std::vector<double> select_scores;
-  int64_t selected_step = -1;
-  int64_t select_env_steps = 0;
-  bool selected() const { return !select_steps.empty(); }
+  // Online selection only (not batch; train_tril's `selection`). Its selected_step is the
+  // best_iteration too.
+  SelectionRecord selection;
+  bool selected() const { return !selection.empty(); }
 };
 
 // The early-stopping rule on its own (so that it can be tested on a scripted loss sequence).
@@ -212,9 +208,9 @@ TrilModel train_bc(const Dataset& data, TrilSettings settings = {});
 // Online selection (not batch; methods/run_settings.h OnlineSelectionSettings), with stopping =
 // "fixed" only, since it replaces early stopping: every selection.every steps (and at the last)
 // selection.score rates the network, and the model holds the best-rated weights (ties to the
-// later; history.selected_step), not the last. It draws nothing from the training streams, so
-// those weights are the ones a fixed run of selected_step steps ends with. Error with another
-// stopping rule.
+// later; history.selection.selected_step), not the last. It draws nothing from the training
+// streams, so those weights are the ones a fixed run of selected_step steps ends with. Error with
+// another stopping rule.
 TrilModel train_tril(const Split& split, const TrilSettings& settings = {},
                      const QSelection& selection = {});
 TrilModel train_bc(const Split& split, TrilSettings settings = {},

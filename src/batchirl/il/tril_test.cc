@@ -440,11 +440,11 @@ TEST(TrilTest, OnlineSelectionKeepsTheBestScoredCheckpoint) {
     s.lambda = bc ? 0.0 : 1.4;
     const TrilModel m = bc ? train_bc(split, s, selection) : train_tril(split, s, selection);
     const TrilHistory& h = m.history;
-    EXPECT_EQ(h.select_steps, (std::vector<int64_t>{200, 400, 600, 700}));  // and the last
-    EXPECT_EQ(h.select_scores, (std::vector<double>{1, 5, 5, 2}));
-    EXPECT_EQ(h.selected_step, 600);  // ties to the later
+    EXPECT_EQ(h.selection.steps, (std::vector<int64_t>{200, 400, 600, 700}));  // and the last
+    EXPECT_EQ(h.selection.scores, (std::vector<double>{1, 5, 5, 2}));
+    EXPECT_EQ(h.selection.selected_step, 600);  // ties to the later
     EXPECT_EQ(h.best_iteration, 600);
-    EXPECT_EQ(h.select_env_steps, 40);
+    EXPECT_EQ(h.selection.env_steps, 40);
     EXPECT_EQ(h.iterations_run, 700);
     EXPECT_EQ(h.best_val_loss, h.val_loss[6]);  // the evaluation at 600
     EXPECT_EQ(m.network.params(), seen[2]);
@@ -457,10 +457,10 @@ TEST(TrilTest, OnlineSelectionKeepsTheBestScoredCheckpoint) {
     const auto path = std::filesystem::temp_directory_path() / "tril_online_selection.h5";
     save_tril(path, m);
     const TrilHistory back = load_tril(path).history;
-    EXPECT_EQ(back.select_steps, h.select_steps);
-    EXPECT_EQ(back.select_scores, h.select_scores);
-    EXPECT_EQ(back.selected_step, 600);
-    EXPECT_EQ(back.select_env_steps, 40);
+    EXPECT_EQ(back.selection.steps, h.selection.steps);
+    EXPECT_EQ(back.selection.scores, h.selection.scores);
+    EXPECT_EQ(back.selection.selected_step, 600);
+    EXPECT_EQ(back.selection.env_steps, 40);
     std::filesystem::remove(path);
   }
   for (TrilStopping other : {TrilStopping::kValidation, TrilStopping::kKFold}) {

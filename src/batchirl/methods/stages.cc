@@ -440,29 +440,28 @@ void check_pi0_online_selection(const IrlConfig& c) {
 }
 
 namespace {
-// The record both histories give (il::QTrainingHistory, il::TrilHistory: the same four fields).
+// The record both histories hold (il::QTrainingHistory, il::TrilHistory: il::SelectionRecord).
 template <typename History>
 void record_selection(const MethodContext& ctx, const History& h, int64_t steps_run,
                       MethodResult& r) {
   if (!h.selected()) return;
   const OnlineSelectionSettings& o = ctx.config.online_selection;
-  double best = 0;
-  for (std::size_t i = 0; i < h.select_steps.size(); ++i)
-    if (h.select_steps[i] == h.selected_step) best = h.select_scores[i];
+  const il::SelectionRecord& sel = h.selection;
+  const double best = sel.selected_score();
   r.extra["online_selection"] = {{"batch", false},
                                  {"every", o.every},
                                  {"episodes", o.episodes},
                                  {"start_seed", o.start_seed},
                                  {"end_seed", o.end_seed},
-                                 {"steps", h.select_steps},
-                                 {"mean_returns", h.select_scores},
-                                 {"selected_step", h.selected_step},
+                                 {"steps", sel.steps},
+                                 {"mean_returns", sel.scores},
+                                 {"selected_step", sel.selected_step},
                                  {"selected_return", best},
-                                 {"env_steps", h.select_env_steps}};
+                                 {"env_steps", sel.env_steps}};
   ctx.log(
       "online selection (not batch): step {} of {}, return {:.1f} over {} episodes; {} "
       "evaluations, {} simulator steps",
-      h.selected_step, steps_run, best, o.episodes, h.select_steps.size(), h.select_env_steps);
+      sel.selected_step, steps_run, best, o.episodes, sel.steps.size(), sel.env_steps);
 }
 }  // namespace
 
