@@ -200,6 +200,29 @@ TEST(ExperimentGrid, CommittedGridsParse) {
   EXPECT_EQ(expand_grid(ll_td).size(), 5u * 10u);
   EXPECT_EQ(ll_td.shared_settings(), ll.shared_settings());
   EXPECT_EQ(ll_td.out, ll.out);
+  // The iteration-caps ablation: the TRIL+DSFN cells of each env again, into the same directory,
+  // with only DSFN's and the offline DQN's caps at a quarter of the thesis's.
+  const IrlConfig thesis;
+  for (const char* env : {"cartpole-v1", "acrobot-v1", "lunarlander-v3"}) {
+    const ExperimentConfig td =
+        load_experiment(kRepo / fmt::format("experiments/strict-batch-{}-tril-dsfn.toml", env));
+    const ExperimentConfig caps = load_experiment(
+        kRepo / fmt::format("experiments/strict-batch-{}-tril-dsfn-caps.toml", env));
+    const std::vector<Cell> td_cells = expand_grid(td), caps_cells = expand_grid(caps);
+    ASSERT_EQ(caps_cells.size(), td_cells.size()) << env;
+    EXPECT_EQ(caps.shared_settings(), td.shared_settings()) << env;
+    EXPECT_EQ(caps.out, td.out) << env;
+    for (std::size_t i = 0; i < caps_cells.size(); ++i) {
+      EXPECT_EQ(caps_cells[i].variant, "caps-quarter");
+      json got = to_json_value(cell_irl_config(caps, caps_cells[i]));
+      const json want = to_json_value(cell_irl_config(td, td_cells[i]));
+      EXPECT_EQ(got["dsfn"]["max_iterations"], thesis.dsfn.max_iterations / 4) << env;
+      EXPECT_EQ(got["dqn"]["max_iterations"], thesis.dqn.max_iterations / 4) << env;
+      got["dsfn"]["max_iterations"] = want["dsfn"]["max_iterations"];
+      got["dqn"]["max_iterations"] = want["dqn"]["max_iterations"];
+      EXPECT_EQ(got, want) << env << " " << caps_cells[i].relative_dir();
+    }
+  }
   const ExperimentConfig rt = load_experiment(kRepo / "experiments/reward-transfer.toml");
   EXPECT_EQ(expand_grid(rt).size(), 3u * 3u * 3u * 3u);
   EXPECT_EQ(rt.transfer.rewards, (std::vector<std::string>{"learned", "random", "zero"}));
