@@ -8,6 +8,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
@@ -201,26 +202,37 @@ TEST(ExperimentGrid, CommittedGridsParse) {
   EXPECT_EQ(ll_td.shared_settings(), ll.shared_settings());
   EXPECT_EQ(ll_td.out, ll.out);
   // The iteration-caps ablation: the TRIL+DSFN cells of each env again, into the same directory,
-  // with only DSFN's and the offline DQN's caps at a quarter of the thesis's.
+  // with only DSFN's and the offline DQN's caps at a quarter of the thesis's, and with them both
+  // target networks 4x faster (τ·iterations as the thesis's).
   const IrlConfig thesis;
   for (const char* env : {"cartpole-v1", "acrobot-v1", "lunarlander-v3"}) {
     const ExperimentConfig td =
         load_experiment(kRepo / fmt::format("experiments/strict-batch-{}-tril-dsfn.toml", env));
     const ExperimentConfig caps = load_experiment(
         kRepo / fmt::format("experiments/strict-batch-{}-tril-dsfn-caps.toml", env));
-    const std::vector<Cell> td_cells = expand_grid(td), caps_cells = expand_grid(caps);
-    ASSERT_EQ(caps_cells.size(), td_cells.size()) << env;
     EXPECT_EQ(caps.shared_settings(), td.shared_settings()) << env;
     EXPECT_EQ(caps.out, td.out) << env;
-    for (std::size_t i = 0; i < caps_cells.size(); ++i) {
-      EXPECT_EQ(caps_cells[i].variant, "caps-quarter");
-      json got = to_json_value(cell_irl_config(caps, caps_cells[i]));
-      const json want = to_json_value(cell_irl_config(td, td_cells[i]));
+    EXPECT_EQ(caps.variants_of("tril+dsfn"),
+              (std::vector<std::string>{"caps-quarter", "caps-quarter-tau"}));
+    const std::vector<Cell> td_cells = expand_grid(td), caps_cells = expand_grid(caps);
+    ASSERT_EQ(caps_cells.size(), 2 * td_cells.size()) << env;
+    for (const Cell& cell : caps_cells) {
+      const auto same = std::find_if(td_cells.begin(), td_cells.end(), [&](const Cell& c) {
+        return c.n == cell.n && c.seed == cell.seed && c.method == cell.method;
+      });
+      ASSERT_NE(same, td_cells.end()) << cell.relative_dir();
+      json got = to_json_value(cell_irl_config(caps, cell));
+      const json want = to_json_value(cell_irl_config(td, *same));
+      const double k = cell.variant == "caps-quarter-tau" ? 4.0 : 1.0;  // τ's factor
       EXPECT_EQ(got["dsfn"]["max_iterations"], thesis.dsfn.max_iterations / 4) << env;
       EXPECT_EQ(got["dqn"]["max_iterations"], thesis.dqn.max_iterations / 4) << env;
-      got["dsfn"]["max_iterations"] = want["dsfn"]["max_iterations"];
-      got["dqn"]["max_iterations"] = want["dqn"]["max_iterations"];
-      EXPECT_EQ(got, want) << env << " " << caps_cells[i].relative_dir();
+      EXPECT_DOUBLE_EQ(got["dsfn"]["tau"].get<double>(), k * thesis.dsfn.tau) << env;
+      EXPECT_DOUBLE_EQ(got["dqn"]["tau"].get<double>(), k * thesis.dqn.tau) << env;
+      for (const char* stage : {"dsfn", "dqn"}) {
+        got[stage]["max_iterations"] = want[stage]["max_iterations"];
+        got[stage]["tau"] = want[stage]["tau"];
+      }
+      EXPECT_EQ(got, want) << cell.relative_dir();
     }
   }
   const ExperimentConfig rt = load_experiment(kRepo / "experiments/reward-transfer.toml");

@@ -422,8 +422,9 @@ TEST(DsfnTest, DISABLED_ThesisSizeCartPoleTiming) {
 
 // The target network's lag decays as γ^(τ·iterations): the same τ·T with a faster τ and fewer
 // iterations should estimate μ as well in a fifth of the time. Prints the relative error against
-// Monte Carlo for τ·T = 500 (the thesis's 0.01 × 50 000) at τ = 0.01, 0.025, 0.05 and 0.1, on the
-// small and the wide feature map, 3 seeds each (run by hand; the numbers are in the README).
+// Monte Carlo for τ·T = 500 (the thesis's 0.01 × 50 000) at τ = 0.01, 0.025, 0.05 and 0.1, and for
+// a quarter of the iterations at τ = 0.01 and 0.04, on the small and the wide feature map, 3 seeds
+// each (run by hand; the numbers are in the README).
 TEST(DsfnTest, DISABLED_EqualTargetLagFewerIterations) {
   auto env = make_env("CartPole-v0");
   CartPoleHandPolicy pi;
@@ -443,8 +444,11 @@ TEST(DsfnTest, DISABLED_EqualTargetLagFewerIterations) {
     WideFeatures big;
     const FeatureMap& phi = wide ? static_cast<const FeatureMap&>(big) : small;
     const Eigen::VectorXd ref = monte_carlo_mu_from_seeds(*env, pi, phi, seeds, mc);
-    for (auto [tau, iters] : std::vector<std::pair<double, int64_t>>{
-             {0.01, 50000}, {0.025, 20000}, {0.05, 10000}, {0.1, 5000}}) {
+    // τ·T = 500 at four τ, and the quarter caps of the strict-batch ablation at the thesis's τ
+    // (τ·T = 125) and at 4τ (500 again).
+    const std::vector<std::pair<double, int64_t>> runs = {
+        {0.01, 50000}, {0.025, 20000}, {0.05, 10000}, {0.1, 5000}, {0.01, 12500}, {0.04, 12500}};
+    for (auto [tau, iters] : runs) {
       double err = 0, secs = 0;
       for (uint64_t seed : {1, 2, 3}) {
         DsfnSettings s;
