@@ -57,30 +57,23 @@ TEST(SelectionRecord, RoundTripsThroughJsonAndNamesAMalformedOne) {
   EXPECT_EQ(back.selected_step, 2000);
   EXPECT_EQ(back.env_steps, 900);
 
+  // The one-line message each malformed record gets ("" when it loads).
+  auto error_of = [](const nlohmann::json& bad, const std::string& where) -> std::string {
+    try {
+      selection_from_json(bad, where);
+    } catch (const Error& e) {
+      return e.what();
+    }
+    return "";
+  };
   nlohmann::json short_scores = j;
   short_scores["scores"].erase(0);
-  EXPECT_THROW(
-      {
-        try {
-          selection_from_json(short_scores, "m.h5: history");
-        } catch (const Error& e) {
-          EXPECT_STREQ(e.what(), "m.h5: history: online_selection: 2 steps, 1 scores");
-          throw;
-        }
-      },
-      Error);
+  EXPECT_EQ(error_of(short_scores, "m.h5: history"),
+            "m.h5: history: online_selection: 2 steps, 1 scores");
   nlohmann::json no_step = j;
   no_step.erase("selected_step");
-  EXPECT_THROW(
-      {
-        try {
-          selection_from_json(no_step, "m.h5");
-        } catch (const Error& e) {
-          EXPECT_STREQ(e.what(), "m.h5: online_selection: malformed");
-          throw;
-        }
-      },
-      Error);
+  EXPECT_EQ(error_of(no_step, "m.h5"), "m.h5: online_selection: malformed");
+  EXPECT_EQ(error_of(j, "m.h5"), "");
 }
 
 }  // namespace
