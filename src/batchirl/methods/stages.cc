@@ -440,13 +440,11 @@ void check_pi0_online_selection(const IrlConfig& c) {
 }
 
 namespace {
-// The record both histories hold (il::QTrainingHistory, il::TrilHistory: il::SelectionRecord).
-template <typename History>
-void record_selection(const MethodContext& ctx, const History& h, int64_t steps_run,
+// The record both histories hold (il::QTrainingHistory, il::TrilHistory).
+void record_selection(const MethodContext& ctx, const il::SelectionRecord& sel, int64_t steps_run,
                       MethodResult& r) {
-  if (!h.selected()) return;
+  if (sel.empty()) return;
   const OnlineSelectionSettings& o = ctx.config.online_selection;
-  const il::SelectionRecord& sel = h.selection;
   const double best = sel.selected_score();
   r.extra["online_selection"] = {{"batch", false},
                                  {"every", o.every},
@@ -467,11 +465,11 @@ void record_selection(const MethodContext& ctx, const History& h, int64_t steps_
 
 void record_online_selection(const MethodContext& ctx, const il::QTrainingHistory& h,
                              MethodResult& r) {
-  record_selection(ctx, h, h.steps_run, r);
+  record_selection(ctx, h.selection, h.steps_run, r);
 }
 
 void record_online_selection(const MethodContext& ctx, const il::TrilHistory& h, MethodResult& r) {
-  record_selection(ctx, h, h.iterations_run, r);
+  record_selection(ctx, h.selection, h.iterations_run, r);
 }
 
 }  // namespace batchirl
