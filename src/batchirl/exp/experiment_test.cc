@@ -111,18 +111,18 @@ TEST(ExperimentGrid, CommittedGridsParse) {
   EXPECT_TRUE(smoke.transfer.rewards.empty());
   EXPECT_FALSE(smoke.shared_settings().contains("transfer"));  // old output dirs stay reusable
 
-  // The strict-batch grids: BC and TRIL × 8 (7 ways to stop: 4, then 3 of them never keeping the
-  // untrained network; and fixed steps with online selection), IQ-Learn χ² × 2 inputs and W1,
-  // RCAL × 2 λ, AVRIL, ValueDICE, EDM × 2 inputs and without its occupancy term, and the
-  // online-selection pair (not batch): IQ-Learn raw and the classifier, each with it.
+  // The strict-batch grids: BC and TRIL × 9 (8 ways to stop: 4, then 3 of them never keeping the
+  // untrained network, and 200 fixed steps; and fixed steps with online selection), IQ-Learn χ² × 2
+  // inputs and W1, RCAL × 2 λ, AVRIL, ValueDICE, EDM × 2 inputs and without its occupancy term, and
+  // the online-selection pair (not batch): IQ-Learn raw and the classifier, each with it.
   for (const char* env : {"cartpole", "acrobot"}) {
     const ExperimentConfig sb =
         load_experiment(kRepo / fmt::format("experiments/strict-batch-{}-v1.toml", env));
     const std::vector<Cell> sb_cells = expand_grid(sb);
-    EXPECT_EQ(sb_cells.size(), 5u * (2 * 8 + 3 + 2 + 1 + 1 + 3 + 2) * 10u) << env;
+    EXPECT_EQ(sb_cells.size(), 5u * (2 * 9 + 3 + 2 + 1 + 1 + 3 + 2) * 10u) << env;
     EXPECT_EQ(
         sb.variants_of("bc"),
-        (std::vector<std::string>{"fixed-10000", "fixed-10000-online", "kfold-10000",
+        (std::vector<std::string>{"fixed-10000", "fixed-10000-online", "fixed-200", "kfold-10000",
                                   "kfold-10000-trained", "kfold-top1-10000",
                                   "kfold-top1-10000-trained", "validation", "validation-trained"}))
         << env;
@@ -171,12 +171,12 @@ TEST(ExperimentGrid, CommittedGridsParse) {
   EXPECT_EQ(to_json_value(cell_irl_config(kf, kf_cells[0])).at("tril"),
             to_json_value(cell_irl_config(cp, tril_kfold)).at("tril"));
   EXPECT_EQ(cell_irl_config(kf, kf_cells[0]).tril.stopping, il::TrilStopping::kKFold);
-  // LunarLander-v3's: fewer variants (BC and TRIL × 8; EDM raw, z-scored and its ablation; IQ-Learn
+  // LunarLander-v3's: fewer variants (BC and TRIL × 9; EDM raw, z-scored and its ablation; IQ-Learn
   // z-scored, raw, raw at the reference's 10⁶ steps and W1; RCAL × 2 λ; one each of the rest; the
   // online-selection pair), and its TRIL+DSFN grid into the same directory.
   const ExperimentConfig ll =
       load_experiment(kRepo / "experiments/strict-batch-lunarlander-v3.toml");
-  EXPECT_EQ(expand_grid(ll).size(), 5u * (2 * 8 + 4 + 5 + 2 + 1 + 1) * 10u);
+  EXPECT_EQ(expand_grid(ll).size(), 5u * (2 * 9 + 4 + 5 + 2 + 1 + 1) * 10u);
   for (const Cell& cell : expand_grid(ll)) {  // selection in the online variants only
     const IrlConfig c = cell_irl_config(ll, cell);
     EXPECT_EQ(c.online_selection.every, cell.variant.ends_with("-online") ? 1000 : 0);
@@ -233,6 +233,62 @@ TEST(ExperimentGrid, CommittedGridsParse) {
         got[stage]["tau"] = want[stage]["tau"];
       }
       EXPECT_EQ(got, want) << cell.relative_dir();
+    }
+  }
+  // The expert's temperature (session 20): each greedy-expert grid is its main grid's protocol with
+  // the expert acting greedily, on N = 1 and 3, and its variants are the main grid's, setting for
+  // setting, in a directory of its own.
+  for (const char* env : {"cartpole-v1", "acrobot-v1", "lunarlander-v3"}) {
+    const ExperimentConfig sb =
+        load_experiment(kRepo / fmt::format("experiments/strict-batch-{}.toml", env));
+    const ExperimentConfig gr =
+        load_experiment(kRepo / fmt::format("experiments/strict-batch-{}-greedy-expert.toml", env));
+    EXPECT_EQ(gr.demos.policy, "greedy") << env;
+    EXPECT_NE(gr.out, sb.out) << env;
+    ExperimentConfig as_softmax = gr;
+    as_softmax.demos.policy = sb.demos.policy;
+    as_softmax.demos.tau = sb.demos.tau;
+    EXPECT_EQ(as_softmax.shared_settings(), sb.shared_settings()) << env;
+    EXPECT_EQ(gr.sizes, (std::vector<int>{1, 3})) << env;
+    const std::vector<Cell> cells = expand_grid(gr);
+    EXPECT_EQ(cells.size(), 2u * (2 * 4 + 1) * 10u) << env;
+    for (const Cell& cell : cells)
+      EXPECT_EQ(to_json_value(cell_irl_config(gr, cell)), to_json_value(cell_irl_config(sb, cell)))
+          << env << " " << cell.relative_dir();
+  }
+  // The eight methods at their defaults (session 20): each cell is the main grid's or the
+  // TRIL+DSFN grid's cell of the same method and variant, in the same directory.
+  for (const char* env : {"cartpole-v1", "acrobot-v1", "lunarlander-v3"}) {
+    const ExperimentConfig sb =
+        load_experiment(kRepo / fmt::format("experiments/strict-batch-{}.toml", env));
+    const ExperimentConfig td =
+        load_experiment(kRepo / fmt::format("experiments/strict-batch-{}-tril-dsfn.toml", env));
+    const ExperimentConfig eight =
+        load_experiment(kRepo / fmt::format("experiments/strict-batch-{}-eight-methods.toml", env));
+    EXPECT_EQ(eight.shared_settings(), sb.shared_settings()) << env;
+    EXPECT_EQ(eight.out, sb.out) << env;
+    const std::vector<Cell> cells = expand_grid(eight);
+    EXPECT_EQ(cells.size(), 5u * 8u * 10u) << env;
+    const std::vector<Cell> sb_cells = expand_grid(sb), td_cells = expand_grid(td);
+    std::set<std::string> methods;
+    for (const Cell& cell : cells) {
+      methods.insert(cell.method);
+      const std::vector<Cell>& from = cell.method == "tril+dsfn" ? td_cells : sb_cells;
+      const ExperimentConfig& grid = cell.method == "tril+dsfn" ? td : sb;
+      const bool listed = std::any_of(from.begin(), from.end(), [&](const Cell& c) {
+        return c.relative_dir() == cell.relative_dir();
+      });
+      ASSERT_TRUE(listed) << env << " " << cell.relative_dir();
+      EXPECT_EQ(to_json_value(cell_irl_config(eight, cell)),
+                to_json_value(cell_irl_config(grid, cell)))
+          << env << " " << cell.relative_dir();
+    }
+    EXPECT_EQ(methods.size(), 8u) << env;
+    // One setting each: the defaults, so EDM on raw observations and IQ-Learn z-scored.
+    for (const Cell& cell : cells) {
+      if (cell.method == "edm") EXPECT_EQ(cell.variant, "ebm-raw");
+      if (cell.method == "iq-learn") EXPECT_EQ(cell.variant, "zscore");
+      if (cell.method == "tril+dsfn") EXPECT_EQ(cell.variant, "");
     }
   }
   const ExperimentConfig rt = load_experiment(kRepo / "experiments/reward-transfer.toml");
