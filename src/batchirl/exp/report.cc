@@ -860,13 +860,14 @@ std::string figure_script(const std::vector<ReportRow>& rows, const fs::path& pn
         body +=
             "plot 1 with lines dt 2 lc rgb '#888888' notitle, "
             "0 with lines dt 3 lc rgb '#888888' notitle";
-        // The panel's title names the method, so each curve is named by its variant alone.
+        // The panel's title names the method, so each curve is named by its variant alone; a cell
+        // without a variant ran the method's defaults (for TRIL+DSFN, the thesis's caps).
         for (std::size_t k = 0; k < members[g].size(); ++k) {
           const std::string& series = methods[members[g][k]];
           const std::size_t at = series.find('@');
           body +=
               curve(e, members[g][k], k, members[g].size(),
-                    at == std::string::npos ? std::string("(no variant)") : series.substr(at + 1));
+                    at == std::string::npos ? std::string("(defaults)") : series.substr(at + 1));
         }
         body += "\n";
       }

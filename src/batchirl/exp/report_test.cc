@@ -170,8 +170,8 @@ TEST(FigureScript, ManyVariantsGetOnePanelPerMethod) {
   EXPECT_EQ(panel.find("$d_0_8 using"), std::string::npos);
   EXPECT_NE(panel.find("title 'a' noenhanced"), std::string::npos);  // the variant alone
   EXPECT_EQ(panel.find("title 'tril@a'"), std::string::npos);
-  EXPECT_NE(gp.find("title '(no variant)' noenhanced"), std::string::npos);  // avril
-  EXPECT_EQ(gp.find("set multiplot next"), std::string::npos);  // 4 methods fill the row
+  EXPECT_NE(gp.find("title '(defaults)' noenhanced"), std::string::npos);  // avril: its defaults
+  EXPECT_EQ(gp.find("set multiplot next"), std::string::npos);             // 4 methods fill the row
   // Two envs and five methods: two rows of 4 per env, three empty slots skipped each.
   const std::vector<ReportRow> one_env = rows;
   for (ReportRow r : one_env) {
