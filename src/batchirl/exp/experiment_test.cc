@@ -284,11 +284,14 @@ TEST(ExperimentGrid, CommittedGridsParse) {
           << env << " " << cell.relative_dir();
     }
     EXPECT_EQ(methods.size(), 8u) << env;
-    // One setting each: the defaults, so EDM on raw observations and IQ-Learn z-scored.
+    // One setting each, the method's defaults: each variant overrides nothing away from them (EDM's
+    // ebm-raw names its default input), so the cell's configuration is the variant-free one.
     for (const Cell& cell : cells) {
-      if (cell.method == "edm") EXPECT_EQ(cell.variant, "ebm-raw");
-      if (cell.method == "iq-learn") EXPECT_EQ(cell.variant, "zscore");
-      if (cell.method == "tril+dsfn") EXPECT_EQ(cell.variant, "");
+      Cell defaults = cell;
+      defaults.variant.clear();
+      EXPECT_EQ(to_json_value(cell_irl_config(eight, cell)),
+                to_json_value(cell_irl_config(eight, defaults)))
+          << env << " " << cell.relative_dir();
     }
   }
   const ExperimentConfig rt = load_experiment(kRepo / "experiments/reward-transfer.toml");
