@@ -235,9 +235,9 @@ TEST(ExperimentGrid, CommittedGridsParse) {
       EXPECT_EQ(got, want) << cell.relative_dir();
     }
   }
-  // The expert's temperature (session 20): each greedy-expert grid is its main grid's protocol with
-  // the expert acting greedily, on N = 1 and 3, and its variants are the main grid's, setting for
-  // setting, in a directory of its own.
+  // Session 20's files beside each main grid. The expert's temperature: each greedy-expert grid is
+  // its main grid's protocol with the expert acting greedily, on N = 1 and 3, and its variants are
+  // the main grid's, setting for setting, in a directory of its own.
   for (const char* env : {"cartpole-v1", "acrobot-v1", "lunarlander-v3"}) {
     const ExperimentConfig sb =
         load_experiment(kRepo / fmt::format("experiments/strict-batch-{}.toml", env));
@@ -250,17 +250,13 @@ TEST(ExperimentGrid, CommittedGridsParse) {
     as_softmax.demos.tau = sb.demos.tau;
     EXPECT_EQ(as_softmax.shared_settings(), sb.shared_settings()) << env;
     EXPECT_EQ(gr.sizes, (std::vector<int>{1, 3})) << env;
-    const std::vector<Cell> cells = expand_grid(gr);
-    EXPECT_EQ(cells.size(), 2u * (2 * 4 + 1) * 10u) << env;
-    for (const Cell& cell : cells)
+    const std::vector<Cell> greedy_cells = expand_grid(gr);
+    EXPECT_EQ(greedy_cells.size(), 2u * (2 * 4 + 1) * 10u) << env;
+    for (const Cell& cell : greedy_cells)
       EXPECT_EQ(to_json_value(cell_irl_config(gr, cell)), to_json_value(cell_irl_config(sb, cell)))
           << env << " " << cell.relative_dir();
-  }
-  // The eight methods at their defaults (session 20): each cell is the main grid's or the
-  // TRIL+DSFN grid's cell of the same method and variant, in the same directory.
-  for (const char* env : {"cartpole-v1", "acrobot-v1", "lunarlander-v3"}) {
-    const ExperimentConfig sb =
-        load_experiment(kRepo / fmt::format("experiments/strict-batch-{}.toml", env));
+    // The eight methods at their defaults (session 20): each cell is the main grid's or the
+    // TRIL+DSFN grid's cell of the same method and variant, in the same directory.
     const ExperimentConfig td =
         load_experiment(kRepo / fmt::format("experiments/strict-batch-{}-tril-dsfn.toml", env));
     const ExperimentConfig eight =
