@@ -694,12 +694,16 @@ void prepare_demos(const ExperimentConfig& config, const fs::path& out, const st
     try {
       json m = json::parse(read_text_file(meta));
       const json was = m.value("rule", json());
-      require(!rule.contains("files") || !was.is_object() ||
-                  was.value("files", std::string()) != rule["files"].get<std::string>() ||
-                  was.value("file_fingerprint", std::string()) == rule["file_fingerprint"],
-              "{}: demos.files: {} changed since this grid directory copied it (cells may have "
-              "run on the old episodes); use another --out",
-              config.source, rule["files"].get<std::string>());
+      // The message's file name is read only where there is one: a recording's rule has no
+      // "files" (operator[] on a const json with a missing key is undefined behaviour).
+      if (rule.contains("files") && was.is_object() &&
+          was.value("files", std::string()) == rule.at("files").get<std::string>() &&
+          was.value("file_fingerprint", std::string()) != rule.at("file_fingerprint")) {
+        fail(
+            "{}: demos.files: {} changed since this grid directory copied it (cells may have "
+            "run on the old episodes); use another --out",
+            config.source, rule.at("files").get<std::string>());
+      }
       // Episode k always starts from the same seed, so a longer cache holds the shorter one.
       if (m.value("rule", json()) == rule && m.value("episodes", 0) >= needed) return;
     } catch (const json::exception&) {

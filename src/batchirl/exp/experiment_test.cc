@@ -546,6 +546,42 @@ TEST(ExperimentGrid, SoftmaxDemosAndSubsampledCells) {
   fs::remove_all(out);
 }
 
+// A recording's cache is reused as it is when the rule matches: prepared again, the demonstrations
+// file is not rewritten. (Its rule has no "files"; reading that key for the prepared-files message
+// was undefined behaviour, which mostly threw and so re-recorded, and sometimes crashed.)
+TEST(ExperimentGrid, RecordedDemosAreReusedNotRecordedAgain) {
+  const fs::path out = fresh_dir("demos_reused");
+  json j = base_grid();
+  j["envs"] = {"CartPole-v0"};
+  j["sizes"] = {2};
+  j["methods"] = {"bc"};
+  j["seeds"] = {0};
+  j["demos"] = {{"heldout_episodes", 2}};
+  j["experts"] = {{"CartPole-v0", (kRepo / "models/experts/CartPole-v0/model.h5").string()}};
+  const ExperimentConfig c = experiment_from_json(j, "grid.toml");
+  record_experiment(c, out);
+  prepare_demos(c, out, "CartPole-v0", 0);
+  // A stand-in with other episodes: a reused cache keeps it, a new recording would replace it.
+  auto sim = make_env("CartPole-v0");
+  RolloutSettings rs;
+  rs.episodes = 3;  // 600 steps, where the cache holds 2 episodes of 200
+  rs.seed = 5;
+  const Dataset stand_in =
+      collect_episodes(*sim, *load_policy_file(c.expert_path("CartPole-v0")), rs);
+  save_dataset(demos_path(out, "CartPole-v0", 0), stand_in);
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_NO_THROW(prepare_demos(c, out, "CartPole-v0", 0));
+    testing::expect_same_dataset(load_dataset(demos_path(out, "CartPole-v0", 0)), stand_in);
+  }
+  // Another rule records again.
+  json other = j;
+  other["demos"]["seed"] = 7;
+  prepare_demos(experiment_from_json(other, "other.toml"), out, "CartPole-v0", 0);
+  EXPECT_NE(load_dataset(demos_path(out, "CartPole-v0", 0)).num_transitions(),
+            stand_in.num_transitions());
+  fs::remove_all(out);
+}
+
 // [demos] keep_next = false: the cells' data is (s, a)-only (the recording keeps its s'), and a
 // grid that lists a method reading s' is refused before anything runs.
 TEST(ExperimentGrid, KeepNextFalseGivesSaOnlyCells) {
