@@ -232,16 +232,20 @@ Dataset Dataset::first_n_episodes(int n) const {
   return subset(ids);
 }
 
-Dataset subsample_episodes(const Dataset& data, int every) {
+Dataset subsample_episodes(const Dataset& data, int every, int offset) {
   require(every >= 1, "subsample: every must be >= 1, got {}", every);
+  require(offset >= 0 && offset < every, "subsample: offset must be in [0, {}), got {}", every,
+          offset);
   if (every == 1) return data;
   const std::vector<int64_t> t_all = data.time_steps();
   const bool next = data.has_next_observations();
   Dataset out = data.empty_like();
   for (int e = 0; e < data.num_episodes(); ++e) {
     const int64_t b = data.episode_begin(e), end = data.episode_end(e);
+    require(end - b > offset, "subsample: episode {} has {} steps; offset {} keeps none of them", e,
+            end - b, offset);
     std::vector<int64_t> rows;
-    for (int64_t i = b; i < end; i += every) rows.push_back(i);
+    for (int64_t i = b + offset; i < end; i += every) rows.push_back(i);
     const Eigen::Index k = static_cast<Eigen::Index>(rows.size());
     Episode ep;
     ep.observations.resize(k, data.obs_dim());

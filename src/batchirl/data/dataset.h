@@ -117,7 +117,11 @@ struct Dataset {
 // its flags when it is the episode's last one; otherwise it is marked truncated, as any
 // fragment that stops before the MDP ends (its s' is recorded, so learners bootstrap there).
 // every = 1 returns the dataset unchanged. Error for every < 1.
-Dataset subsample_episodes(const Dataset& dataset, int every);
+// offset o (0 <= o < every) keeps positions o, o + every, ... instead: the same protocol with the
+// other phase of the steps (IQ-Learn's loader has a per-trajectory random start index, commented
+// out). Then each episode's first kept step is t = o, not its start state, and is recorded so.
+// Error for an offset outside [0, every) or an episode of o steps or fewer (nothing kept).
+Dataset subsample_episodes(const Dataset& dataset, int every, int offset = 0);
 
 // The dataset with its next observations dropped: (s, a, r, flags, t) only, as EDM's protocol
 // keeps (`batchirl demos --no-next-obs`, a grid's [demos] keep_next = false).

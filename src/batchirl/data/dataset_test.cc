@@ -255,6 +255,40 @@ TEST(DataDataset, SubsampleKeepsEveryKthStepWithItsOwnFields) {
   EXPECT_EQ(subsample_episodes(sub, 2).time_index, (std::vector<int64_t>{0, 0, 4, 0, 0, 4}));
 }
 
+// offset o keeps positions o, o + K, ... with their own fields and original t; the last step's
+// flags survive only where it is kept, as at offset 0.
+TEST(DataDataset, SubsampleOffsetKeepsTheOtherPhase) {
+  const Dataset ds = toy_dataset(ActionKind::kDiscrete, 4);  // lengths 2, 5, 3, 6
+  const Dataset sub = subsample_episodes(ds, 2, 1);
+  EXPECT_NO_THROW(validate(sub, "sub"));
+  EXPECT_EQ(sub.episode_lengths(), (std::vector<int64_t>{1, 2, 1, 3}));
+  EXPECT_EQ(sub.time_index, (std::vector<int64_t>{1, 1, 3, 1, 1, 3, 5}));
+  for (int e = 0; e < ds.num_episodes(); ++e) {
+    for (int64_t j = sub.episode_begin(e); j < sub.episode_end(e); ++j) {
+      const int64_t i = ds.episode_begin(e) + sub.time_index[j];
+      EXPECT_TRUE(sub.observations.row(j) == ds.observations.row(i)) << e << " " << j;
+      EXPECT_TRUE(sub.next_observations.row(j) == ds.next_observations.row(i)) << e << " " << j;
+      EXPECT_EQ(sub.actions[j], ds.actions[i]);
+    }
+  }
+  // Episode 0 (terminated at t = 1) and episode 3 (both flags at t = 5) keep their last step
+  // now; episodes 1 (truncated at t = 4) and 2 end on a dropped step and are truncated fragments.
+  EXPECT_EQ(sub.terminated, (std::vector<uint8_t>{1, 0, 0, 0, 0, 0, 1}));
+  EXPECT_EQ(sub.truncated, (std::vector<uint8_t>{0, 0, 1, 1, 0, 0, 1}));
+  // Offset 0 is the plain rule; an offset outside [0, K), or one that keeps nothing of an
+  // episode (episode 0 has 2 steps), is an error naming it.
+  testing::expect_same_dataset(subsample_episodes(ds, 2, 0), subsample_episodes(ds, 2));
+  EXPECT_THROW(subsample_episodes(ds, 2, 2), Error);
+  EXPECT_THROW(subsample_episodes(ds, 2, -1), Error);
+  EXPECT_THROW(subsample_episodes(ds, 1, 1), Error);
+  try {
+    subsample_episodes(ds, 3, 2);
+    ADD_FAILURE() << "no error";
+  } catch (const Error& e) {
+    EXPECT_STREQ(e.what(), "subsample: episode 0 has 2 steps; offset 2 keeps none of them");
+  }
+}
+
 TEST(DataDataset, TimeIndexTravelsWithEpisodesSubsetsAndSplits) {
   const Dataset sub = subsample_episodes(toy_dataset(ActionKind::kContinuous, 4), 2);
   const std::vector<int> ids{3, 1};

@@ -278,6 +278,9 @@ void validate(const GridDemoSettings& s) {
     require(s.tau == 0, "tau: is the temperature of policy = \"softmax\"; policy is {}", s.policy);
   }
   require(s.subsample >= 1, "subsample: must be >= 1, got {}", s.subsample);
+  require(s.subsample_offset >= 0 && s.subsample_offset < s.subsample,
+          "subsample_offset: must be in [0, subsample = {}), got {}", s.subsample,
+          s.subsample_offset);
   require(std::isnan(s.min_return) || std::isfinite(s.min_return),
           "min_return: must be finite (or absent: no filter), got {}", s.min_return);
   if (!s.files.empty()) {
@@ -959,11 +962,12 @@ json run_cell(const ExperimentConfig& config, const fs::path& out, const Cell& c
     const Dataset all = load_dataset(demo_file);
     require(all.num_episodes() >= cell.n, "{}: {} episodes, the cell needs {}", demo_file.string(),
             all.num_episodes(), cell.n);
-    // [demos] subsample: every k-th step of the cell's whole episodes (a prepared --data file is
-    // used as it is).
+    // [demos] subsample: every k-th step of the cell's whole episodes, from subsample_offset (a
+    // prepared --data file is used as it is).
     Dataset kept = from_file || config.demos.subsample == 1
                        ? all.first_n_episodes(cell.n)
-                       : subsample_episodes(all.first_n_episodes(cell.n), config.demos.subsample);
+                       : subsample_episodes(all.first_n_episodes(cell.n), config.demos.subsample,
+                                            config.demos.subsample_offset);
     // [demos] keep_next = false: (s, a)-only cells (the recording keeps its s').
     const Dataset data =
         config.demos.keep_next ? std::move(kept) : without_next_observations(std::move(kept));

@@ -43,6 +43,11 @@ struct GridDemoSettings {
   // Every subsample-th step of each demonstration episode is kept (each with its own s′ and its
   // original time step), as `demos --subsample`; the held-out episodes stay whole. 1 = all.
   int subsample = 1;
+  // The position in [0, subsample) of the first kept step (t = o, o + K, ...; data/dataset.h
+  // subsample_episodes). 0 is the protocol's (IQ-Learn's and EDM's t = 0, K, ...); another offset
+  // keeps the same number of steps from the other phase, to measure how much a small-N result
+  // depends on which steps were kept (results/strict-batch/, "Why N = 1 is the data").
+  int subsample_offset = 0;
   // Keep only demonstration episodes whose return is >= min_return ("at the expert's level", as
   // the strict-batch protocol's expert data), running further start seeds of the trial's block,
   // at most kMinReturnAttempts per episode needed (`batchirl demos --min-return`). NaN (the
@@ -102,7 +107,7 @@ void validate(const GridEvalSettings& s);
 void validate(const GridTransferSettings& s);
 void validate(const GridOpeSettings& s);
 BATCHIRL_SETTINGS(GridDemoSettings, seed, heldout_episodes, heldout_seed, policy, tau, subsample,
-                  min_return, keep_next, files)
+                  subsample_offset, min_return, keep_next, files)
 BATCHIRL_SETTINGS(GridEvalSettings, episodes, seed)
 BATCHIRL_SETTINGS(GridTransferSettings, rewards, episodes, steps, seed)
 BATCHIRL_SETTINGS(GridOpeSettings, estimators, iterations, seed)

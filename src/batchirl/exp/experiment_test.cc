@@ -280,6 +280,33 @@ TEST(ExperimentGrid, CommittedGridsParse) {
           << env << " " << cell.relative_dir();
     }
     EXPECT_EQ(methods.size(), 8u) << env;
+    // Which steps are kept (session 21): the same protocol and cells at N = 1 and 3 with the
+    // kept steps' phase moved to t = K/2, K + K/2, ...; each cell is the main grid's (or, for
+    // TRIL+DSFN, the caps grid's) cell of the same method and variant, setting for setting.
+    const ExperimentConfig off =
+        load_experiment(kRepo / fmt::format("experiments/strict-batch-{}-offset.toml", env));
+    EXPECT_EQ(off.demos.subsample_offset, sb.demos.subsample / 2) << env;
+    EXPECT_EQ(sb.demos.subsample_offset, 0) << env;
+    EXPECT_NE(off.out, sb.out) << env;
+    ExperimentConfig at_zero = off;
+    at_zero.demos.subsample_offset = 0;
+    EXPECT_EQ(at_zero.shared_settings(), sb.shared_settings()) << env;
+    EXPECT_EQ(off.sizes, (std::vector<int>{1, 3})) << env;
+    const ExperimentConfig caps = load_experiment(
+        kRepo / fmt::format("experiments/strict-batch-{}-tril-dsfn-caps.toml", env));
+    const std::vector<Cell> off_cells = expand_grid(off), caps_cells = expand_grid(caps);
+    EXPECT_EQ(off_cells.size(), 2u * 10u * 10u) << env;
+    for (const Cell& cell : off_cells) {
+      const std::vector<Cell>& from = cell.method == "tril+dsfn" ? caps_cells : sb_cells;
+      const ExperimentConfig& grid = cell.method == "tril+dsfn" ? caps : sb;
+      const bool listed = std::any_of(from.begin(), from.end(), [&](const Cell& c) {
+        return c.relative_dir() == cell.relative_dir();
+      });
+      ASSERT_TRUE(listed) << env << " " << cell.relative_dir();
+      EXPECT_EQ(to_json_value(cell_irl_config(off, cell)),
+                to_json_value(cell_irl_config(grid, cell)))
+          << env << " " << cell.relative_dir();
+    }
     // One setting each, the method's defaults: each variant overrides nothing away from them (EDM's
     // ebm-raw names its default input), so the cell's configuration is the variant-free one.
     for (const Cell& cell : cells) {
@@ -419,6 +446,10 @@ TEST(ExperimentGrid, BadConfigsNameTheField) {
       contains(with("demos", {{"policy", "softmax"}}), "demos.tau: must be finite and > 0"));
   EXPECT_TRUE(contains(with("demos", {{"tau", 0.5}}), "demos.tau: is the temperature of"));
   EXPECT_TRUE(contains(with("demos", {{"subsample", 0}}), "demos.subsample: must be >= 1"));
+  EXPECT_TRUE(contains(with("demos", {{"subsample", 4}, {"subsample_offset", 4}}),
+                       "demos.subsample_offset: must be in [0, subsample = 4), got 4"));
+  EXPECT_TRUE(contains(with("demos", {{"subsample_offset", 1}}),
+                       "demos.subsample_offset: must be in [0, subsample = 1), got 1"));
   json nav = base_grid();
   nav["envs"] = {"HypercubeNav-d5-v0"};
   nav["demos"] = {{"policy", "softmax"}, {"tau", 1.0}};
@@ -491,14 +522,15 @@ TEST(ExperimentGrid, RecordAcceptsFewerEnvsButKeepsEachEnvsExpert) {
   fs::remove_all(out);
 }
 
-// A directory recorded before [demos] had policy / tau / subsample still takes its grid: the
-// record is compared as bound, with defaults filled.
+// A directory recorded before [demos] had policy / tau / subsample / subsample_offset still takes
+// its grid: the record is compared as bound, with defaults filled.
 TEST(ExperimentGrid, RecordFromBeforeNewDemosKeysStillMatches) {
   const fs::path out = fresh_dir("record_old_demos");
   const ExperimentConfig c = experiment_from_json(base_grid(), "grid.toml");
   record_experiment(c, out);
   json old = json::parse(read_text_file(out / "experiment.json"));
-  for (const char* key : {"policy", "tau", "subsample"}) old["shared"]["demos"].erase(key);
+  for (const char* key : {"policy", "tau", "subsample", "subsample_offset"})
+    old["shared"]["demos"].erase(key);
   write_text_atomically(out / "experiment.json", old.dump());
   EXPECT_NO_THROW(record_experiment(c, out));
   json softmax = base_grid();
@@ -543,6 +575,33 @@ TEST(ExperimentGrid, SoftmaxDemosAndSubsampledCells) {
   const Dataset cut = subsample_episodes(demos.first_n_episodes(2), 4);
   EXPECT_EQ(e.at("demo_transitions").get<int64_t>(), cut.num_transitions());
   EXPECT_LT(cut.num_transitions(), demos.first_n_episodes(2).num_transitions() / 3);
+  fs::remove_all(out);
+}
+
+// [demos] subsample_offset: the cells keep t = o, o + K, ... of the same recorded episodes.
+TEST(ExperimentGrid, SubsampleOffsetCellsKeepTheOtherPhase) {
+  const fs::path out = fresh_dir("subsample_offset");
+  json j = base_grid();
+  j["envs"] = {"CartPole-v0"};
+  j["sizes"] = {2};
+  j["methods"] = {"bc"};
+  j["seeds"] = {0};
+  j["demos"] = {{"subsample", 7}, {"subsample_offset", 6}, {"heldout_episodes", 2}};
+  j["eval"] = {{"episodes", 2}};
+  j["irl"] = {{"tril", {{"max_iterations", 200}}}};
+  j["experts"] = {{"CartPole-v0", (kRepo / "models/experts/CartPole-v0/model.h5").string()}};
+  const ExperimentConfig c = experiment_from_json(j, "grid.toml");
+  EXPECT_EQ(c.demos.subsample_offset, 6);
+  record_experiment(c, out);
+  prepare_demos(c, out, "CartPole-v0", 0);
+  const Dataset whole = load_dataset(demos_path(out, "CartPole-v0", 0)).first_n_episodes(2);
+  const json e = run_cell(c, out, expand_grid(c)[0]);
+  // The greedy CartPole-v0 expert's episodes last 200 steps: t = 6, 13, ..., 195 keeps 28 of
+  // each, t = 0, 7, ..., 196 would keep 29.
+  EXPECT_EQ(e.at("demo_transitions").get<int64_t>(),
+            subsample_episodes(whole, 7, 6).num_transitions());
+  EXPECT_EQ(e.at("demo_transitions").get<int64_t>(), 56);
+  EXPECT_EQ(subsample_episodes(whole, 7).num_transitions(), 58);
   fs::remove_all(out);
 }
 
