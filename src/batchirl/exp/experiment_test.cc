@@ -544,19 +544,27 @@ TEST(ExperimentGrid, RecordFromBeforeNewDemosKeysStillMatches) {
   fs::remove_all(out);
 }
 
-// [demos] policy = "softmax", subsample = K: the strict-batch protocol's stochastic expert and
-// every K-th step, recorded and cut by the grid itself.
-TEST(ExperimentGrid, SoftmaxDemosAndSubsampledCells) {
-  const fs::path out = fresh_dir("softmax_demos");
+// A one-cell grid on CartPole-v0 (BC, N = 2, trial 0, 2 evaluation episodes, 200 steps) with the
+// committed expert and the given [demos] table.
+json cartpole_bc_grid(json demos) {
   json j = base_grid();
   j["envs"] = {"CartPole-v0"};
   j["sizes"] = {2};
   j["methods"] = {"bc"};
   j["seeds"] = {0};
-  j["demos"] = {{"policy", "softmax"}, {"tau", 0.1}, {"subsample", 4}, {"heldout_episodes", 2}};
+  j["demos"] = std::move(demos);
   j["eval"] = {{"episodes", 2}};
   j["irl"] = {{"tril", {{"max_iterations", 200}}}};
   j["experts"] = {{"CartPole-v0", (kRepo / "models/experts/CartPole-v0/model.h5").string()}};
+  return j;
+}
+
+// [demos] policy = "softmax", subsample = K: the strict-batch protocol's stochastic expert and
+// every K-th step, recorded and cut by the grid itself.
+TEST(ExperimentGrid, SoftmaxDemosAndSubsampledCells) {
+  const fs::path out = fresh_dir("softmax_demos");
+  json j = cartpole_bc_grid(
+      {{"policy", "softmax"}, {"tau", 0.1}, {"subsample", 4}, {"heldout_episodes", 2}});
   const ExperimentConfig c = experiment_from_json(j, "grid.toml");
   record_experiment(c, out);
   prepare_demos(c, out, "CartPole-v0", 0);
@@ -581,15 +589,7 @@ TEST(ExperimentGrid, SoftmaxDemosAndSubsampledCells) {
 // [demos] subsample_offset: the cells keep t = o, o + K, ... of the same recorded episodes.
 TEST(ExperimentGrid, SubsampleOffsetCellsKeepTheOtherPhase) {
   const fs::path out = fresh_dir("subsample_offset");
-  json j = base_grid();
-  j["envs"] = {"CartPole-v0"};
-  j["sizes"] = {2};
-  j["methods"] = {"bc"};
-  j["seeds"] = {0};
-  j["demos"] = {{"subsample", 7}, {"subsample_offset", 6}, {"heldout_episodes", 2}};
-  j["eval"] = {{"episodes", 2}};
-  j["irl"] = {{"tril", {{"max_iterations", 200}}}};
-  j["experts"] = {{"CartPole-v0", (kRepo / "models/experts/CartPole-v0/model.h5").string()}};
+  json j = cartpole_bc_grid({{"subsample", 7}, {"subsample_offset", 6}, {"heldout_episodes", 2}});
   const ExperimentConfig c = experiment_from_json(j, "grid.toml");
   EXPECT_EQ(c.demos.subsample_offset, 6);
   record_experiment(c, out);
@@ -610,13 +610,7 @@ TEST(ExperimentGrid, SubsampleOffsetCellsKeepTheOtherPhase) {
 // was undefined behaviour, which mostly threw and so re-recorded, and sometimes crashed.)
 TEST(ExperimentGrid, RecordedDemosAreReusedNotRecordedAgain) {
   const fs::path out = fresh_dir("demos_reused");
-  json j = base_grid();
-  j["envs"] = {"CartPole-v0"};
-  j["sizes"] = {2};
-  j["methods"] = {"bc"};
-  j["seeds"] = {0};
-  j["demos"] = {{"heldout_episodes", 2}};
-  j["experts"] = {{"CartPole-v0", (kRepo / "models/experts/CartPole-v0/model.h5").string()}};
+  json j = cartpole_bc_grid({{"heldout_episodes", 2}});
   const ExperimentConfig c = experiment_from_json(j, "grid.toml");
   record_experiment(c, out);
   prepare_demos(c, out, "CartPole-v0", 0);
