@@ -73,3 +73,45 @@ def test_bad_input_is_one_line_and_leaves_the_file(repo, tmp_path):
     (res2 / "lunarlander-v3-summary.csv").unlink()
     p = table(repo, "--results", str(res2))
     assert p.returncode != 0 and "lunarlander-v3-summary.csv" in p.stderr
+
+
+def offset_table(repo, *args):
+    return subprocess.run([sys.executable, str(repo / "scripts/strict-batch-offset-table"), *args],
+                          capture_output=True, text=True, timeout=60)
+
+
+def test_offset_table_committed_block(repo):
+    p = offset_table(repo, "--main", str(repo / "results/strict-batch/cells"),
+                     "--offset", str(repo / "results/strict-batch/offset/cells"),
+                     "--check", str(repo / "results/strict-batch/README.md"))
+    assert p.returncode == 0, p.stdout + p.stderr
+
+
+def test_offset_table_pairs_trials(repo, tmp_path):
+    # Two trials per cell: the protocol's returns (100, 300), the other phase's (200, 100).
+    import json
+    labels = ["bc@validation", "bc@kfold-10000", "tril@validation", "tril@kfold-10000",
+              "tril+dsfn@caps-quarter-tau", "iq-learn@zscore", "rcal@regularised", "avril",
+              "valuedice", "edm@ebm-raw"]
+    for root, values in (("main", (100.0, 300.0)), ("off", (200.0, 100.0))):
+        for env in ("CartPole-v1", "Acrobot-v1", "LunarLander-v3"):
+            for n in (1, 3):
+                for key in labels:
+                    for trial, v in enumerate(values):
+                        d = tmp_path / root / env / str(n) / key / f"seed-{trial}"
+                        d.mkdir(parents=True)
+                        (d / "eval.json").write_text(json.dumps({"mean_return": v}))
+    p = offset_table(repo, "--main", str(tmp_path / "main"), "--offset", str(tmp_path / "off"))
+    assert p.returncode == 0, p.stderr
+    # Means 200 ± 100 and 150 ± 50; differences +100 and −200: −50 ± 150; mean |change| 150;
+    # s.d. of (100, 300) 141.
+    assert "| 1 | BC | 200 ± 100 | 150 ± 50 | −50 ± 150 | 150 | 141 |" in p.stdout
+    assert "N = 1: 150 against 141; N = 3: 150 against 141." in p.stdout
+    # A trial missing on one side is named, one line.
+    (tmp_path / "off/Acrobot-v1/3/avril/seed-1/eval.json").unlink()
+    p = offset_table(repo, "--main", str(tmp_path / "main"), "--offset", str(tmp_path / "off"))
+    assert p.returncode != 0 and "Acrobot-v1/3/avril: trials [0, 1]" in p.stderr
+    assert len(p.stderr.strip().splitlines()) == 1
+    (tmp_path / "off/Acrobot-v1/3/avril/seed-1/eval.json").write_text("{not json")
+    p = offset_table(repo, "--main", str(tmp_path / "main"), "--offset", str(tmp_path / "off"))
+    assert p.returncode != 0 and "seed-1/eval.json: unreadable" in p.stderr
