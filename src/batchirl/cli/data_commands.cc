@@ -1,5 +1,5 @@
-// batchirl data info FILE [--json] | batchirl data convert IN OUT [--subsample K]: thin wrappers
-// over data/io.h, data/mimic_sepsis_io.h and data/summary.h.
+// batchirl data info FILE [--json] | batchirl data convert IN OUT [--subsample K
+// [--subsample-offset O]]: thin wrappers over data/io.h, data/mimic_sepsis_io.h and data/summary.h.
 #include <cstdio>
 #include <memory>
 #include <optional>
@@ -111,7 +111,7 @@ void add_data_commands(CLI::App& app) {
   struct ConvertArgs {
     std::string in, out;
     ReadArgs read;
-    int subsample = 1;
+    int subsample = 1, subsample_offset = 0;
     bool no_next_obs = false;
   };
   auto convert_args = std::make_shared<ConvertArgs>();
@@ -126,14 +126,22 @@ void add_data_commands(CLI::App& app) {
   convert->add_option("--subsample", convert_args->subsample,
                       "keep the transitions at positions 0, K, 2K, ... of each episode, each "
                       "with its own time step (default 1: all)");
+  convert->add_option("--subsample-offset", convert_args->subsample_offset,
+                      "with --subsample K: keep positions O, O + K, O + 2K, ... instead (0 <= O < "
+                      "K)");
   convert->add_flag("--no-next-obs", convert_args->no_next_obs,
                     "drop the next observations: an (s, a)-only dataset (not for Minari)");
   convert->callback([convert_args] {
     require(convert_args->subsample >= 1, "data convert: --subsample must be >= 1, got {}",
             convert_args->subsample);
+    require(convert_args->subsample_offset >= 0 &&
+                convert_args->subsample_offset < convert_args->subsample,
+            "data convert: --subsample-offset must be in [0, --subsample = {}), got {}",
+            convert_args->subsample, convert_args->subsample_offset);
     Loaded in = load(convert_args->in, convert_args->read);
     if (convert_args->subsample > 1)
-      in.dataset = subsample_episodes(in.dataset, convert_args->subsample);
+      in.dataset =
+          subsample_episodes(in.dataset, convert_args->subsample, convert_args->subsample_offset);
     if (convert_args->no_next_obs) in.dataset = without_next_observations(std::move(in.dataset));
     save_dataset(convert_args->out, in.dataset);
     std::printf("wrote %s (%s): %d episodes, %lld transitions\n", convert_args->out.c_str(),

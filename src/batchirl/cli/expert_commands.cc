@@ -274,7 +274,7 @@ struct DemosOptions {
   std::string env_id, model, policy, episodes = "1,10,100,1000", out;
   uint64_t seed = 0;
   double tau = 0.0, min_return = 0.0;
-  int subsample = 1;
+  int subsample = 1, subsample_offset = 0;
   bool no_next_obs = false;
   const CLI::Option* tau_opt = nullptr;         // given?
   const CLI::Option* min_return_opt = nullptr;  // given?
@@ -305,6 +305,9 @@ void run_demos(const DemosOptions& opt) {
   require(!filter || std::isfinite(opt.min_return), "demos: --min-return must be finite, got {}",
           opt.min_return);
   require(opt.subsample >= 1, "demos: --subsample must be >= 1, got {}", opt.subsample);
+  require(opt.subsample_offset >= 0 && opt.subsample_offset < opt.subsample,
+          "demos: --subsample-offset must be in [0, --subsample = {}), got {}", opt.subsample,
+          opt.subsample_offset);
   const std::vector<int> sizes = parse_sizes(opt.episodes);
   const int largest = *std::max_element(sizes.begin(), sizes.end());
   require(!filter || largest <= std::numeric_limits<int>::max() / kMinReturnAttemptsPerEpisode,
@@ -380,9 +383,8 @@ void run_demos(const DemosOptions& opt) {
     const Dataset whole = all.first_n_episodes(n);
     // Returns are of the whole episodes: a subsampled file holds only the kept steps' rewards.
     const double mean_return = summarize_returns(whole.episode_returns(), {}).mean;
-    const Dataset d = opt.no_next_obs
-                          ? without_next_observations(subsample_episodes(whole, opt.subsample))
-                          : subsample_episodes(whole, opt.subsample);
+    const Dataset kept = subsample_episodes(whole, opt.subsample, opt.subsample_offset);
+    const Dataset d = opt.no_next_obs ? without_next_observations(kept) : kept;
     const std::filesystem::path path = dir / fmt::format("{}-{}.h5", opt.env_id, n);
     save_dataset(path, d);
     files.push_back({{"file", path.filename().string()},
@@ -411,6 +413,7 @@ void run_demos(const DemosOptions& opt) {
       {"episodes_run", collected.attempts},
       {"reset_seeds", collected.reset_seeds},
       {"subsample", opt.subsample},
+      {"subsample_offset", opt.subsample_offset},
       {"next_observations", !opt.no_next_obs},
       {"files", files},
   };
@@ -473,6 +476,8 @@ void add_demos_command(CLI::App& app) {
       "keep only episodes with return >= R, running further start seeds (at most 20x the count)");
   demos->add_option("--subsample", d->subsample,
                     "keep steps t = 0, K, 2K, ... of each episode (the original t is recorded)");
+  demos->add_option("--subsample-offset", d->subsample_offset,
+                    "with --subsample K: keep t = O, O + K, O + 2K, ... instead (0 <= O < K)");
   demos->add_flag("--no-next-obs", d->no_next_obs,
                   "write (s, a)-only datasets (no s'), as EDM's protocol keeps; only bc, edm and "
                   "random run on them");

@@ -12,6 +12,7 @@
 
 #include "batchirl/cli/cli_test_util.h"
 #include "batchirl/core/atomic_file.h"
+#include "batchirl/data/dataset.h"
 #include "batchirl/data/io.h"
 #include "batchirl/env/env.h"
 #include "batchirl/rl/dqn_settings.h"
@@ -206,6 +207,27 @@ TEST_F(ExpertCliTest, SubsampledDemosKeepEveryKthStepWithItsTime) {
                 " --subsample 0"),
             2);
   EXPECT_NE(output_.find("--subsample must be >= 1, got 0"), std::string::npos) << output_;
+  // --subsample-offset O: t = O, O + K, ... from demos and from data convert, the same bytes, and
+  // the offset recorded; out of [0, K) is a one-line error.
+  ASSERT_EQ(run(base + "--subsample 4 --subsample-offset 3 --out " + (dir_ / "o").string()), 0)
+      << output_;
+  const Dataset off = load_dataset(dir_ / "o" / "CartPole-v0-4.h5");
+  EXPECT_EQ(off.time_index, subsample_episodes(whole, 4, 3).time_index);
+  EXPECT_EQ(off.time_index.front(), 3);
+  EXPECT_EQ(nlohmann::json::parse(read_text_file(dir_ / "o" / "demos.json"))["subsample_offset"],
+            3);
+  ASSERT_EQ(run("data convert " + (dir_ / "w" / "CartPole-v0-4.h5").string() + " " +
+                (dir_ / "co.h5").string() + " --subsample 4 --subsample-offset 3"),
+            0)
+      << output_;
+  EXPECT_EQ(read_text_file(dir_ / "co.h5"), read_text_file(dir_ / "o" / "CartPole-v0-4.h5"));
+  EXPECT_EQ(run("data convert " + (dir_ / "c.h5").string() + " " + (dir_ / "d.h5").string() +
+                " --subsample 4 --subsample-offset 4"),
+            2);
+  EXPECT_NE(output_.find("--subsample-offset must be in [0, --subsample = 4), got 4"),
+            std::string::npos)
+      << output_;
+  EXPECT_FALSE(std::filesystem::exists(dir_ / "d.h5"));
 }
 
 // --no-next-obs: (s, a)-only files, from demos or from data convert, and the same bytes either way;
@@ -262,6 +284,10 @@ TEST_F(ExpertCliTest, BadDemosOptionsAreOneLineErrors) {
       {" --model " + cart_model_ + " --tau 1", "--tau is the temperature of --policy softmax"},
       {" --policy softmax --tau 1", "--policy softmax samples from the Q-network of --model"},
       {" --model " + cart_model_ + " --subsample 0", "--subsample must be >= 1, got 0"},
+      {" --model " + cart_model_ + " --subsample-offset 1",
+       "--subsample-offset must be in [0, --subsample = 1), got 1"},
+      {" --model " + cart_model_ + " --subsample 5 --subsample-offset -1",
+       "--subsample-offset must be in [0, --subsample = 5), got -1"},
       {" --model " + cart_model_ + " --min-return nan", "--min-return must be finite"},
   };
   for (const Case& c : cases) {
