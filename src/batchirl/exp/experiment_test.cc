@@ -266,19 +266,26 @@ TEST(ExperimentGrid, CommittedGridsParse) {
     const std::vector<Cell> cells = expand_grid(eight);
     EXPECT_EQ(cells.size(), 5u * 8u * 10u) << env;
     const std::vector<Cell> sb_cells = expand_grid(sb), td_cells = expand_grid(td);
+    // Each cell of `file` is a cell of the main grid, or for TRIL+DSFN of `dsfn` (whose cells are
+    // dsfn_cells), with the same configuration.
+    auto expect_cells_of_the_main_grids = [&](const ExperimentConfig& file,
+                                              const ExperimentConfig& dsfn,
+                                              const std::vector<Cell>& dsfn_cells) {
+      for (const Cell& cell : expand_grid(file)) {
+        const bool is_dsfn = cell.method == "tril+dsfn";
+        const std::vector<Cell>& from = is_dsfn ? dsfn_cells : sb_cells;
+        const bool listed = std::any_of(from.begin(), from.end(), [&](const Cell& c) {
+          return c.relative_dir() == cell.relative_dir();
+        });
+        ASSERT_TRUE(listed) << env << " " << cell.relative_dir();
+        EXPECT_EQ(to_json_value(cell_irl_config(file, cell)),
+                  to_json_value(cell_irl_config(is_dsfn ? dsfn : sb, cell)))
+            << env << " " << cell.relative_dir();
+      }
+    };
+    expect_cells_of_the_main_grids(eight, td, td_cells);
     std::set<std::string> methods;
-    for (const Cell& cell : cells) {
-      methods.insert(cell.method);
-      const std::vector<Cell>& from = cell.method == "tril+dsfn" ? td_cells : sb_cells;
-      const ExperimentConfig& grid = cell.method == "tril+dsfn" ? td : sb;
-      const bool listed = std::any_of(from.begin(), from.end(), [&](const Cell& c) {
-        return c.relative_dir() == cell.relative_dir();
-      });
-      ASSERT_TRUE(listed) << env << " " << cell.relative_dir();
-      EXPECT_EQ(to_json_value(cell_irl_config(eight, cell)),
-                to_json_value(cell_irl_config(grid, cell)))
-          << env << " " << cell.relative_dir();
-    }
+    for (const Cell& cell : cells) methods.insert(cell.method);
     EXPECT_EQ(methods.size(), 8u) << env;
     // Which steps are kept (session 21): the same protocol and cells at N = 1 and 3 with the
     // kept steps' phase moved to t = K/2, K + K/2, ...; each cell is the main grid's (or, for
@@ -294,19 +301,8 @@ TEST(ExperimentGrid, CommittedGridsParse) {
     EXPECT_EQ(off.sizes, (std::vector<int>{1, 3})) << env;
     const ExperimentConfig caps = load_experiment(
         kRepo / fmt::format("experiments/strict-batch-{}-tril-dsfn-caps.toml", env));
-    const std::vector<Cell> off_cells = expand_grid(off), caps_cells = expand_grid(caps);
-    EXPECT_EQ(off_cells.size(), 2u * 10u * 10u) << env;
-    for (const Cell& cell : off_cells) {
-      const std::vector<Cell>& from = cell.method == "tril+dsfn" ? caps_cells : sb_cells;
-      const ExperimentConfig& grid = cell.method == "tril+dsfn" ? caps : sb;
-      const bool listed = std::any_of(from.begin(), from.end(), [&](const Cell& c) {
-        return c.relative_dir() == cell.relative_dir();
-      });
-      ASSERT_TRUE(listed) << env << " " << cell.relative_dir();
-      EXPECT_EQ(to_json_value(cell_irl_config(off, cell)),
-                to_json_value(cell_irl_config(grid, cell)))
-          << env << " " << cell.relative_dir();
-    }
+    EXPECT_EQ(expand_grid(off).size(), 2u * 10u * 10u) << env;
+    expect_cells_of_the_main_grids(off, caps, expand_grid(caps));
     // One setting each, the method's defaults: each variant overrides nothing away from them (EDM's
     // ebm-raw names its default input), so the cell's configuration is the variant-free one.
     for (const Cell& cell : cells) {
